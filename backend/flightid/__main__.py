@@ -1,0 +1,3 @@
+from flightid.cli import main
+
+raise SystemExit(main())
