@@ -1,0 +1,575 @@
+"""The campaign manifest ``campaign.toml``: aircraft, loadings, test points, records, structures.
+
+Format: ``record-format.md`` (Campaign manifest), plus optional ``[[identification]]`` tables, one
+per test point and axis (``longitudinal`` or ``lateral``)::
+
+    [[identification]]
+    test_point = "TP3"
+    axis = "longitudinal"
+    fixed = { Xde = 0.0 }            # parameter -> value held fixed
+    eliminated = ["Xq"]              # dropped from the structure
+    free = ["Mq", "Mde"]             # identified
+    constraints = [                  # each: a parameter and exactly one of `from` or `equation`
+      { parameter = "Mu", from = "lss" },                            # value from another analysis
+      { parameter = "Zu", equation = { c0 = 0.0, Mw = -0.074 } },   # c0 + sum(c_i * theta_i)
+    ]
+
+Constraints are validated here (keys, types) and interpreted by the identification
+(``methods.md`` section 8.3, parameter classes: free, fixed, eliminated, constrained
+``theta_dep = c0 + sum(c_i theta_i)``). Loading inertias are ``*_slugft2``; ``*_lbft2``
+keys (Table 4 of the paper) are accepted and divided by g = 32.174 ft/s^2. A ``[[record]]`` whose
+``file`` is an HDF5 file holding several records selects one with ``name``; keys other than the
+known ones are kept in ``RecordEntry.extra`` (``validation = true``, ``kias`` of an off-point
+record) and passed on as record metadata. Problems name the manifest file and the field, e.g.
+``record[3].file`` (tables counted from 1 in file order).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import tomllib
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import tomli_w
+
+from flightid import units as U
+from flightid.aircraft import Geometry, Loading
+from flightid.conventions import LBFT2_TO_SLUGFT2
+from flightid.errors import FlightIdError, Problem
+from flightid.io.records import (
+    AXES,
+    MANEUVERS,
+    Code,
+    Record,
+    atomic_write,
+    hdf5_record_names,
+    read_csv,
+    read_hdf5,
+    sniff_format,
+)
+
+ID_AXES = ("longitudinal", "lateral")
+
+_AXIS_CHANNELS: dict[str, tuple[str, ...]] = {
+    "pitch": ("de", "q", "az"), "roll": ("da", "p", "ay"), "yaw": ("dr", "r", "ay"),
+    "throttle": ("vtas",), "flaperon": ("df", "q", "az"), "none": (),
+}
+REQUIRED_CHANNELS: dict[str, dict[str, tuple[str, ...]]] = {
+    "sweep": _AXIS_CHANNELS,
+    "doublet": _AXIS_CHANNELS,
+    "lss": {axis: ("vtas", "alpha", "de") for axis in AXES},
+    "shss": {axis: ("beta", "da", "dr") for axis in AXES},
+    "trim": {axis: () for axis in AXES},
+    "other": {axis: () for axis in AXES},
+}
+"""Channels a record needs, by maneuver and axis; a sweep also needs its ``excited_input``."""
+
+_AIRCRAFT_KEYS = {"name", "wing_area_ft2", "span_ft", "chord_ft", "xref_in", "zref_in"}
+_INERTIAS = ("ixx", "iyy", "izz", "ixz")
+_LOADING_KEYS = ({"name", "weight_lb", "xcg_in", "zcg_in", "fuel_lb"}
+                 | {f"{i}_slugft2" for i in _INERTIAS} | {f"{i}_lbft2" for i in _INERTIAS})
+_TEST_POINT_KEYS = {"id", "alt_ft", "kias", "loading"}
+_RECORD_KEYS = {"file", "test_point", "maneuver", "axis", "excited_input", "loading", "name",
+                "mapping", "units"}
+_ID_KEYS = {"test_point", "axis", "fixed", "eliminated", "free", "constraints"}
+_CONSTRAINT_KEYS = {"parameter", "from", "equation", "note"}
+
+
+@dataclass(frozen=True)
+class Aircraft:
+    """The aircraft of a campaign: its name and reference geometry."""
+
+    name: str
+    geometry: Geometry
+
+
+@dataclass(frozen=True)
+class TestPoint:
+    """A flight condition: altitude (ft), indicated airspeed (kt) and the loading flown."""
+
+    __test__ = False  # not a pytest test class
+
+    id: str
+    alt_ft: float
+    kias: float
+    loading: str
+
+
+@dataclass(frozen=True)
+class RecordEntry:
+    """One ``[[record]]`` of the manifest; its values win over the record file's metadata."""
+
+    file: str
+    test_point: str | None = None
+    maneuver: str = "other"
+    axis: str = "none"
+    excited_input: str | None = None
+    loading: str | None = None
+    name: str | None = None
+    mapping: dict[str, str] | None = None
+    extra: dict[str, Any] = field(default_factory=dict)
+    units: dict[str, str] | None = None
+
+
+@dataclass(frozen=True)
+class IdentificationSpec:
+    """Model structure choices for one test point and axis (``longitudinal`` / ``lateral``)."""
+
+    test_point: str
+    axis: str
+    fixed: dict[str, float] = field(default_factory=dict)
+    eliminated: tuple[str, ...] = ()
+    free: tuple[str, ...] = ()
+    constraints: tuple[dict[str, Any], ...] = ()
+
+
+@dataclass
+class Campaign:
+    """A loaded manifest; ``root`` is its directory, record files are relative to it."""
+
+    path: Path
+    root: Path
+    aircraft: Aircraft
+    loadings: dict[str, Loading]
+    test_points: dict[str, TestPoint]
+    records: list[RecordEntry]
+    identification: list[IdentificationSpec] = field(default_factory=list)
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def record_path(self, entry: RecordEntry) -> Path:
+        return self.root / entry.file
+
+    def entry_metadata(self, entry: RecordEntry) -> dict[str, str]:
+        """Metadata the manifest gives a record: maneuver, axis, test point, loading, extras."""
+        meta: dict[str, Any] = {"maneuver": entry.maneuver, "axis": entry.axis}
+        tp = self.test_points.get(entry.test_point or "")
+        for key, value in (("test_point", entry.test_point), ("excited_input", entry.excited_input),
+                           ("loading", entry.loading or (tp.loading if tp else None))):
+            if value is not None:
+                meta[key] = value
+        for key, value in entry.extra.items():
+            if isinstance(value, (str, int, float, bool)):
+                meta[key] = str(value).lower() if isinstance(value, bool) else str(value)
+        return {k: str(v) for k, v in meta.items()}
+
+    def load_record(self, entry: RecordEntry) -> Record:
+        """The record of ``entry`` in engine units; manifest metadata wins over the file's."""
+        path = self.record_path(entry)
+        meta = self.entry_metadata(entry)
+        try:
+            if sniff_format(path) == "hdf5":
+                names = hdf5_record_names(path) if entry.name is None else []
+                if len(names) > 1:
+                    raise FlightIdError(Code.BAD_MANIFEST, f"file holds {len(names)} records "
+                                        f"({', '.join(names)}); select one with name = ...",
+                                        file=path.name, field="name")
+                return read_hdf5(path, entry.mapping, entry.units, name=entry.name,
+                                 metadata=meta)[0]
+            return read_csv(path, entry.mapping, entry.units, name=entry.name, metadata=meta)
+        except FlightIdError as err:
+            for p in err.problems:  # name the file as the manifest does
+                if p.file == path.name:
+                    p.file = entry.file
+            raise
+
+    def records_for(self, test_point: str | None = None, maneuver: str | None = None,
+                    axis: str | None = None) -> list[RecordEntry]:
+        return [e for e in self.records
+                if (test_point is None or e.test_point == test_point)
+                and (maneuver is None or e.maneuver == maneuver)
+                and (axis is None or e.axis == axis)]
+
+
+# --- parsing -----------------------------------------------------------------------------------
+
+class _Parser:
+    """Reads manifest tables, collecting every problem instead of stopping at the first."""
+
+    def __init__(self, file: str) -> None:
+        self.file = file
+        self.problems: list[Problem] = []
+
+    def add(self, code: Code, message: str, where: str) -> None:
+        self.problems.append(Problem(code, message, file=self.file, field=where))
+
+    def table(self, value: Any, where: str) -> dict[str, Any]:
+        if not isinstance(value, dict):
+            self.add(Code.BAD_VALUE, f"expected a table, got {type(value).__name__}", where)
+            return {}
+        return value
+
+    def tables(self, doc: Mapping[str, Any], key: str) -> list[tuple[str, dict[str, Any]]]:
+        value = doc.get(key, [])
+        if not isinstance(value, list):
+            self.add(Code.BAD_VALUE, f"[[{key}]] must be an array of tables", key)
+            return []
+        return [(f"{key}[{i}]", t) for i, v in enumerate(value, 1)
+                if (t := self.table(v, f"{key}[{i}]"))]
+
+    def unknown(self, table: Mapping[str, Any], allowed: set[str], where: str) -> None:
+        for key in table:
+            if key not in allowed:
+                self.add(Code.UNKNOWN_FIELD, f"unknown key {key!r} (known: "
+                         f"{', '.join(sorted(allowed))})", f"{where}.{key}")
+
+    def number(self, table: Mapping[str, Any], key: str, where: str, *, required: bool = True,
+               positive: bool = False, nonnegative: bool = False) -> float | None:
+        value = table.get(key)
+        at = f"{where}.{key}"
+        if value is None:
+            if required:
+                self.add(Code.MISSING_FIELD, f"{key} is required", at)
+            return None
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(
+                value):
+            self.add(Code.BAD_VALUE, f"{key} must be a finite number, got {value!r}", at)
+            return None
+        if (positive and value <= 0) or (nonnegative and value < 0):
+            self.add(Code.BAD_VALUE, f"{key} must be {'positive' if positive else '>= 0'}, "
+                     f"got {value!r}", at)
+            return None
+        return float(value)
+
+    def string(self, table: Mapping[str, Any], key: str, where: str, *, required: bool = True,
+               choices: Sequence[str] | None = None) -> str | None:
+        value = table.get(key)
+        at = f"{where}.{key}"
+        if value is None:
+            if required:
+                self.add(Code.MISSING_FIELD, f"{key} is required", at)
+            return None
+        if not isinstance(value, str) or not value.strip():
+            self.add(Code.BAD_VALUE, f"{key} must be a non-empty string, got {value!r}", at)
+            return None
+        if choices is not None and value not in choices:
+            self.add(Code.BAD_METADATA, f"{key} {value!r} is not one of {', '.join(choices)}", at)
+            return None
+        return value
+
+    def str_map(self, table: Mapping[str, Any], key: str, where: str) -> dict[str, str] | None:
+        value = table.get(key)
+        if value is None:
+            return None
+        if not isinstance(value, dict) or not all(isinstance(v, str) for v in value.values()):
+            self.add(Code.BAD_VALUE, f"{key} must be a table of strings", f"{where}.{key}")
+            return None
+        return dict(value)
+
+    def names(self, table: Mapping[str, Any], key: str, where: str) -> tuple[str, ...]:
+        value = table.get(key, [])
+        if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+            self.add(Code.BAD_VALUE, f"{key} must be a list of names", f"{where}.{key}")
+            return ()
+        return tuple(value)
+
+
+def _parse_aircraft(p: _Parser, doc: Mapping[str, Any]) -> Aircraft | None:
+    if "aircraft" not in doc:
+        p.add(Code.MISSING_FIELD, "[aircraft] table is required", "aircraft")
+        return None
+    t = p.table(doc["aircraft"], "aircraft")
+    p.unknown(t, _AIRCRAFT_KEYS, "aircraft")
+    name = p.string(t, "name", "aircraft", required=False) or "aircraft"
+    dims = {k: p.number(t, k, "aircraft", positive=True)
+            for k in ("wing_area_ft2", "span_ft", "chord_ft")}
+    refs = {k: p.number(t, k, "aircraft", required=False) for k in ("xref_in", "zref_in")}
+    if any(v is None for v in dims.values()):
+        return None
+    given = {k: v for k, v in refs.items() if v is not None}
+    return Aircraft(name, Geometry(name=name, **dims, **given))  # type: ignore[arg-type]
+
+
+def _parse_loading(p: _Parser, t: Mapping[str, Any], where: str) -> Loading | None:
+    p.unknown(t, _LOADING_KEYS, where)
+    name = p.string(t, "name", where)
+    values = {k: p.number(t, k, where, positive=k == "weight_lb")
+              for k in ("weight_lb", "xcg_in", "zcg_in")}
+    fuel = p.number(t, "fuel_lb", where, required=False, nonnegative=True)
+    for i in _INERTIAS:
+        slug, lb = f"{i}_slugft2", f"{i}_lbft2"
+        if slug in t and lb in t:
+            p.add(Code.BAD_VALUE, f"give {slug} or {lb}, not both", f"{where}.{slug}")
+            values[slug] = None
+        elif lb in t:
+            v = p.number(t, lb, where, positive=i != "ixz")
+            values[slug] = None if v is None else v * LBFT2_TO_SLUGFT2
+        else:
+            values[slug] = p.number(t, slug, where, positive=i != "ixz")
+    if name is None or any(v is None for v in values.values()):
+        return None
+    return Loading(name=name, fuel_lb=fuel, **values)  # type: ignore[arg-type]
+
+
+def _parse_record(p: _Parser, t: Mapping[str, Any], where: str) -> RecordEntry | None:
+    file = p.string(t, "file", where)
+    maneuver = p.string(t, "maneuver", where, choices=MANEUVERS)
+    axis = p.string(t, "axis", where, required=False, choices=AXES) or "none"
+    opt = {k: p.string(t, k, where, required=False)
+           for k in ("test_point", "excited_input", "loading", "name")}
+    mapping = p.str_map(t, "mapping", where)
+    units = p.str_map(t, "units", where)
+    for channel, unit in (units or {}).items():
+        try:
+            U.normalize_unit(unit)
+        except FlightIdError as err:
+            p.add(Code.UNKNOWN_UNIT, err.problem.message, f"{where}.units.{channel}")
+    if file is None or maneuver is None:
+        return None
+    extra = {k: v for k, v in t.items() if k not in _RECORD_KEYS}
+    return RecordEntry(file=file, maneuver=maneuver, axis=axis, mapping=mapping, units=units,
+                       extra=extra, **opt)
+
+
+def _parse_identification(p: _Parser, t: Mapping[str, Any],
+                          where: str) -> IdentificationSpec | None:
+    p.unknown(t, _ID_KEYS, where)
+    tp = p.string(t, "test_point", where)
+    axis = p.string(t, "axis", where, choices=ID_AXES)
+    fixed: dict[str, float] = {}
+    for name, value in p.table(t.get("fixed", {}), f"{where}.fixed").items():
+        v = p.number({name: value}, name, f"{where}.fixed")
+        if v is not None:
+            fixed[name] = v
+    eliminated = p.names(t, "eliminated", where)
+    free = p.names(t, "free", where)
+    groups = {"fixed": set(fixed), "eliminated": set(eliminated), "free": set(free)}
+    for a, b in (("fixed", "eliminated"), ("fixed", "free"), ("eliminated", "free")):
+        for name in sorted(groups[a] & groups[b]):
+            p.add(Code.BAD_VALUE, f"{name} is both {a} and {b}", f"{where}.{b}")
+    constraints = []
+    raw = t.get("constraints", [])
+    if not isinstance(raw, list):
+        p.add(Code.BAD_VALUE, "constraints must be a list of tables", f"{where}.constraints")
+        raw = []
+    for j, c in enumerate(raw, 1):
+        at = f"{where}.constraints[{j}]"
+        c = p.table(c, at)
+        if not c:
+            continue
+        p.unknown(c, _CONSTRAINT_KEYS, at)
+        p.string(c, "parameter", at)
+        if ("from" in c) == ("equation" in c):
+            p.add(Code.BAD_VALUE, "give exactly one of 'from' or 'equation'", at)
+        elif "from" in c:
+            p.string(c, "from", at)
+        else:
+            eq = p.table(c["equation"], f"{at}.equation")
+            for name in eq:
+                p.number(eq, name, f"{at}.equation")
+        constraints.append(dict(c))
+    if tp is None or axis is None:
+        return None
+    return IdentificationSpec(tp, axis, fixed, eliminated, free, tuple(constraints))
+
+
+def _parse_doc(doc: Mapping[str, Any], path: Path) -> tuple[Campaign | None, list[Problem]]:
+    """Build a campaign from a parsed manifest and list every problem found."""
+    p = _Parser(path.name)
+    aircraft = _parse_aircraft(p, doc)
+    loadings: dict[str, Loading] = {}
+    loading_tables = p.tables(doc, "loading")
+    point_tables = p.tables(doc, "test_point")
+    # names of tables with other problems still resolve references (no cascade of problems)
+    loading_names = {t.get("name") for _, t in loading_tables}
+    point_names = {t.get("id") for _, t in point_tables}
+    for where, t in loading_tables:
+        ld = _parse_loading(p, t, where)
+        if ld is not None:
+            if ld.name in loadings:
+                p.add(Code.DUPLICATE_ID, f"loading {ld.name!r} defined twice", f"{where}.name")
+            loadings[ld.name] = ld
+    test_points: dict[str, TestPoint] = {}
+    for where, t in point_tables:
+        p.unknown(t, _TEST_POINT_KEYS, where)
+        tid = p.string(t, "id", where)
+        alt = p.number(t, "alt_ft", where)
+        kias = p.number(t, "kias", where, positive=True)
+        loading = p.string(t, "loading", where)
+        if loading is not None and loading not in loading_names:
+            p.add(Code.UNKNOWN_LOADING, f"loading {loading!r} is not defined", f"{where}.loading")
+        if tid is not None and tid in test_points:
+            p.add(Code.DUPLICATE_ID, f"test point {tid!r} defined twice", f"{where}.id")
+        if None not in (tid, alt, kias, loading):
+            test_points[tid] = TestPoint(tid, alt, kias, loading)  # type: ignore[arg-type]
+    records: list[RecordEntry] = []
+    seen: dict[tuple[str, str | None], str] = {}
+    tables = p.tables(doc, "record")
+    if "record" not in doc:
+        p.add(Code.MISSING_FIELD, "at least one [[record]] is required", "record")
+    for where, t in tables:
+        entry = _parse_record(p, t, where)
+        if isinstance(t.get("test_point"), str) and t["test_point"] not in point_names:
+            p.add(Code.UNKNOWN_TEST_POINT, f"test point {t['test_point']!r} is not defined",
+                  f"{where}.test_point")
+        if isinstance(t.get("loading"), str) and t["loading"] not in loading_names:
+            p.add(Code.UNKNOWN_LOADING, f"loading {t['loading']!r} is not defined",
+                  f"{where}.loading")
+        if entry is None:
+            continue
+        key = (entry.file, entry.name)
+        if key in seen:
+            p.add(Code.DUPLICATE_ID, f"same file and name as {seen[key]}", f"{where}.file")
+        seen[key] = where
+        records.append(entry)
+    identification: list[IdentificationSpec] = []
+    seen_id: set[tuple[str, str]] = set()
+    for where, t in p.tables(doc, "identification"):
+        spec = _parse_identification(p, t, where)
+        if spec is None:
+            continue
+        if spec.test_point not in point_names:
+            p.add(Code.UNKNOWN_TEST_POINT, f"test point {spec.test_point!r} is not defined",
+                  f"{where}.test_point")
+        if (spec.test_point, spec.axis) in seen_id:
+            p.add(Code.DUPLICATE_ID, f"{spec.test_point} {spec.axis} given twice", where)
+        seen_id.add((spec.test_point, spec.axis))
+        identification.append(spec)
+    extra = {k: v for k, v in doc.items()
+             if k not in ("aircraft", "loading", "test_point", "record", "identification")}
+    if aircraft is None:
+        return None, p.problems
+    campaign = Campaign(path, path.parent, aircraft, loadings, test_points, records,
+                        identification, extra)
+    return campaign, p.problems
+
+
+def _read_manifest(path: Path) -> tuple[Campaign | None, list[Problem]]:
+    try:
+        doc = tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        return None, [Problem(Code.MISSING_FILE, "manifest not found", file=path.name)]
+    except (OSError, UnicodeDecodeError) as e:
+        return None, [Problem(Code.UNREADABLE_FILE, f"cannot read manifest: {e}", file=path.name)]
+    except tomllib.TOMLDecodeError as e:
+        m = re.search(r"line (\d+)", str(e))
+        return None, [Problem(Code.BAD_MANIFEST, f"not valid TOML: {e}", file=path.name,
+                              row=int(m.group(1)) if m else None)]
+    return _parse_doc(doc, path)
+
+
+def _file_problems(campaign: Campaign) -> list[Problem]:
+    problems = []
+    for i, entry in enumerate(campaign.records, 1):
+        if not campaign.record_path(entry).is_file():
+            problems.append(Problem(Code.MISSING_FILE, f"record file {entry.file!r} not found "
+                                    f"under {campaign.root}", file=entry.file,
+                                    field=f"record[{i}].file"))
+    return problems
+
+
+def load_campaign(path: str | os.PathLike[str], *, check_files: bool = True) -> Campaign:
+    """Load ``campaign.toml``; every problem of the manifest is raised at once.
+
+    ``check_files`` also checks that each record file exists (it does not read them; see
+    :func:`validate_campaign`).
+    """
+    campaign, problems = _read_manifest(Path(path))
+    if campaign is not None and check_files:
+        problems += _file_problems(campaign)
+    if problems or campaign is None:
+        raise FlightIdError.from_problems(problems)
+    return campaign
+
+
+def _record_problems(campaign: Campaign, index: int, entry: RecordEntry) -> list[Problem]:
+    """Read one record and check it has the channels its maneuver needs."""
+    try:
+        record = campaign.load_record(entry)
+    except FlightIdError as err:
+        return err.problems
+    where = f"record[{index}]"
+    need = list(REQUIRED_CHANNELS[entry.maneuver].get(entry.axis, ()))
+    excited = entry.excited_input or record.metadata.get("excited_input")
+    if excited:
+        need.insert(0, excited)
+    elif entry.maneuver == "sweep":
+        return [Problem(Code.MISSING_FIELD, "a sweep needs its excited_input", file=entry.file,
+                        field=f"{where}.excited_input")]
+    return [Problem(Code.MISSING_CHANNEL, f"a {entry.axis} {entry.maneuver} needs channel {ch!r} "
+                    f"(has {', '.join(record.channels)})", file=entry.file, channel=ch,
+                    field=where) for ch in dict.fromkeys(need) if ch not in record]
+
+
+def validate_campaign(path: str | os.PathLike[str]) -> list[Problem]:
+    """Every problem of a campaign at once: manifest, files, unreadable records, channels."""
+    campaign, problems = _read_manifest(Path(path))
+    if campaign is None:
+        return problems
+    missing = _file_problems(campaign)
+    problems += missing
+    absent = {p.file for p in missing}
+    for i, entry in enumerate(campaign.records, 1):
+        if entry.file not in absent:
+            problems += _record_problems(campaign, i, entry)
+    return problems
+
+
+# --- writing -----------------------------------------------------------------------------------
+
+def _drop_none(d: Mapping[str, Any]) -> dict[str, Any]:
+    return {k: v for k, v in d.items() if v is not None}
+
+
+def _values(items: Mapping[str, Any] | Iterable[Any]) -> list[Any]:
+    return list(items.values()) if isinstance(items, Mapping) else list(items)
+
+
+def write_campaign(target: Campaign | str | os.PathLike[str],
+                   path: str | os.PathLike[str] | None = None, *,
+                   aircraft: Aircraft | Geometry | None = None,
+                   loadings: Mapping[str, Loading] | Iterable[Loading] = (),
+                   test_points: Mapping[str, TestPoint] | Iterable[TestPoint] = (),
+                   records: Iterable[RecordEntry] = (),
+                   identification: Iterable[IdentificationSpec] = (),
+                   extra: Mapping[str, Any] | None = None) -> Path:
+    """Write a manifest atomically and return its path.
+
+    Either ``write_campaign(campaign[, path])`` or ``write_campaign(path, aircraft=Geometry(...),
+    loadings=[...], test_points=[...], records=[...], identification=[...])``. The document is
+    checked with the reader before it is written (record files are not checked).
+    """
+    if isinstance(target, Campaign):
+        out = Path(path or target.path)
+        aircraft, loadings, test_points = target.aircraft, target.loadings, target.test_points
+        records, identification = target.records, target.identification
+        extra = target.extra if extra is None else extra
+    else:
+        out = Path(target)
+    if aircraft is None:
+        raise FlightIdError(Code.MISSING_FIELD, "write_campaign needs the aircraft",
+                            field="aircraft")
+    geo = aircraft.geometry if isinstance(aircraft, Aircraft) else aircraft
+    name = aircraft.name if isinstance(aircraft, Aircraft) else geo.name
+    doc: dict[str, Any] = {
+        "aircraft": {"name": name, "wing_area_ft2": geo.wing_area_ft2, "span_ft": geo.span_ft,
+                     "chord_ft": geo.chord_ft, "xref_in": geo.xref_in, "zref_in": geo.zref_in},
+        "loading": [_drop_none({"name": ld.name, "weight_lb": ld.weight_lb, "xcg_in": ld.xcg_in,
+                                "zcg_in": ld.zcg_in, "ixx_slugft2": ld.ixx_slugft2,
+                                "iyy_slugft2": ld.iyy_slugft2, "izz_slugft2": ld.izz_slugft2,
+                                "ixz_slugft2": ld.ixz_slugft2, "fuel_lb": ld.fuel_lb})
+                    for ld in _values(loadings)],
+        "test_point": [{"id": tp.id, "alt_ft": tp.alt_ft, "kias": tp.kias, "loading": tp.loading}
+                       for tp in _values(test_points)],
+        "record": [_drop_none({"file": e.file, "test_point": e.test_point, "maneuver": e.maneuver,
+                               "axis": e.axis, "excited_input": e.excited_input,
+                               "loading": e.loading, "name": e.name, "mapping": e.mapping,
+                               "units": e.units, **e.extra})
+                   for e in records],
+        "identification": [{"test_point": s.test_point, "axis": s.axis, "fixed": dict(s.fixed),
+                            "eliminated": list(s.eliminated), "free": list(s.free),
+                            "constraints": [dict(c) for c in s.constraints]}
+                           for s in identification],
+        **dict(extra or {}),
+    }
+    doc = {k: v for k, v in doc.items() if v != []}
+    _, problems = _parse_doc(doc, out)
+    if problems:
+        raise FlightIdError.from_problems(problems)
+    text = tomli_w.dumps(doc)
+    atomic_write(out, lambda tmp: tmp.write_text(text, encoding="utf-8"))
+    return out

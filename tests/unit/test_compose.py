@@ -1,0 +1,51 @@
+"""docker-compose.yml validates against the compose specification (offline, check-jsonschema).
+
+No Docker engine on this machine kind: the compose set-up itself is not exercised here.
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def check_jsonschema() -> str:
+    exe = Path(sys.executable).parent / "check-jsonschema"
+    found = str(exe) if exe.exists() else shutil.which("check-jsonschema")
+    if found is None:
+        pytest.fail("check-jsonschema not installed (pip install -c constraints.txt '.[test]')")
+    return found
+
+
+def test_compose_file_is_valid() -> None:
+    run = subprocess.run([check_jsonschema(), "--builtin-schema", "vendor.compose-spec",
+                          str(ROOT / "docker-compose.yml")], capture_output=True, text=True,
+                         timeout=120)
+    print(run.stdout, run.stderr)
+    assert run.returncode == 0
+
+
+def test_compose_names_dockerfile_port_and_volume() -> None:
+    text = (ROOT / "docker-compose.yml").read_text()
+    assert re.search(r"^  api:$", text, re.M)
+    assert re.search(r"^\s+dockerfile: Dockerfile$", text, re.M)
+    assert re.search(r'^\s+- "8000:8000"$', text, re.M)
+    assert re.search(r"^\s+- flightid-data:/data$", text, re.M)
+    assert re.search(r"^\s+FLIGHTID_DATA_DIR: /data$", text, re.M)
+    assert re.search(r"^volumes:\n  flightid-data:", text, re.M)
+
+
+def test_dockerfile() -> None:
+    text = (ROOT / "Dockerfile").read_text()
+    assert re.search(r"^FROM python:3\.11-slim$", text, re.M)
+    assert "pip install -c constraints.txt ." in text
+    assert ('CMD ["flightid", "serve", "--host", "0.0.0.0", "--port", "8000", "--data-dir", '
+            '"/data"]') in text
+    assert ".venv" in (ROOT / ".dockerignore").read_text().split()
