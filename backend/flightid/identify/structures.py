@@ -1,0 +1,475 @@
+"""Model structures for DERIVID-like identification: Eqs. 7 and 8 of the paper, declaratively.
+
+A :class:`ModelStructure` says where each named parameter enters the general model of
+methods.md 8.1 (``M xdot = F x + G u(t - tau)``, ``y = H0 x + H1 xdot``, Pade sensor delays) and
+which entries are fixed numbers (kinematics and gravity from the trim). Every matrix entry is
+``fixed + sum_i coef * theta_i``: the model is linear in its parameters except the delays.
+Users may declare their own structure with :class:`Entry` lists; :func:`longitudinal_structure`
+and :func:`lateral_structure` build Eqs. 7 and 8 for the surfaces and sensors a campaign has.
+
+Units (the paper's Table 2 convention, ``flightid.conventions``)
+    states u, w, v in ft/s, q, p, r in rad/s, theta, phi in rad; inputs: surfaces in deg, dT in
+    lbf. So ``Mde`` is rad/s^2 per deg and ``Zw`` 1/s. Outputs are in the units of the measured
+    frequency responses: q, p, r in deg/s, alpha, beta, theta, phi in deg (the output matrix
+    carries the 57.2958 factors: the state q is rad/s but the q/de response is (deg/s)/deg), u, w,
+    v in ft/s, ax, ay, az and udot, wdot, vdot in ft/s^2.
+
+Outputs (perturbations about the trim U0, W0, Theta0; g = 32.174 ft/s^2)
+    ``ax = udot + W0 q + g cos(Theta0) theta`` (= Xu u + Xw w + Xq q + X_d d, Eq. 7),
+    ``az = wdot - U0 q + g sin(Theta0) theta``, ``ay = vdot - W0 p + U0 r - g cos(Theta0) phi``,
+    ``alpha = (U0 w - W0 u)/V0^2`` (the exact linearization of atan(w/u); the paper's 1/U0 is
+    its W0 = 0 form), ``beta = v/V0``. A sensor at ``(x, y, z)`` ft from the cg (x forward,
+    z down) adds the linear lever-arm terms of methods.md 1.3: ``ax_s = ax + z qdot``,
+    ``az_s = az - x qdot``, ``ay_s = ay + x rdot - z pdot``; vanes see ``u + z q``, ``w - x q``,
+    ``v + x r - z p``. Duplicate sensors (``az2``, ``ax2``) are outputs with their own
+    :class:`Sensor`.
+
+Parameter names: axis letter + the input name in lower case (``Xde``, ``Zdf``, ``Mdt`` for input
+``dT``), input delays ``tau_de``, ``tau_dt``; Pade sensor delays ``tau_<output>`` (``tau_alpha``,
+``tau_beta``). L and N are primed (M = identity).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, replace
+from functools import cached_property
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from flightid.conventions import DEG, G_FTPS2
+from flightid.errors import FlightIdError
+from flightid.linear.statespace import StateSpaceModel
+
+R2D: float = 1.0 / DEG
+"""57.2958 deg per rad: the factor in the output rows of angle outputs."""
+
+MATRICES = ("M", "F", "G", "H0", "H1", "delay", "pade")
+"""Where an entry can go: the five matrices, an input delay (col = input), a Pade output delay
+(row = output)."""
+
+Status = Literal["free", "fixed", "eliminated", "constrained"]
+
+
+@dataclass(frozen=True)
+class Entry:
+    """One entry of a model matrix: ``matrix[row, col] += coef * value``.
+
+    Rows of M, F, G are states; rows of H0, H1 and ``pade`` are outputs; columns of M, F, H0, H1
+    are states, of G and ``delay`` inputs. ``delay`` ignores ``row``, ``pade`` ignores ``col``.
+    """
+
+    matrix: str
+    row: str = ""
+    col: str = ""
+    coef: float = 1.0
+
+
+@dataclass(frozen=True)
+class ReferenceTrim:
+    """Trim the perturbation model is written about: body velocities (ft/s), pitch angle (rad)."""
+
+    U0_ftps: float
+    W0_ftps: float
+    Theta0_rad: float
+
+    @property
+    def V0_ftps(self) -> float:
+        return float(np.hypot(self.U0_ftps, self.W0_ftps))
+
+
+def reference_trim(trim: Any) -> ReferenceTrim:
+    """A :class:`ReferenceTrim` from itself, a mapping or an object with ``U0``, ``W0``,
+    ``Theta0`` (ft/s, ft/s, rad), e.g. ``LinearAirframe.longitudinal``."""
+    if isinstance(trim, ReferenceTrim):
+        return trim
+    get = trim.get if isinstance(trim, Mapping) else (lambda k, d=None: getattr(trim, k, d))
+    try:
+        return ReferenceTrim(float(get("U0")), float(get("W0")), float(get("Theta0")))
+    except (TypeError, ValueError):
+        raise FlightIdError("trim_missing", "trim needs U0 and W0 (ft/s) and Theta0 (rad)",
+                            field="trim") from None
+
+
+@dataclass(frozen=True)
+class Sensor:
+    """A measured output: its ``kind`` (q, alpha, ax, ...) and location (ft from the cg)."""
+
+    kind: str
+    x_ft: float = 0.0
+    y_ft: float = 0.0
+    z_ft: float = 0.0
+
+
+@dataclass(frozen=True, eq=False)
+class ModelStructure:
+    """Where each parameter enters the general model; ``fixed`` entries are constants.
+
+    M starts as the identity; all other matrices start at zero.
+    """
+
+    name: str
+    states: tuple[str, ...]
+    inputs: tuple[str, ...]
+    outputs: tuple[str, ...]
+    parameters: Mapping[str, tuple[Entry, ...]]
+    fixed: tuple[Entry, ...] = ()
+    axis: str | None = None
+    """"longitudinal" or "lateral" for mode naming, None otherwise."""
+
+    def __post_init__(self) -> None:
+        for e in [e for es in self.parameters.values() for e in es] + list(self.fixed):
+            self._slot(e)
+
+    @property
+    def parameter_names(self) -> tuple[str, ...]:
+        return tuple(self.parameters)
+
+    def _slot(self, e: Entry) -> tuple[int, int, int]:
+        """(matrix number, row, column) of an entry; raises for unknown names."""
+        rows = {"M": self.states, "F": self.states, "G": self.states, "H0": self.outputs,
+                "H1": self.outputs, "delay": ("",), "pade": self.outputs}
+        cols = {"M": self.states, "F": self.states, "G": self.inputs, "H0": self.states,
+                "H1": self.states, "delay": self.inputs, "pade": ("",)}
+        if e.matrix not in rows:
+            raise FlightIdError("structure_entry", f"unknown matrix {e.matrix!r} (use one of "
+                                f"{MATRICES})", field=self.name)
+        r = "" if e.matrix == "delay" else e.row
+        c = "" if e.matrix == "pade" else e.col
+        if r not in rows[e.matrix] or c not in cols[e.matrix]:
+            raise FlightIdError("structure_entry", f"entry {e.matrix}[{e.row!r}, {e.col!r}] names "
+                                f"no row/column of structure {self.name!r}", field=self.name)
+        return MATRICES.index(e.matrix), rows[e.matrix].index(r), cols[e.matrix].index(c)
+
+    @cached_property
+    def _layout(self) -> tuple[list[tuple[int, int]], list[int], NDArray, NDArray]:
+        n, m, p = len(self.states), len(self.inputs), len(self.outputs)
+        shapes = [(n, n), (n, n), (n, m), (p, n), (p, n), (1, m), (p, 1)]
+        offsets = list(np.cumsum([0] + [a * b for a, b in shapes]))
+        size = offsets[-1]
+
+        def flat(e: Entry) -> int:
+            k, i, j = self._slot(e)
+            return offsets[k] + i * shapes[k][1] + j
+
+        base = np.zeros(size)
+        base[np.arange(n) * (n + 1)] = 1.0  # M = I
+        for e in self.fixed:
+            base[flat(e)] += e.coef
+        E = np.zeros((size, len(self.parameters)))
+        for j, entries in enumerate(self.parameters.values()):
+            for e in entries:
+                E[flat(e), j] += e.coef
+        return shapes, offsets, base, E
+
+    def build(self, values: Mapping[str, float]) -> StateSpaceModel:
+        """The :class:`StateSpaceModel` for parameter ``values``: every parameter named, except
+        delays (``tau_*``), which default to 0; extra names are ignored."""
+        values = {**{k: 0.0 for k in self.parameters if k.startswith("tau_")}, **values}
+        missing = [k for k in self.parameters if k not in values]
+        if missing:
+            raise FlightIdError("parameter_missing", f"no value for parameters {missing}",
+                                field=missing[0])
+        return self.build_vector(np.array([values[k] for k in self.parameters], dtype=float))
+
+    def build_vector(self, theta: ArrayLike) -> StateSpaceModel:
+        """As :meth:`build` with values in :attr:`parameter_names` order."""
+        shapes, offsets, base, E = self._layout
+        v = base + E @ np.asarray(theta, dtype=float)
+        mats = [v[offsets[k]:offsets[k + 1]].reshape(shapes[k]) for k in range(len(shapes))]
+        return StateSpaceModel(*mats[:5], self.states, self.inputs, self.outputs,
+                               input_delay_s=mats[5].ravel(), output_pade_s=mats[6].ravel())
+
+    def with_outputs(self, outputs: Sequence[str]) -> "ModelStructure":
+        """The same structure keeping only ``outputs`` (fixed entries of other outputs dropped)."""
+        unknown = [o for o in outputs if o not in self.outputs]
+        if unknown:
+            raise FlightIdError("unknown_output", f"structure {self.name!r} has no outputs "
+                                f"{unknown}", channel=unknown[0])
+        out_rows = {"H0", "H1", "pade"}
+
+        def keep(e: Entry) -> bool:
+            return e.matrix not in out_rows or e.row in outputs
+
+        params = {k: tuple(e for e in es if keep(e)) for k, es in self.parameters.items()}
+        params = {k: es for k, es in params.items() if es}
+        return replace(self, outputs=tuple(outputs), parameters=params,
+                       fixed=tuple(e for e in self.fixed if keep(e)))
+
+
+def structure_from_dict(d: Mapping[str, Any]) -> ModelStructure:
+    """A user structure from a manifest-like table::
+
+        {"name": "pitch", "states": ["q"], "inputs": ["de"], "outputs": ["q"], "axis": None,
+         "parameters": {"Mq": [["F", "q", "q"]], "Mde": [["G", "q", "de", 1.0]]},
+         "fixed": [["H0", "q", "q", 57.29578]]}
+
+    Each entry is ``[matrix, row, col]`` or ``[matrix, row, col, coef]`` (see :class:`Entry`).
+    """
+    try:
+        params = {k: tuple(Entry(*e) for e in es) for k, es in dict(d["parameters"]).items()}
+        return ModelStructure(str(d["name"]), tuple(d["states"]), tuple(d["inputs"]),
+                              tuple(d["outputs"]), params,
+                              tuple(Entry(*e) for e in d.get("fixed", [])), d.get("axis"))
+    except (KeyError, TypeError) as err:
+        raise FlightIdError("structure_form", f"a structure needs name, states, inputs, outputs "
+                            f"and parameters = {{name = [[matrix, row, col, coef]]}} ({err})",
+                            field="structure") from None
+
+
+# --------------------------------------------------------------------------- Eqs. 7 and 8
+LONGITUDINAL_OUTPUTS = ("q", "alpha", "ax", "az", "udot", "wdot", "theta")
+LATERAL_OUTPUTS = ("p", "r", "ay", "beta", "phi", "vdot")
+_KINDS = {"longitudinal": {"q", "alpha", "ax", "az", "udot", "wdot", "theta", "u", "w"},
+          "lateral": {"p", "r", "ay", "beta", "phi", "vdot", "v"}}
+
+
+def derivative_name(axis_letter: str, input_name: str) -> str:
+    """``Xde`` for ("X", "de"); ``Mdt`` for ("M", "dT")."""
+    return axis_letter + input_name.lower()
+
+
+def _sensors(outputs: Sequence[str], sensors: Mapping[str, Sensor] | None, axis: str
+             ) -> dict[str, Sensor]:
+    sensors = dict(sensors or {})
+    out = {}
+    for o in outputs:
+        s = sensors.get(o, Sensor(o))
+        if s.kind not in _KINDS[axis]:
+            raise FlightIdError("unknown_sensor", f"output {o!r} of kind {s.kind!r} is not a "
+                                f"{axis} output (kinds {sorted(_KINDS[axis])}); declare its "
+                                "Sensor(kind=..., x_ft=...)", channel=o)
+        out[o] = s
+    return out
+
+
+def _unique(names: Iterable[str], what: str) -> tuple[str, ...]:
+    names = tuple(names)
+    if len(set(names)) != len(names) or not names:
+        raise FlightIdError("structure_names", f"{what} must be non-empty and unique: {names}")
+    return names
+
+
+def longitudinal_structure(trim: Any, inputs: Sequence[str] = ("de", "df", "dT"),
+                           outputs: Sequence[str] = LONGITUDINAL_OUTPUTS,
+                           sensors: Mapping[str, Sensor] | None = None) -> ModelStructure:
+    """Eq. 7: states (u, w, q, theta), derivatives Xu..Mq and X/Z/M of each input, input delays
+    ``tau_<input>``, a Pade delay ``tau_<output>`` on each alpha-kind output."""
+    t = reference_trim(trim)
+    inputs, outputs = _unique(inputs, "inputs"), _unique(outputs, "outputs")
+    U0, W0, th, V0 = t.U0_ftps, t.W0_ftps, t.Theta0_rad, t.V0_ftps
+    g = G_FTPS2
+    params: dict[str, tuple[Entry, ...]] = {}
+    for a, row in (("X", "u"), ("Z", "w"), ("M", "q")):
+        for s in ("u", "w", "q"):
+            params[a + s] = (Entry("F", row, s),)
+    for a, row in (("X", "u"), ("Z", "w"), ("M", "q")):
+        for i in inputs:
+            params[derivative_name(a, i)] = (Entry("G", row, i),)
+    for i in inputs:
+        params["tau_" + i.lower()] = (Entry("delay", col=i),)
+    fixed = [Entry("F", "u", "q", -W0), Entry("F", "u", "theta", -g * np.cos(th)),
+             Entry("F", "w", "q", U0), Entry("F", "w", "theta", -g * np.sin(th)),
+             Entry("F", "theta", "q", 1.0)]
+    for o, s in _sensors(outputs, sensors, "longitudinal").items():
+        k, x, z = s.kind, s.x_ft, s.z_ft
+        if k in ("q", "theta"):
+            fixed.append(Entry("H0", o, k, R2D))
+        elif k in ("u", "w"):
+            fixed.append(Entry("H0", o, k, 1.0))
+        elif k in ("udot", "wdot"):
+            fixed.append(Entry("H1", o, k[0], 1.0))
+        elif k == "ax":
+            fixed += [Entry("H1", o, "u", 1.0), Entry("H0", o, "q", W0),
+                      Entry("H0", o, "theta", g * np.cos(th)), Entry("H1", o, "q", z)]
+        elif k == "az":
+            fixed += [Entry("H1", o, "w", 1.0), Entry("H0", o, "q", -U0),
+                      Entry("H0", o, "theta", g * np.sin(th)), Entry("H1", o, "q", -x)]
+        elif k == "alpha":
+            fixed += [Entry("H0", o, "w", R2D * U0 / V0**2), Entry("H0", o, "u", -R2D * W0 / V0**2),
+                      Entry("H0", o, "q", -R2D * (U0 * x + W0 * z) / V0**2)]
+            params["tau_" + o] = (Entry("pade", o),)
+    return ModelStructure("longitudinal", ("u", "w", "q", "theta"), inputs, outputs, params,
+                          tuple(e for e in fixed if e.coef != 0.0), axis="longitudinal")
+
+
+def lateral_structure(trim: Any, inputs: Sequence[str] = ("da", "dh", "dr"),
+                      outputs: Sequence[str] = LATERAL_OUTPUTS,
+                      sensors: Mapping[str, Sensor] | None = None) -> ModelStructure:
+    """Eq. 8: states (v, p, r, phi), derivatives Yv..Nr (L, N primed) and Y/L/N of each input,
+    input delays ``tau_<input>``, a Pade delay ``tau_<output>`` on each beta-kind output."""
+    t = reference_trim(trim)
+    inputs, outputs = _unique(inputs, "inputs"), _unique(outputs, "outputs")
+    U0, W0, th, V0 = t.U0_ftps, t.W0_ftps, t.Theta0_rad, t.V0_ftps
+    g = G_FTPS2
+    params: dict[str, tuple[Entry, ...]] = {}
+    for a, row in (("Y", "v"), ("L", "p"), ("N", "r")):
+        for s in ("v", "p", "r"):
+            params[a + s] = (Entry("F", row, s),)
+    for a, row in (("Y", "v"), ("L", "p"), ("N", "r")):
+        for i in inputs:
+            params[derivative_name(a, i)] = (Entry("G", row, i),)
+    for i in inputs:
+        params["tau_" + i.lower()] = (Entry("delay", col=i),)
+    fixed = [Entry("F", "v", "p", W0), Entry("F", "v", "r", -U0),
+             Entry("F", "v", "phi", g * np.cos(th)), Entry("F", "phi", "p", 1.0),
+             Entry("F", "phi", "r", np.tan(th))]
+    for o, s in _sensors(outputs, sensors, "lateral").items():
+        k, x, z = s.kind, s.x_ft, s.z_ft
+        if k in ("p", "r", "phi"):
+            fixed.append(Entry("H0", o, k, R2D))
+        elif k == "v":
+            fixed.append(Entry("H0", o, "v", 1.0))
+        elif k == "vdot":
+            fixed.append(Entry("H1", o, "v", 1.0))
+        elif k == "ay":
+            fixed += [Entry("H1", o, "v", 1.0), Entry("H0", o, "p", -W0), Entry("H0", o, "r", U0),
+                      Entry("H0", o, "phi", -g * np.cos(th)), Entry("H1", o, "r", x),
+                      Entry("H1", o, "p", -z)]
+        elif k == "beta":
+            fixed += [Entry("H0", o, "v", R2D / V0), Entry("H0", o, "r", R2D * x / V0),
+                      Entry("H0", o, "p", -R2D * z / V0)]
+            params["tau_" + o] = (Entry("pade", o),)
+    return ModelStructure("lateral", ("v", "p", "r", "phi"), inputs, outputs, params,
+                          tuple(e for e in fixed if e.coef != 0.0), axis="lateral")
+
+
+# --------------------------------------------------------------------------- parameter status
+@dataclass(frozen=True)
+class Constraint:
+    """``parameter = c0 + sum_i coefficients[i] * theta_i`` (methods.md 8.3)."""
+
+    parameter: str
+    c0: float
+    coefficients: Mapping[str, float]
+
+    def value(self, values: Mapping[str, float]) -> float:
+        return self.c0 + sum(c * values[k] for k, c in self.coefficients.items())
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"parameter": self.parameter, "equation": {"c0": self.c0, **self.coefficients}}
+
+
+@dataclass(frozen=True, eq=False)
+class ParameterSet:
+    """Status and values of every parameter of a structure.
+
+    ``values`` holds the start value of free parameters and the value of fixed ones (eliminated
+    are 0, constrained are computed). :meth:`expand` turns the free vector into all values.
+    """
+
+    names: tuple[str, ...]
+    values: Mapping[str, float]
+    status: Mapping[str, Status]
+    constraints: Mapping[str, Constraint]
+
+    @property
+    def free(self) -> tuple[str, ...]:
+        return tuple(k for k in self.names if self.status[k] == "free")
+
+    def expand(self, theta_free: ArrayLike | None = None) -> dict[str, float]:
+        """All parameter values (structure order) for free values ``theta_free``."""
+        vals = dict(self.values)
+        if theta_free is not None:
+            vals.update(zip(self.free, np.asarray(theta_free, dtype=float).tolist()))
+        for k in self.names:
+            if self.status[k] == "eliminated":
+                vals[k] = 0.0
+        for k, c in self.constraints.items():
+            vals[k] = c.value(vals)
+        return {k: vals[k] for k in self.names}
+
+    def with_status(self, name: str, status: Status, value: float | None = None
+                    ) -> "ParameterSet":
+        """A copy with ``name`` set to ``status`` (and ``value``, if given)."""
+        if status == "constrained":
+            raise ValueError("use parameter_set() with a constraint to constrain a parameter")
+        st = dict(self.status)
+        st[name] = status
+        vals = dict(self.values)
+        if value is not None:
+            vals[name] = float(value)
+        cons = {k: c for k, c in self.constraints.items() if k != name}
+        return ParameterSet(self.names, vals, st, cons)
+
+
+def parameter_set(structure: ModelStructure, start: Mapping[str, float] | None = None,
+                  config: Mapping[str, Any] | None = None) -> ParameterSet:
+    """Parameter status from a manifest-like ``[[identification]]`` table.
+
+    ``start`` gives a priori values (missing ones are 0; names the structure does not have,
+    e.g. ``U0`` of a ``LinearAirframe`` dict, are ignored). ``config`` keys:
+    ``fixed = {name = value}``, ``eliminated = [names]``, ``free = [names]``,
+    ``constraints = [{parameter = "Mu", equation = {c0 = ..., Mw = ..., Mde = ...}}]``.
+    Without ``free``, every parameter not otherwise named is free except the delays
+    (``tau_*``), which stay fixed at their start value (0 unless given); with ``free``, only
+    those are free and the others stay fixed at their start values.
+    """
+    names = structure.parameter_names
+    config = dict(config or {})
+    unknown_keys = set(config) - {"fixed", "eliminated", "free", "constraints"}
+    if unknown_keys:
+        raise FlightIdError("identification_key", f"unknown keys {sorted(unknown_keys)} (use "
+                            "fixed, eliminated, free, constraints)", field=sorted(unknown_keys)[0])
+    start = dict(start or {})
+    vals = {k: float(start.get(k, 0.0)) for k in names}
+
+    def check(name: str, where: str) -> str:
+        if name not in names:
+            raise FlightIdError("unknown_parameter", f"{where}: structure {structure.name!r} has "
+                                f"no parameter {name!r}", field=where)
+        return name
+
+    status: dict[str, Status] = {}
+    constraints: dict[str, Constraint] = {}
+
+    def assign(name: str, st: Status, where: str) -> None:
+        check(name, where)
+        if name in status:
+            raise FlightIdError("parameter_conflict", f"parameter {name!r} is both "
+                                f"{status[name]} and {st}", field=where)
+        status[name] = st
+
+    for k, v in dict(config.get("fixed", {})).items():
+        assign(k, "fixed", "fixed")
+        vals[k] = float(v)
+    for k in config.get("eliminated", []):
+        assign(k, "eliminated", "eliminated")
+        vals[k] = 0.0
+    for c in config.get("constraints", []):
+        try:
+            dep, eq = c["parameter"], dict(c["equation"])
+        except (KeyError, TypeError):
+            raise FlightIdError("constraint_form", "a constraint needs parameter = name and "
+                                "equation = {c0 = ..., name = coefficient}",
+                                field="constraints") from None
+        assign(dep, "constrained", "constraints")
+        coefs = {check(k, "constraints"): float(v) for k, v in eq.items() if k != "c0"}
+        constraints[dep] = Constraint(dep, float(eq.get("c0", 0.0)), coefs)
+    explicit_free = config.get("free")
+    for k in explicit_free or []:
+        assign(k, "free", "free")
+    for k in names:
+        if k not in status:
+            status[k] = "fixed" if explicit_free is not None or k.startswith("tau_") else "free"
+    for dep, c in constraints.items():
+        bad = [k for k in c.coefficients if status[k] == "constrained"]
+        if bad:
+            raise FlightIdError("constraint_chain", f"constraint of {dep!r} uses constrained "
+                                f"parameters {bad}", field="constraints")
+    return ParameterSet(names, vals, status, constraints)
+
+
+# --------------------------------------------------------------------------- paper reference
+TABLE2_TRIM = ReferenceTrim(U0_ftps=673.6, W0_ftps=48.6, Theta0_rad=4.12 * DEG)
+"""Level-flight trim of the paper's 300 KIAS / 20 kft point (V0 = 675 ft/s)."""
+
+TABLE2_LONGITUDINAL: Mapping[str, float] = {
+    "Xu": -0.002277, "Xw": 0.04917, "Xq": 0.0, "Zu": -0.04708, "Zw": -0.6184, "Zq": 0.0,
+    "Mu": 0.0002066, "Mw": 0.0, "Mq": -0.5354, "Xde": 0.0, "Xdf": 0.0, "Xdt": 0.1441,
+    "Zde": -1.746, "Zdf": -1.413, "Zdt": 0.01515, "Mde": -0.1638, "Mdf": 0.008682,
+    "Mdt": -0.00056, "tau_de": 0.0, "tau_df": 0.0, "tau_dt": 0.0,
+}
+"""Table 2 of the paper (300 KIAS heavy), Eq. 7 names; units of the module docstring."""
