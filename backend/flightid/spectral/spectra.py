@@ -1,0 +1,227 @@
+"""FRESPID-like spectral matrices, one per window length (methods.md 2.1-2.9).
+
+For a window of L = T_win/dt samples (Hann by default, methods.md 2.1), segments step by
+S = round((1 - overlap) L) samples inside each record (never across a record joint, 2.8); each
+segment has its mean removed, is windowed and transformed by a DFT matrix on one common
+log-spaced grid (2.4)::
+
+    X_k(w) = dt * sum_m w[m] x_k[m] exp(-j w m dt)
+    G[i, j](w) = 2 / (U T_win) * (1/K) sum_k conj(X_k,i(w)) X_k,j(w),   U = mean(w^2)   (2.5)
+
+so G is a ONE-SIDED DENSITY PER HZ (units^2/Hz), the same as scipy.signal.csd(scaling="density")
+at its interior bins; divide by 2 pi for per rad/s. H and coherence do not depend on it. K is the
+total segment count of all records of the flowpath; the number of averages n_d used in the random
+error (2.7) is the Welch equivalent number K_eq (2.7 item 3), summed over records.
+
+The whole matrix (inputs and outputs) is computed at once: per window length one real matrix
+multiply (segments x DFT matrix), then one batched X^H X product per frequency.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.signal import get_window
+
+from flightid.errors import FlightIdError
+from flightid.spectral.response import FrequencyResponse
+
+N_FREQ: int = 300
+"""Default number of points of the common log-spaced grid (methods.md 2.4: dw/w = 1.4 % over
+0.3-20 rad/s)."""
+OVERLAP: float = 0.8
+WINDOW: str = "hann"
+MIN_COHERENCE_FLOOR: float = 1e-12
+"""Coherence floor in the random-error formula, so eps_r stays finite (and JSON-safe)."""
+
+
+def log_grid(band_radps: tuple[float, float], n_freq: int = N_FREQ) -> NDArray[np.float64]:
+    """The common log-spaced frequency grid (rad/s), methods.md 2.4."""
+    lo, hi = band_radps
+    if not (0 < lo < hi):
+        raise FlightIdError("bad_band", f"band must satisfy 0 < lo < hi rad/s, got {band_radps}")
+    return np.geomspace(lo, hi, int(n_freq))
+
+
+def window_samples(window: str | tuple, n: int) -> NDArray[np.float64]:
+    """Window of ``n`` samples by scipy.signal.get_window name, SYMMETRIC form (methods.md 2.1:
+    Hann w[m] = 0.5 (1 - cos(2 pi m/(L-1))))."""
+    try:
+        return np.asarray(get_window(window, n, fftbins=False), dtype=float)
+    except ValueError as err:
+        raise FlightIdError("bad_window", f"unknown window {window!r}: {err}", field="window") from err
+
+
+def welch_equivalent_averages(w: NDArray[np.float64], step: int, n_segments: int) -> float:
+    """K_eq = K / (1 + 2 sum_{m=1}^{K-1} (1 - m/K) c_m^2), c_m = sum w[n]w[n+mS] / sum w^2
+    (methods.md 2.7 item 3): the n_d of the random error for one record."""
+    if n_segments <= 0:
+        return 0.0
+    e = float(w @ w)
+    acc = 0.0
+    for m in range(1, n_segments):
+        lag = m * step
+        if lag >= w.size:
+            break
+        c = float(w[:-lag] @ w[lag:]) / e
+        acc += (1.0 - m / n_segments) * c * c
+    return n_segments / (1.0 + 2.0 * acc)
+
+
+@dataclass(frozen=True)
+class SpectralMatrix:
+    """Spectral matrix of all channels for ONE window length (methods.md 2.9).
+
+    ``G[f, i, j]`` = one-sided cross-spectral density per Hz of channel i (conjugated) with channel
+    j at ``freq_radps[f]``, so G_xy = G[:, x, y] and H1 = G_xy / G_xx. ``K`` is the total number of
+    segments averaged; ``K_eq`` the Welch equivalent number of independent averages, the n_d used
+    in the random error. ``valid``: 4 pi / T_win <= w <= band max and below Nyquist (2.3).
+    """
+
+    freq_radps: NDArray[np.float64]
+    window_s: float
+    G: NDArray[np.complex128]
+    channels: tuple[str, ...]
+    K: int
+    K_eq: float
+    valid: NDArray[np.bool_]
+
+    def index(self, names: str | Sequence[str]) -> list[int]:
+        names = [names] if isinstance(names, str) else list(names)
+        missing = [n for n in names if n not in self.channels]
+        if missing:
+            raise FlightIdError(
+                "missing_channel",
+                f"channel(s) {missing} not in the spectra (have {list(self.channels)})",
+                channel=missing[0],
+            )
+        return [self.channels.index(n) for n in names]
+
+    def block(self, rows: Sequence[str], cols: Sequence[str]) -> NDArray[np.complex128]:
+        """G sub-matrix (n_freq, len(rows), len(cols))."""
+        return self.G[:, self.index(rows)][:, :, self.index(cols)]
+
+    def auto(self, name: str) -> NDArray[np.float64]:
+        i = self.index(name)[0]
+        return self.G[:, i, i].real
+
+
+def _as_matrix(
+    record: Mapping[str, ArrayLike] | ArrayLike, channels: Sequence[str] | None
+) -> NDArray[np.float64]:
+    if isinstance(record, Mapping):
+        if channels is None:
+            raise FlightIdError("missing_channels", "channel names are needed for dict records")
+        missing = [c for c in channels if c not in record]
+        if missing:
+            raise FlightIdError("missing_channel", f"record has no channel {missing[0]!r}",
+                                channel=missing[0])
+        cols = [np.asarray(record[c], dtype=float) for c in channels]
+        if len({c.shape for c in cols}) != 1 or cols[0].ndim != 1:
+            raise FlightIdError("ragged_record", "channels of one record must be 1-D of equal length")
+        x = np.stack(cols, axis=1)
+    else:
+        x = np.asarray(record, dtype=float)
+        if x.ndim != 2:
+            raise FlightIdError("bad_record", f"a record array must be 2-D (samples, channels), got {x.shape}")
+    if not np.all(np.isfinite(x)):
+        bad = int(np.argwhere(~np.isfinite(x))[0, 1])
+        raise FlightIdError("non_finite", "record holds NaN or inf samples",
+                            channel=None if channels is None else channels[bad])
+    return x
+
+
+def spectral_matrices(
+    records: Sequence[Mapping[str, ArrayLike] | ArrayLike],
+    dt_s: float,
+    windows_s: Sequence[float],
+    *,
+    channels: Sequence[str] | None = None,
+    band_radps: tuple[float, float] = (0.3, 20.0),
+    n_freq: int = N_FREQ,
+    freq_radps: ArrayLike | None = None,
+    window: str | tuple = WINDOW,
+    overlap: float = OVERLAP,
+) -> list[SpectralMatrix]:
+    """Spectral matrices of all ``channels`` for each window length in ``windows_s`` (s).
+
+    ``records``: the records of one flowpath, each a dict of 1-D channel arrays (then ``channels``
+    names them and fixes the order) or a 2-D array (samples, channels). They are averaged together
+    (2.8). ``freq_radps`` overrides the log grid of ``band_radps``/``n_freq``.
+    """
+    if not dt_s > 0:
+        raise FlightIdError("bad_dt", f"sample time must be positive, got {dt_s}", field="dt_s")
+    if not 0.0 <= overlap < 1.0:
+        raise FlightIdError("bad_overlap", f"overlap must be in [0, 1), got {overlap}", field="overlap")
+    mats = [_as_matrix(r, channels) for r in records]
+    if not mats:
+        raise FlightIdError("no_records", "no records given")
+    n_ch = mats[0].shape[1]
+    if any(m.shape[1] != n_ch for m in mats):
+        raise FlightIdError("bad_record", "all records must have the same channels")
+    names = tuple(channels) if channels is not None else tuple(f"ch{i}" for i in range(n_ch))
+    w_grid = log_grid(band_radps, n_freq) if freq_radps is None else np.asarray(freq_radps, float)
+    hi = band_radps[1] if freq_radps is None else float(w_grid.max())
+    out = []
+    for t_win in windows_s:
+        L = int(round(t_win / dt_s))
+        if L < 8:
+            raise FlightIdError("bad_window_length", f"window {t_win} s is shorter than 8 samples")
+        step = max(1, int(round((1.0 - overlap) * L)))
+        w = window_samples(window, L)
+        U = float(np.mean(w * w))
+        segs, K, K_eq = [], 0, 0.0
+        for x in mats:
+            k_i = (x.shape[0] - L) // step + 1 if x.shape[0] >= L else 0
+            if k_i <= 0:
+                continue
+            # (k_i, L, n_ch) view, no copy until the mean removal
+            v = np.lib.stride_tricks.sliding_window_view(x, L, axis=0)[::step][:k_i]
+            v = v.transpose(0, 2, 1)
+            segs.append((v - v.mean(axis=1, keepdims=True)) * w[None, :, None])
+            K += k_i
+            K_eq += welch_equivalent_averages(w, step, k_i)
+        if K == 0:
+            raise FlightIdError(
+                "window_too_long",
+                f"window {t_win} s is longer than every record ({max(m.shape[0] for m in mats) * dt_s:.1f} s)",
+            )
+        seg = np.concatenate(segs, axis=0)  # (K, L, n_ch)
+        phase = np.outer(w_grid, np.arange(L) * dt_s)
+        flat = seg.transpose(1, 0, 2).reshape(L, K * n_ch)
+        X = dt_s * ((np.cos(phase) @ flat) - 1j * (np.sin(phase) @ flat))  # (n_f, K*n_ch)
+        X = X.reshape(w_grid.size, K, n_ch)
+        G = np.conj(X.transpose(0, 2, 1)) @ X * (2.0 / (U * L * dt_s * K))
+        valid = (w_grid >= 4.0 * np.pi / (L * dt_s)) & (w_grid <= hi) & (w_grid < np.pi / dt_s)
+        out.append(SpectralMatrix(w_grid, L * dt_s, G, names, K, K_eq, valid))
+    return out
+
+
+def random_error(coherence: ArrayLike, n_d: ArrayLike) -> NDArray[np.float64]:
+    """eps_r = sqrt(1 - gamma^2) / (|gamma| sqrt(2 n_d)), methods.md 2.7 (gamma^2 floored at 1e-12)."""
+    g2 = np.clip(np.asarray(coherence, dtype=float), MIN_COHERENCE_FLOOR, 1.0)
+    return np.sqrt(1.0 - g2) / (np.sqrt(g2) * np.sqrt(2.0 * np.maximum(np.asarray(n_d, float), 1.0)))
+
+
+def coherence(gxx: ArrayLike, gyy: ArrayLike, gxy: ArrayLike) -> NDArray[np.float64]:
+    """gamma^2 = |G_xy|^2 / (G_xx G_yy), clipped to [0, 1] (methods.md 2.6)."""
+    den = np.real(gxx) * np.real(gyy)
+    g2 = np.abs(gxy) ** 2 / np.where(den > 0, den, np.inf)
+    return np.clip(g2, 0.0, 1.0)
+
+
+def siso_response(spec: SpectralMatrix, input: str, output: str, *, valid_only: bool = True,
+                  input_unit: str = "", output_unit: str = "") -> FrequencyResponse:
+    """Window-wise SISO H1 response, ordinary coherence and random error (methods.md 2.6-2.7)."""
+    i, j = spec.index([input, output])
+    gxx, gyy, gxy = spec.G[:, i, i].real, spec.G[:, j, j].real, spec.G[:, i, j]
+    g2 = coherence(gxx, gyy, gxy)
+    m = spec.valid if valid_only else np.ones(spec.freq_radps.shape, bool)
+    return FrequencyResponse(
+        spec.freq_radps[m], (gxy / np.where(gxx > 0, gxx, np.inf))[m], g2[m],
+        random_error(g2, spec.K_eq)[m], input, output, "direct", (spec.window_s,),
+        input_unit, output_unit, "ordinary",
+    )
