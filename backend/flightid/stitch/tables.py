@@ -1,0 +1,321 @@
+"""Stitched-model tables over true airspeed (``methods.md`` 11.3; paper Figs. 19, 22-24).
+
+Derivative table
+    every force/moment-form entry (rows X Y Z L M N; columns u v w p q r de df da dh dr dT, named
+    ``"M_w"``, ``"L_da"``, ``"X_dT"``...; lbf or ft*lbf per ft/s, rad/s, deg, lbf) and the input
+    delays ``tau_de``.. (s) of the baselined anchors (:func:`flightid.stitch.baseline.baseline`),
+    keyed on the anchors' true airspeed at the reference altitude. Interpolation is LINEAR between
+    anchors (methods.md 11.3 default): it reproduces every anchor exactly, never overshoots between
+    sparse anchors (PCHIP would add slope information the five point models do not carry), and
+    makes the per-step look-up one index and one multiply-add. Outside the anchor range the end
+    values are HELD. Optional smoothing (``smooth_order``) replaces each entry by a least-squares
+    polynomial over the anchor airspeeds (the paper smoothed Figs. 22-23); off by default, so
+    that the identified point models are reproduced exactly.
+
+Trim table
+    alpha0, theta0, de0, df0, da0, dh0, dr0 (deg) and thrust T0 (lbf) at the reference loading and
+    altitude, level flight. Data: each anchor's repurposed LSS grid (Fig. 19: the baselined point
+    model's linear equilibrium at constant altitude and gamma = 0, at -20, -10, 0, +10, +20 kt,
+    solving alpha, de and thrust with the point model's Xu, Zu, Mu) merged with trim shots.
+    Each trim value is fitted by least squares with a piecewise-cubic polynomial (Fig. 24: a
+    cubic regression spline, C2-continuous, interior knots midway between neighbouring anchors).
+    Why piecewise and cubic: the stitched model's slow speed response takes its speed derivatives
+    from the trim-table gradients (methods.md 10, 11.5), so the fit must keep each anchor's local
+    LSS gradients. Global polynomials of order 3-6 over 200-440 KIAS (tested against the truth
+    airframe) leave 0.05-0.4 deg on alpha and miss the local gradients by 40-70 % in Xu and Mu
+    terms; the cubic pieces keep alpha and de within 0.03 deg of the truth trims and the
+    quasi-static Xu, Zu within 7 % of the point models (Mu, which is tiny, within 20 %). One
+    piece per anchor interval also keeps scatter of trim shots from being followed.
+    The fits are evaluated on a grid of ``trim_step_kt`` (2 kt) over the data range; linear
+    between grid points, end values held outside. theta0 = alpha0 (gamma = 0 by design: the trim
+    shots' small flight-path angles are not carried into the table, cf. the paper's Fig. 24).
+
+Altitude is not a table axis: aero derivatives and the aero part of the trim force scale with
+``sigma = rho(h)/rho_ref`` at a fixed true airspeed (methods.md 11.3); the thrust column is not
+scaled (lbf input). Trim at another altitude or loading: numerical retrim of the stitched model.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.interpolate import BSpline, make_lsq_spline
+
+from flightid.aircraft import Loading
+from flightid.conventions import DEG, G_FTPS2, KT_TO_FTPS
+from flightid.errors import FlightIdError
+from flightid.stitch.baseline import (CONTROLS, ROWS, STATES, TRIM_KEYS, AnchorModel, PointModel,
+                                      baseline, cg_position_ft, linear_level_trim, transfer_matrix)
+
+COLUMNS: tuple[str, ...] = STATES + CONTROLS
+DERIVATIVE_NAMES: tuple[str, ...] = tuple(f"{r}_{c}" for r in ROWS for c in COLUMNS)
+DELAY_NAMES: tuple[str, ...] = tuple(f"tau_{c}" for c in CONTROLS)
+TABLE_NAMES: tuple[str, ...] = DERIVATIVE_NAMES + DELAY_NAMES
+_COL_UNIT = {"u": "ft/s", "v": "ft/s", "w": "ft/s", "p": "rad/s", "q": "rad/s", "r": "rad/s",
+             "de": "deg", "df": "deg", "da": "deg", "dh": "deg", "dr": "deg", "dT": "lbf"}
+
+
+def unit_of(name: str) -> str:
+    """Unit of a table column: ``"M_w"`` -> ``"ft*lbf/(ft/s)"``, ``"alpha_deg"`` -> ``"deg"``."""
+    if name.startswith("tau_"):
+        return "s"
+    if name in TRIM_KEYS or name == "vtas_ftps":
+        return {"thrust_lbf": "lbf", "vtas_ftps": "ft/s"}.get(name, "deg")
+    row, col = name.split("_", 1)
+    return f"{'lbf' if row in 'XYZ' else 'ft*lbf'}/({_COL_UNIT[col]})"
+
+
+@dataclass(frozen=True)
+class TrimFit:
+    """Least-squares piecewise polynomial (B-spline of ``degree``) of one trim value over true
+    airspeed (Fig. 24). ``knots`` (ft/s, full knot vector) and ``coefficients`` define it;
+    ``rms_residual`` in the value's unit over the ``n_points`` data points."""
+
+    name: str
+    degree: int
+    knots: tuple[float, ...]
+    coefficients: tuple[float, ...]
+    rms_residual: float
+    n_points: int
+
+    def __call__(self, vtas_ftps: Any) -> NDArray[np.float64]:
+        spline = BSpline(np.array(self.knots), np.array(self.coefficients), self.degree)
+        return spline(np.clip(np.asarray(vtas_ftps, dtype=float), self.knots[0], self.knots[-1]))
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"name": self.name, "degree": self.degree, "knots": list(self.knots),
+                "coefficients": list(self.coefficients), "rms_residual": self.rms_residual,
+                "n_points": self.n_points}
+
+
+def fit_trim(points: Sequence[Mapping[str, float]], anchor_vtas_ftps: Sequence[float],
+             degree: int = 3) -> dict[str, TrimFit]:
+    """Fit every trim value of ``points`` (dicts with ``vtas_ftps`` and :data:`TRIM_KEYS`) by a
+    least-squares spline of ``degree`` with interior knots midway between the anchors."""
+    v = np.array([float(p["vtas_ftps"]) for p in points])
+    order = np.argsort(v, kind="stable")
+    v = v[order]
+    n_speeds = np.unique(np.round(v, 6)).size
+    if n_speeds < 2:
+        raise FlightIdError("stitch.trim_data", "trim data need at least two airspeeds",
+                            field="trim_shots")
+    k = int(min(degree, n_speeds - 1))
+    va = np.sort(np.asarray(anchor_vtas_ftps, dtype=float))
+    inner = 0.5 * (va[1:] + va[:-1])
+    inner = inner[(inner > v[0]) & (inner < v[-1])]
+    knots = np.r_[[v[0]] * (k + 1), inner, [v[-1]] * (k + 1)]
+    out = {}
+    for name in TRIM_KEYS:
+        y = np.array([float(p.get(name, 0.0)) for p in points])[order]
+        try:
+            spline = make_lsq_spline(v, y, knots, k=k)
+        except (ValueError, np.linalg.LinAlgError) as exc:
+            raise FlightIdError("stitch.trim_data", f"cannot fit the trim data of {name} "
+                                f"({exc}); each anchor interval needs trim data",
+                                field="trim_shots") from None
+        res = y - spline(v)
+        out[name] = TrimFit(name, k, tuple(map(float, spline.t)), tuple(map(float, spline.c)),
+                            float(np.sqrt(np.mean(res**2))), int(v.size))
+    return out
+
+
+def repurpose_lss(anchor: AnchorModel,
+                  offsets_kt: Sequence[float] = (-20.0, -10.0, 0.0, 10.0, 20.0)
+                  ) -> list[dict[str, float]]:
+    """Constant-altitude (gamma = 0) trim grid around a baselined anchor (Fig. 19).
+
+    The anchor's linear force model, including Xu, Zu, Mu, solved for (alpha, de, thrust) at
+    ``V0 + offset`` with df, da, dh, dr held (:func:`linear_level_trim`).
+    """
+    F0 = anchor.trim_force()
+    out = []
+    for dv in offsets_kt:
+        v = anchor.vtas_ftps + float(dv) * KT_TO_FTPS
+        t = linear_level_trim(anchor.A, anchor.B, anchor.trim, anchor.vtas_ftps, F0, v,
+                              anchor.loading.mass_slug)
+        out.append({"vtas_ftps": v, **t})
+    return out
+
+
+def _interp_rows(x: NDArray[np.float64], xp: NDArray[np.float64],
+                 fp: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Linear interpolation of every column of ``fp`` (rows at ``xp``), end values held."""
+    x = np.atleast_1d(np.asarray(x, dtype=float))
+    if xp.size == 1:
+        return np.repeat(fp[:1], x.size, axis=0)
+    xc = np.clip(x, xp[0], xp[-1])
+    k = np.clip(np.searchsorted(xp, xc, side="right") - 1, 0, xp.size - 2)
+    frac = (xc - xp[k]) / (xp[k + 1] - xp[k])
+    return fp[k] + (fp[k + 1] - fp[k]) * frac[:, None]
+
+
+@dataclass(frozen=True, eq=False)
+class StitchTables:
+    """The stitched model's data: derivative table at the anchors, trim table on a fine grid.
+
+    ``derivatives`` (n_anchors x :data:`TABLE_NAMES`) at ``anchor_vtas_ftps``; ``trim``
+    (n_grid x :data:`TRIM_KEYS`) at ``trim_vtas_ftps``; both at ``reference`` loading and
+    ``ref_alt_ft``. ``provenance`` lists the anchors (test point, identified loading, source) and
+    the trim fits.
+    """
+
+    reference: Loading
+    ref_alt_ft: float
+    anchor_names: tuple[str, ...]
+    anchor_vtas_ftps: NDArray[np.float64]
+    derivatives: NDArray[np.float64]
+    trim_vtas_ftps: NDArray[np.float64]
+    trim: NDArray[np.float64]
+    provenance: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        na, nt = self.anchor_vtas_ftps.size, self.trim_vtas_ftps.size
+        ok = (self.derivatives.shape == (na, len(TABLE_NAMES)) and na >= 1
+              and self.trim.shape == (nt, len(TRIM_KEYS)) and nt >= 2
+              and len(self.anchor_names) == na
+              and np.all(np.diff(self.anchor_vtas_ftps) > 0)
+              and np.all(np.diff(self.trim_vtas_ftps) > 0)
+              and np.all(np.isfinite(self.derivatives)) and np.all(np.isfinite(self.trim)))
+        if not ok:
+            raise FlightIdError("stitch.bad_tables", "stitched tables are inconsistent (shapes, "
+                                "increasing airspeeds, finite values)", field="tables")
+
+    def derivatives_at(self, vtas_ftps: Any) -> NDArray[np.float64]:
+        """Table rows (n, :data:`TABLE_NAMES`) at airspeeds (ft/s), linear, ends held."""
+        return _interp_rows(vtas_ftps, self.anchor_vtas_ftps, self.derivatives)
+
+    def matrices_at(self, vtas_ftps: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Force-form ``A`` (6x6) and ``B`` (6x6) at one airspeed (ft/s)."""
+        row = self.derivatives_at(vtas_ftps)[0, :len(DERIVATIVE_NAMES)].reshape(6, 12)
+        return row[:, :6].copy(), row[:, 6:].copy()
+
+    def trim_at(self, vtas_ftps: Any) -> NDArray[np.float64]:
+        """Trim rows (n, :data:`TRIM_KEYS`) at airspeeds (ft/s), linear, ends held."""
+        return _interp_rows(vtas_ftps, self.trim_vtas_ftps, self.trim)
+
+    def column(self, name: str) -> NDArray[np.float64]:
+        """One derivative-table column (Figs. 22-23) or trim-table column (Fig. 24)."""
+        if name in TABLE_NAMES:
+            return self.derivatives[:, TABLE_NAMES.index(name)].copy()
+        if name in TRIM_KEYS:
+            return self.trim[:, TRIM_KEYS.index(name)].copy()
+        raise FlightIdError("stitch.unknown_column", f"no table column {name!r}", field=name)
+
+
+def anchor_row(anchor: AnchorModel) -> NDArray[np.float64]:
+    """One derivative-table row (:data:`TABLE_NAMES`) of a baselined anchor."""
+    delays = [float(anchor.delays.get(n, 0.0)) for n in DELAY_NAMES]
+    return np.concatenate([np.hstack([anchor.A, anchor.B]).ravel(), delays])
+
+
+def _trim_shot_at_reference(shot: Mapping[str, Any], tables_vtas: NDArray[np.float64],
+                            rows: NDArray[np.float64], reference: Loading, ref_alt_ft: float,
+                            index: int) -> dict[str, float]:
+    where = f"trim_shots[{index}]"
+    try:
+        t = {k: float(shot.get(k, shot.get("alpha_deg") if k == "theta_deg" else 0.0))
+             for k in TRIM_KEYS}
+        alt = float(shot.get("alt_ft", ref_alt_ft))
+        if "vtas_ftps" in shot:
+            v = float(shot["vtas_ftps"])
+        else:
+            from flightid.physics.atmosphere import kias_to_vtas
+            v = float(kias_to_vtas(float(shot["kias"]), alt))
+    except (KeyError, TypeError, ValueError) as exc:
+        raise FlightIdError("stitch.bad_trim_shot", f"malformed trim shot: {exc!r}",
+                            field=where) from None
+    if abs(alt - ref_alt_ft) > 1000.0:
+        raise FlightIdError("stitch.bad_trim_shot", f"trim shot at {alt:.0f} ft, not within "
+                            f"1,000 ft of the reference altitude {ref_alt_ft:.0f} ft", field=where)
+    loading = shot.get("loading")
+    if isinstance(loading, Loading) and loading != reference:
+        # Move the shot to the reference loading with the stitched derivatives at its airspeed.
+        row = _interp_rows(v, tables_vtas, rows)[0, :len(DERIVATIVE_NAMES)].reshape(6, 12)
+        th = t["theta_deg"] * DEG
+        w = loading.mass_slug * G_FTPS2
+        F0 = np.array([w * math.sin(th), 0.0, -w * math.cos(th), 0.0, 0.0, 0.0])
+        # derivatives are about the reference cg; the shot's balance holds about its own cg
+        F0 = transfer_matrix(cg_position_ft(loading) - cg_position_ft(reference)) @ F0
+        t = linear_level_trim(row[:, :6], row[:, 6:], t, v, F0, v, reference.mass_slug)
+    return {"vtas_ftps": v, **t}
+
+
+def build_tables(point_models: Sequence[PointModel], reference: Loading,
+                 ref_alt_ft: float | None = None,
+                 trim_shots: Sequence[Mapping[str, Any]] = (),
+                 lss_offsets_kt: Sequence[float] = (-20.0, -10.0, 0.0, 10.0, 20.0),
+                 trim_degree: int = 3, trim_step_kt: float = 2.0,
+                 smooth_order: int | None = None) -> StitchTables:
+    """Baseline the point models and build the derivative and trim tables (module docstring).
+
+    ``point_models`` at one or more loadings; where two share a test point the one identified at
+    the loading closest in weight to ``reference`` is the anchor (the others stay available for
+    the scaling checks). ``trim_shots``: plain dicts (``kias`` or ``vtas_ftps``, ``alt_ft``,
+    :data:`TRIM_KEYS`, optional ``loading``: :class:`Loading`) measured at constant altitude.
+    """
+    if not point_models:
+        raise FlightIdError("stitch.no_point_models", "no point models to stitch",
+                            field="point_models")
+    h_ref = float(point_models[0].alt_ft if ref_alt_ft is None else ref_alt_ft)
+    chosen: dict[str, PointModel] = {}
+    for pm in point_models:
+        best = chosen.get(pm.test_point)
+        if best is None or (abs(pm.loading.weight_lb - reference.weight_lb)
+                            < abs(best.loading.weight_lb - reference.weight_lb)):
+            chosen[pm.test_point] = pm
+    anchors = sorted((baseline(pm, reference, h_ref) for pm in chosen.values()),
+                     key=lambda a: a.vtas_ftps)
+    v_a = np.array([a.vtas_ftps for a in anchors])
+    if np.any(np.diff(v_a) <= 1e-6):
+        raise FlightIdError("stitch.duplicate_airspeed", "two anchors share one true airspeed",
+                            field="point_models")
+    rows = np.array([anchor_row(a) for a in anchors])
+    if smooth_order is not None and v_a.size > smooth_order + 1:
+        x = (v_a - v_a.mean()) / max(np.ptp(v_a), 1.0)
+        V = np.vander(x, smooth_order + 1)
+        rows = V @ np.linalg.lstsq(V, rows, rcond=None)[0]
+    points: list[dict[str, float]] = []
+    for a in anchors:
+        points += repurpose_lss(a, lss_offsets_kt)
+    points += [_trim_shot_at_reference(s, v_a, rows, reference, h_ref, i)
+               for i, s in enumerate(trim_shots)]
+    fits = fit_trim(points, v_a, trim_degree)
+    v_all = np.array([p["vtas_ftps"] for p in points])
+    step = trim_step_kt * KT_TO_FTPS
+    n = max(2, int(math.ceil((v_all.max() - v_all.min()) / step)) + 1)
+    v_grid = np.linspace(v_all.min(), v_all.max(), n)
+    trim = np.column_stack([fits[k](v_grid) for k in TRIM_KEYS])
+    trim[:, TRIM_KEYS.index("theta_deg")] = trim[:, TRIM_KEYS.index("alpha_deg")]
+    provenance = {
+        "reference_loading": reference.name, "ref_alt_ft": h_ref,
+        "anchors": [{"test_point": a.test_point, "vtas_ftps": a.vtas_ftps,
+                     "source": json_ready(a.source)} for a in anchors],
+        "trim_fits": {k: f.to_dict() for k, f in fits.items()},
+        "trim_data": {"lss_points": len(anchors) * len(lss_offsets_kt),
+                      "trim_shots": len(trim_shots)},
+        "smooth_order": smooth_order,
+    }
+    return StitchTables(reference=reference, ref_alt_ft=h_ref,
+                        anchor_names=tuple(a.test_point for a in anchors), anchor_vtas_ftps=v_a,
+                        derivatives=rows, trim_vtas_ftps=v_grid, trim=trim,
+                        provenance=provenance)
+
+
+def json_ready(obj: Any) -> Any:
+    """JSON-ready copy (dicts, lists, str, float, int, bool, None; others as str)."""
+    if isinstance(obj, Mapping):
+        return {str(k): json_ready(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [json_ready(v) for v in obj]
+    if isinstance(obj, (str, bool, int)) or obj is None:
+        return obj
+    if isinstance(obj, float):
+        return obj
+    if isinstance(obj, np.generic):
+        return obj.item()
+    return str(obj)
