@@ -1,0 +1,101 @@
+"""The FastAPI application: ``create_app(settings)`` builds one per process.
+
+Start-up order: data folders, engine, ``alembic upgrade head``, recovery of jobs whose worker
+died with the previous process (one ``flightid serve`` per database), then (in the lifespan)
+the worker processes. Run it with ``flightid serve`` or ``uvicorn --factory flightid.api.app:create_app``.
+"""
+
+from __future__ import annotations
+
+import shutil
+from collections.abc import AsyncIterator
+from contextlib import asynccontextmanager
+
+from fastapi import FastAPI
+from starlette.types import ASGIApp, Receive, Scope, Send
+
+from flightid import __version__
+from flightid.api import problems
+from flightid.api.deps import AppState
+from flightid.api.routes import campaigns, jobs, point_models, records, stitched
+from flightid.api.settings import Settings
+from flightid.db.session import make_engine, make_sessionmaker, upgrade
+from flightid.db.store import BlobStore
+from flightid.jobs import queue
+from flightid.jobs.executors import load_registry
+from flightid.jobs.worker import WorkerPool, drain, run_one
+
+MULTIPART_SLACK_BYTES = 64 * 1024
+
+
+class UploadLimit:
+    """Refuse a request whose declared body exceeds the upload limit before reading it (413)."""
+
+    def __init__(self, app: ASGIApp, max_bytes: int) -> None:
+        self.app, self.max_bytes = app, max_bytes
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] == "http":
+            length = dict(scope["headers"]).get(b"content-length")
+            if length and length.isdigit() and int(length) > self.max_bytes + MULTIPART_SLACK_BYTES:
+                response = problems.problem(413, "file_too_large",
+                                            f"request body of {int(length)} bytes exceeds the limit of {self.max_bytes}")
+                await response(scope, receive, send)
+                return
+        await self.app(scope, receive, send)
+
+
+def build_state(settings: Settings) -> AppState:
+    """Folders, engine, migrations and start-up recovery."""
+    settings.data_dir.mkdir(parents=True, exist_ok=True)
+    store = BlobStore(settings.data_dir.resolve())
+    shutil.rmtree(store.tmp_dir, ignore_errors=True)  # leftovers of uploads cut off by a crash
+    store.tmp_dir.mkdir(parents=True)
+    engine = make_engine(settings.db_url)
+    upgrade(engine)
+    factory = make_sessionmaker(engine)
+    queue.recover(factory)
+    return AppState(settings=settings, engine=engine, factory=factory, store=store,
+                    registry=load_registry(settings.extra_executors))
+
+
+def create_app(settings: Settings | None = None) -> FastAPI:
+    settings = settings or Settings()
+    state = build_state(settings)
+
+    @asynccontextmanager
+    async def lifespan(_app: FastAPI) -> AsyncIterator[None]:
+        pool = WorkerPool(settings.workers, settings.db_url, state.store.data_dir, settings.extra_executors,
+                          heartbeat_s=settings.heartbeat_s, stale_after_s=settings.stale_after_s)
+        state.engine.dispose()  # no connection crosses into the workers
+        pool.start()
+        try:
+            yield
+        finally:
+            pool.stop(state.factory)
+            state.engine.dispose()
+
+    app = FastAPI(title="flightid", version=__version__, lifespan=lifespan,
+                  description="Closed-loop flight-test identification as a service: records, campaigns, "
+                  "jobs, point models with review, stitched models. Errors are RFC 9457 problem documents.")
+    app.state.flightid = state
+    problems.install(app)
+    for module in (campaigns, records, jobs, point_models, stitched):
+        app.include_router(module.router)
+
+    @app.get("/api/health", tags=["service"])
+    def health() -> dict[str, object]:
+        return {"status": "ok", "version": __version__, "workers": settings.workers,
+                "job_kinds": sorted(state.registry)}
+
+    app.add_middleware(UploadLimit, max_bytes=settings.max_upload_bytes)
+    return app
+
+
+def run_queued(app: FastAPI, job_id: int | None = None) -> int:
+    """Run queued jobs inside this process (services with ``workers = 0``, tests): one job
+    (``job_id``) or all of them; returns how many ran."""
+    state: AppState = app.state.flightid
+    if job_id is not None:
+        return int(run_one(state.factory, state.store, state.registry, job_id) is not None)
+    return drain(state.factory, state.store, state.registry)

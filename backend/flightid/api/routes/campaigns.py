@@ -1,0 +1,51 @@
+"""/api/campaigns"""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from fastapi import APIRouter, File, Form, Request, UploadFile
+
+from flightid.api.deps import IdempotencyKey, ReadDb, State, WriteDb
+from flightid.api.problems import ApiError
+from flightid.api.schemas import CampaignCreate, CampaignDetail, CampaignOut
+from flightid.api.services import campaigns as svc
+from flightid.api.services.idempotency import respond
+
+router = APIRouter(prefix="/api/campaigns", tags=["campaigns"])
+
+
+@router.post("", status_code=201, response_model=CampaignOut)
+def create_campaign(body: CampaignCreate, db: WriteDb) -> CampaignOut:
+    """An empty campaign (records can be attached with POST /api/records?campaign_id=...)."""
+    return svc.create_campaign(db, body.name)
+
+
+@router.post("/upload", status_code=201, response_model=CampaignOut)
+def upload_campaign(request: Request, state: State, db: WriteDb, key: IdempotencyKey = None,
+                    files: Annotated[list[UploadFile] | None, File(description="campaign.toml and its record files, "
+                                     "or one zip of the campaign folder, or one HDF5 with the manifest in its "
+                                     "root attribute 'campaign.toml'")] = None,
+                    manifest: Annotated[UploadFile | None, File(description="the manifest, if not among files")] = None,
+                    name: Annotated[str | None, Form()] = None):
+    """Upload a whole campaign; every record is validated before anything is stored."""
+    parts = ([(manifest.filename or "campaign.toml", manifest.file)] if manifest else []) + \
+            [(f.filename, f.file) for f in files or []]
+    if not parts:
+        raise ApiError(422, "missing_files", "send the campaign as multipart field 'files' (and 'manifest')")
+
+    def compute():
+        out = svc.upload_campaign(state, db, parts, name)
+        return 201, out, {"Location": f"/api/campaigns/{out.id}"}
+    return respond(state, db, key, "POST", request.url.path, compute)
+
+
+@router.get("", response_model=list[CampaignOut])
+def list_campaigns(db: ReadDb) -> list[CampaignOut]:
+    return svc.list_campaigns(db)
+
+
+@router.get("/{campaign_id}", response_model=CampaignDetail)
+def get_campaign(campaign_id: int, db: ReadDb) -> CampaignDetail:
+    """The overview: test points with records and point-model review status, records, jobs."""
+    return svc.campaign_detail(db, campaign_id)

@@ -1,0 +1,44 @@
+"""/api/point-models"""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from fastapi import APIRouter, Header, Response
+
+from flightid.api.deps import ReadDb, WriteDb
+from flightid.api.schemas import PointModelDetail, PointModelOut, ReviewIn, ReviewOut, ReviewResult
+from flightid.api.services import point_models as svc
+
+router = APIRouter(prefix="/api/point-models", tags=["point models"])
+
+
+@router.get("", response_model=list[PointModelOut])
+def list_point_models(db: ReadDb, campaign_id: int | None = None, test_point: str | None = None, axis: str | None = None,
+                      status: Literal["provisional", "accepted", "rejected"] | None = None,
+                      latest: bool = False) -> list[PointModelOut]:
+    """All versions, or with ``latest=true`` the newest version of each (test point, loading, axis)."""
+    return svc.list_point_models(db, campaign_id, test_point, axis, status, latest)
+
+
+@router.get("/{pm_id}", response_model=PointModelDetail)
+def get_point_model(pm_id: int, db: ReadDb, response: Response) -> PointModelDetail:
+    """Parameters, costs, modes, verification (and fitted responses when present); ETag header."""
+    pm = svc.get_point_model(db, pm_id)
+    response.headers["ETag"] = pm.etag
+    return svc.point_model_detail(pm)
+
+
+@router.post("/{pm_id}/review", response_model=ReviewResult)
+def review_point_model(pm_id: int, body: ReviewIn, db: WriteDb, response: Response,
+                       if_match: Annotated[str | None, Header(alias="If-Match")] = None) -> ReviewResult:
+    """Accept or reject. Needs ``If-Match: <ETag>``: 428 without it, 412 when stale."""
+    out = svc.review(db, pm_id, if_match, body)
+    response.headers["ETag"] = out.point_model.etag
+    return out
+
+
+@router.get("/{pm_id}/reviews", response_model=list[ReviewOut])
+def list_reviews(pm_id: int, db: ReadDb) -> list[ReviewOut]:
+    """The audit trail: every decision, oldest first."""
+    return svc.list_reviews(db, pm_id)

@@ -1,0 +1,40 @@
+"""/api/stitched-models"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from fastapi import APIRouter, Request, Response
+
+from flightid.api.deps import IdempotencyKey, ReadDb, State, WriteDb
+from flightid.api.schemas import JobOut, StitchCreate, StitchedOut
+from flightid.api.services import stitched as svc
+from flightid.api.services.idempotency import respond
+
+router = APIRouter(prefix="/api/stitched-models", tags=["stitched models"])
+
+
+@router.post("", status_code=202, response_model=JobOut)
+def build_stitched(body: StitchCreate, request: Request, state: State, db: WriteDb, key: IdempotencyKey = None):
+    """Queue a ``stitch`` job over the newest accepted point model of each test point and axis;
+    409 when none is accepted. The job's result names the new stitched model."""
+    return respond(state, db, key, "POST", request.url.path, lambda: svc.build(state, db, body.campaign_id))
+
+
+@router.get("", response_model=list[StitchedOut])
+def list_stitched(db: ReadDb, campaign_id: int | None = None) -> list[StitchedOut]:
+    return svc.list_stitched(db, campaign_id)
+
+
+@router.get("/{sm_id}", response_model=StitchedOut)
+def get_stitched(sm_id: int, db: ReadDb) -> StitchedOut:
+    """Tables, validation (JRMS per record) and trends."""
+    return svc.stitched_out(svc.get_stitched(db, sm_id))
+
+
+@router.get("/{sm_id}/export")
+def export_stitched(sm_id: int, state: State, db: ReadDb, format: Literal["csv", "json", "hdf5"] = "json") -> Response:
+    """The model file with its provenance (csv = a zip of one CSV per table); 501 until the
+    library's exporter exists."""
+    content, media_type, name = svc.export(state, db, sm_id, format)
+    return Response(content, media_type=media_type, headers={"Content-Disposition": f'attachment; filename="{name}"'})

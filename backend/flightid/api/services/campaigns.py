@@ -1,0 +1,180 @@
+"""Campaigns: create an empty one, upload a whole one (manifest plus files, a zip of the folder,
+or one HDF5 file carrying its manifest), list, and the overview the dashboard shows."""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import zipfile
+from collections import Counter
+from pathlib import Path
+from typing import Any, BinaryIO
+
+import h5py
+from sqlalchemy import func, select
+from sqlalchemy.orm import Session
+
+from flightid.api.deps import AppState
+from flightid.api.problems import ApiError
+from flightid.api.schemas import CampaignDetail, CampaignOut, TestPointOverview
+from flightid.api.services.jobs import job_out
+from flightid.api.services.records import MEDIA_TYPES, discard_new, record_out, record_row, store_files
+from flightid.api.services.uploads import extract_zip, receive, safe_relpath, scratch
+from flightid.db import models
+from flightid.errors import FlightIdError
+from flightid.io.campaign import Campaign, load_campaign
+from flightid.io.records import sniff_format
+
+MANIFEST = "campaign.toml"
+EMBEDDED_MANIFEST_ATTR = "campaign.toml"
+"""Root attribute of an HDF5 upload that carries the manifest text (single-file campaigns)."""
+
+
+def campaign_out(row: models.Campaign, n_records: int = 0) -> CampaignOut:
+    return CampaignOut(id=row.id, name=row.name, created_at=row.created_at, manifest_sha256=row.manifest_sha256,
+                       files=row.files or {}, n_records=n_records)
+
+
+def get_campaign(session: Session, campaign_id: int) -> models.Campaign:
+    row = session.get(models.Campaign, campaign_id)
+    if row is None:
+        raise ApiError(404, "not_found", f"campaign {campaign_id} does not exist")
+    return row
+
+
+def create_campaign(session: Session, name: str) -> CampaignOut:
+    row = models.Campaign(name=name, files={}, summary={})
+    session.add(row)
+    session.commit()
+    return campaign_out(row)
+
+
+def _summary(campaign: Campaign) -> dict[str, Any]:
+    def plain(x: Any) -> Any:
+        return dataclasses.asdict(x) if dataclasses.is_dataclass(x) else x
+    return {"aircraft": {"name": campaign.aircraft.name, "geometry": plain(campaign.aircraft.geometry)},
+            "loadings": [plain(v) | {"name": k} if isinstance(plain(v), dict) else {"name": k}
+                         for k, v in campaign.loadings.items()],
+            "test_points": [plain(tp) for tp in campaign.test_points.values()]}
+
+
+def _find_manifest(root: Path) -> Path | None:
+    if (root / MANIFEST).is_file():
+        return root / MANIFEST
+    tomls = sorted(root.rglob("*.toml"), key=lambda p: (len(p.parts), str(p)))
+    return tomls[0] if tomls else None
+
+
+def _embedded_manifest(root: Path, files: list[Path]) -> Path | None:
+    """The manifest inside a lone HDF5 upload (root attribute ``campaign.toml``)."""
+    if len(files) != 1 or sniff_format(files[0]) != "hdf5":
+        return None
+    try:
+        with h5py.File(files[0], "r") as h5:
+            text = h5.attrs.get(EMBEDDED_MANIFEST_ATTR)
+    except OSError:
+        return None
+    if text is None:
+        raise FlightIdError("missing_manifest", f"an HDF5 campaign needs its manifest in the root attribute "
+                            f"{EMBEDDED_MANIFEST_ATTR!r}", file=files[0].name)
+    manifest = root / MANIFEST
+    manifest.write_text(text.decode() if isinstance(text, bytes) else str(text), encoding="utf-8")
+    return manifest
+
+
+def _place_by_basename(campaign_root: Path, wanted: list[str], uploaded: list[Path]) -> None:
+    """Uploads lose their folders (browsers send base names): put a file where the manifest
+    expects it when its base name is unique among the uploads."""
+    by_name = Counter(p.name for p in uploaded)
+    for rel in wanted:
+        target = campaign_root / rel
+        if target.exists():
+            continue
+        src = [p for p in uploaded if p.name == Path(rel).name]
+        if len(src) == 1 and by_name[src[0].name] == 1:
+            target.parent.mkdir(parents=True, exist_ok=True)
+            os.link(src[0], target)
+    missing = [rel for rel in wanted if not (campaign_root / rel).exists()]
+    spare = [p for p in uploaded if p.suffix != ".toml" and p.name not in {Path(r).name for r in wanted}]
+    if missing and len(set(missing)) == 1 and len(spare) == 1:  # a lone data file under another name
+        (campaign_root / missing[0]).parent.mkdir(parents=True, exist_ok=True)
+        os.link(spare[0], campaign_root / missing[0])
+
+
+def upload_campaign(state: AppState, session: Session, parts: list[tuple[str | None, BinaryIO]],
+                    name: str | None) -> CampaignOut:
+    """Validate a whole campaign (manifest and every record it names) and store it at once."""
+    limit = state.settings.max_upload_bytes
+    if not parts:
+        raise FlightIdError("missing_manifest", "upload the manifest and its files, a zip, or one HDF5 file")
+    with scratch(state.store) as tmp:
+        inbox = tmp / "in"
+        uploaded = [receive(stream, inbox / safe_relpath(fname, f"part{i}"), limit) for i, (fname, stream) in enumerate(parts)]
+        if sum(p.stat().st_size for p in uploaded) > limit:
+            raise FlightIdError("file_too_large", f"upload exceeds the limit of {limit} bytes")
+        root = inbox
+        if len(uploaded) == 1 and sniff_format(uploaded[0]) != "hdf5" and zipfile.is_zipfile(uploaded[0]):
+            root = extract_zip(uploaded[0], tmp / "zip", limit)
+            uploaded = [p for p in root.rglob("*") if p.is_file()]
+        manifest = _find_manifest(root) or _embedded_manifest(root, uploaded)
+        if manifest is None:
+            raise FlightIdError("missing_manifest", f"no {MANIFEST} among the uploaded files")
+        campaign = load_campaign(manifest, check_files=False)
+        _place_by_basename(campaign.root, [e.file for e in campaign.records], uploaded)
+        campaign = load_campaign(manifest)
+        loaded = [(entry, campaign.load_record(entry)) for entry in campaign.records]
+        rel_files = {manifest.relative_to(campaign.root).as_posix(): manifest}
+        rel_files |= {entry.file: campaign.record_path(entry) for entry, _ in loaded}
+        summary = _summary(campaign) | {"manifest": manifest.relative_to(campaign.root).as_posix()}
+        # everything is valid: the write transaction starts here
+        paths = {p.resolve(): p for p in rel_files.values()}
+        existed = {sha for (sha,) in session.execute(select(models.File.sha256))}
+        media = [(p, "application/toml" if p == manifest else MEDIA_TYPES[sniff_format(p)]) for p in paths.values()]
+        hashes = store_files(session, state.store, media)
+        try:
+            files = {rel: hashes[paths[p.resolve()]] for rel, p in rel_files.items()}
+            row = models.Campaign(name=name or campaign.aircraft.name or manifest.parent.name,
+                                  manifest_sha256=files[summary["manifest"]], files=files, summary=summary)
+            session.add(row)
+            session.flush()
+            session.add_all([record_row(rec, files[entry.file], campaign_id=row.id, path=entry.file,
+                                        read_options={"mapping": entry.mapping or {}, "units": entry.units or {}})
+                             for entry, rec in loaded])
+            session.commit()
+        except BaseException:
+            session.rollback()
+            discard_new(state.store, hashes, existed)
+            raise
+        return campaign_out(row, len(loaded))
+
+
+def list_campaigns(session: Session) -> list[CampaignOut]:
+    counts = dict(session.execute(select(models.Record.campaign_id, func.count()).group_by(models.Record.campaign_id)).all())
+    return [campaign_out(c, counts.get(c.id, 0)) for c in session.scalars(select(models.Campaign).order_by(models.Campaign.id))]
+
+
+def campaign_detail(session: Session, campaign_id: int) -> CampaignDetail:
+    """The overview: test points with their records and the review state of the newest point
+    model per axis, the records, the recent jobs."""
+    row = get_campaign(session, campaign_id)
+    records = session.scalars(select(models.Record).where(models.Record.campaign_id == campaign_id).order_by(models.Record.id)).all()
+    jobs = session.scalars(select(models.Job).where(models.Job.campaign_id == campaign_id)
+                           .order_by(models.Job.id.desc()).limit(50)).all()
+    pms = session.execute(select(models.PointModel.id, models.PointModel.test_point, models.PointModel.loading,
+                                 models.PointModel.axis, models.PointModel.version, models.PointModel.status)
+                          .where(models.PointModel.campaign_id == campaign_id).order_by(models.PointModel.version)).all()
+    newest: dict[tuple[str, str, str], Any] = {(p.test_point, p.loading, p.axis): p for p in pms}
+    summary = row.summary or {}
+    tps = {tp["id"]: TestPointOverview(**{k: tp.get(k) for k in ("id", "alt_ft", "kias", "loading")})
+           for tp in summary.get("test_points", [])}
+    for rec in records:
+        if rec.test_point:
+            tps.setdefault(rec.test_point, TestPointOverview(id=rec.test_point)).n_records += 1
+    for (tp_id, loading, axis), p in newest.items():
+        entry = tps.setdefault(tp_id, TestPointOverview(id=tp_id, loading=loading))
+        entry.point_models[axis if loading == entry.loading else f"{axis}@{loading}"] = {
+            "id": p.id, "version": p.version, "status": p.status}
+    base = campaign_out(row, len(records))
+    return CampaignDetail(**base.model_dump(), aircraft=summary.get("aircraft", {}), loadings=summary.get("loadings", []),
+                          test_points=list(tps.values()), records=[record_out(r) for r in records],
+                          jobs=[job_out(j) for j in jobs], review_counts=dict(Counter(p.status for p in newest.values())))

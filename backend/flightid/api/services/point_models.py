@@ -1,0 +1,79 @@
+"""Point models: list, read (with ETag), review decisions guarded by If-Match, audit trail."""
+
+from __future__ import annotations
+
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from flightid.api.problems import ApiError
+from flightid.api.schemas import PointModelDetail, PointModelOut, ReviewIn, ReviewOut, ReviewResult
+from flightid.db import models
+from flightid.db.store import etag_of
+
+STATUS_OF_DECISION = {"accept": "accepted", "reject": "rejected"}
+
+
+def point_model_out(pm: models.PointModel) -> PointModelOut:
+    j_ave = pm.data.get("j_ave")
+    return PointModelOut(id=pm.id, campaign_id=pm.campaign_id, test_point=pm.test_point, loading=pm.loading,
+                         axis=pm.axis, version=pm.version, job_id=pm.job_id, status=pm.status, etag=pm.etag,
+                         j_ave=float(j_ave) if isinstance(j_ave, (int, float)) else None, created_at=pm.created_at)
+
+
+def point_model_detail(pm: models.PointModel) -> PointModelDetail:
+    d = pm.data
+    return PointModelDetail(**point_model_out(pm).model_dump(), parameters=d.get("parameters", {}),
+                            costs=d.get("costs", {}), modes=d.get("modes", []), verification=d.get("verification", {}),
+                            responses=d.get("responses"), data=d)
+
+
+def get_point_model(session: Session, pm_id: int, *, for_update: bool = False) -> models.PointModel:
+    q = select(models.PointModel).where(models.PointModel.id == pm_id)
+    pm = session.scalar(q.with_for_update() if for_update else q)
+    if pm is None:
+        raise ApiError(404, "not_found", f"point model {pm_id} does not exist")
+    return pm
+
+
+def list_point_models(session: Session, campaign_id: int | None, test_point: str | None, axis: str | None,
+                      status: str | None, latest: bool) -> list[PointModelOut]:
+    q = select(models.PointModel).order_by(models.PointModel.campaign_id, models.PointModel.test_point,
+                                           models.PointModel.loading, models.PointModel.axis, models.PointModel.version)
+    for column, value in ((models.PointModel.campaign_id, campaign_id), (models.PointModel.test_point, test_point),
+                          (models.PointModel.axis, axis), (models.PointModel.status, status)):
+        if value is not None:
+            q = q.where(column == value)
+    rows = list(session.scalars(q))
+    if latest:
+        newest = {(r.campaign_id, r.test_point, r.loading, r.axis): r for r in rows}
+        rows = list(newest.values())
+    return [point_model_out(r) for r in rows]
+
+
+def _strip(tag: str) -> str:
+    tag = tag.strip()
+    return tag[2:] if tag.startswith("W/") else tag
+
+
+def review(session: Session, pm_id: int, if_match: str | None, body: ReviewIn) -> ReviewResult:
+    """Record an accept/reject decision. ``If-Match`` must carry the model's current ETag:
+    missing -> 428, stale -> 412. Each decision is a new audit row; the ETag changes."""
+    pm = get_point_model(session, pm_id, for_update=True)
+    if not if_match:
+        raise ApiError(428, "precondition_required", "send If-Match with the point model's ETag (GET it first)")
+    if pm.etag not in {_strip(t) for t in if_match.split(",")}:
+        raise ApiError(412, "etag_mismatch", "the point model changed since you read it: GET it again and re-decide")
+    row = models.Review(point_model_id=pm.id, decision=body.decision, reviewer=body.reviewer, note=body.note,
+                        etag_before=pm.etag)
+    session.add(row)
+    session.flush()
+    pm.status = STATUS_OF_DECISION[body.decision]
+    pm.etag = etag_of(pm, row.id)
+    session.commit()
+    return ReviewResult(point_model=point_model_out(pm), review=ReviewOut.model_validate(row))
+
+
+def list_reviews(session: Session, pm_id: int) -> list[ReviewOut]:
+    get_point_model(session, pm_id)
+    q = select(models.Review).where(models.Review.point_model_id == pm_id).order_by(models.Review.id)
+    return [ReviewOut.model_validate(r) for r in session.scalars(q)]

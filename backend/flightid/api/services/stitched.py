@@ -1,0 +1,115 @@
+"""Stitched models: built by a ``stitch`` job from accepted point models only; read; export
+with provenance through ``flightid.stitch.export``.
+
+The stitch job keeps the library's JSON export of the model; an export request reads it back
+(``load_stitched``) and writes the asked format (``export_stitched``) with the campaign's input
+file hashes. The export's provenance names the accepted point models, their reviewers and
+approval times (handed to the pipeline as ``source``), the software version and the inputs.
+:func:`provenance` gives the same facts from the database for the API."""
+
+from __future__ import annotations
+
+import io
+import zipfile
+from pathlib import Path
+from typing import Any
+
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from flightid import __version__
+from flightid.api.deps import AppState
+from flightid.api.problems import ApiError
+from flightid.api.schemas import JobCreate, JobOut, StitchedOut
+from flightid.api.services.jobs import create_job
+from flightid.api.services.uploads import scratch
+from flightid.db import models
+from flightid.jobs.executors import library
+
+EXPORT_MEDIA = {"json": "application/json", "csv": "application/zip", "hdf5": "application/x-hdf5"}
+
+
+def accepted_point_models(session: Session, campaign_id: int) -> list[models.PointModel]:
+    """For each (test point, loading, axis) the newest accepted version."""
+    q = (select(models.PointModel).where(models.PointModel.campaign_id == campaign_id,
+                                         models.PointModel.status == "accepted")
+         .order_by(models.PointModel.version))
+    newest = {(p.test_point, p.loading, p.axis): p for p in session.scalars(q)}
+    return sorted(newest.values(), key=lambda p: p.id)
+
+
+def build(state: AppState, session: Session, campaign_id: int) -> tuple[int, JobOut, dict[str, str]]:
+    if session.get(models.Campaign, campaign_id) is None:
+        raise ApiError(404, "not_found", f"campaign {campaign_id} does not exist")
+    pms = accepted_point_models(session, campaign_id)
+    if not pms:
+        raise ApiError(409, "no_accepted_point_models",
+                       f"campaign {campaign_id} has no accepted point model: review the point models first")
+    params = {"point_model_ids": [p.id for p in pms], "etags": [p.etag for p in pms]}
+    return create_job(state, session, JobCreate(kind="stitch", campaign_id=campaign_id, params=params))
+
+
+def stitched_out(row: models.StitchedModel) -> StitchedOut:
+    d = row.data or {}
+    return StitchedOut(id=row.id, campaign_id=row.campaign_id, job_id=row.job_id, point_model_ids=row.point_model_ids,
+                       created_at=row.created_at, tables=d.get("tables"), validation=d.get("validation"), trends=d.get("trends"))
+
+
+def get_stitched(session: Session, sm_id: int) -> models.StitchedModel:
+    row = session.get(models.StitchedModel, sm_id)
+    if row is None:
+        raise ApiError(404, "not_found", f"stitched model {sm_id} does not exist")
+    return row
+
+
+def list_stitched(session: Session, campaign_id: int | None) -> list[StitchedOut]:
+    q = select(models.StitchedModel).order_by(models.StitchedModel.id)
+    if campaign_id is not None:
+        q = q.where(models.StitchedModel.campaign_id == campaign_id)
+    return [stitched_out(r) for r in session.scalars(q)]
+
+
+def provenance(session: Session, row: models.StitchedModel) -> dict[str, Any]:
+    """Which point models, who accepted them and when, software version, input file hashes."""
+    pms = session.scalars(select(models.PointModel).where(models.PointModel.id.in_(row.point_model_ids))).all()
+    items = []
+    for pm in sorted(pms, key=lambda p: p.id):
+        accept = session.scalar(select(models.Review).where(models.Review.point_model_id == pm.id,
+                                                            models.Review.decision == "accept")
+                                .order_by(models.Review.id.desc()).limit(1))
+        items.append({"id": pm.id, "test_point": pm.test_point, "loading": pm.loading, "axis": pm.axis,
+                      "version": pm.version, "job_id": pm.job_id,
+                      "accepted_by": accept.reviewer if accept else None,
+                      "accepted_at": accept.created_at.isoformat() if accept else None})
+    job = session.get(models.Job, row.job_id) if row.job_id else None
+    campaign = session.get(models.Campaign, row.campaign_id)
+    return {"stitched_model_id": row.id, "campaign_id": row.campaign_id, "point_models": items,
+            "software_version": job.software_version if job else __version__, "stitch_job_id": row.job_id,
+            "input_files": dict(campaign.files or {}) if campaign else {}}
+
+
+def export(state: AppState, session: Session, sm_id: int, fmt: str) -> tuple[bytes, str, str]:
+    """The export file made by the library from the stitch job's own export, re-written in
+    ``fmt`` with the campaign's input file hashes: (content, media type, file name)."""
+    row = get_stitched(session, sm_id)
+    load_stitched = library("flightid.stitch.export:load_stitched")  # FlightIdError not_available -> 501
+    export_stitched = library("flightid.stitch.export:export_stitched")
+    job = session.get(models.Job, row.job_id) if row.job_id else None
+    rel = (job.result or {}).get("export_file") if job else None
+    if not rel:
+        raise ApiError(501, "not_available", f"stitched model {sm_id} has no library export in this version")
+    model = load_stitched(state.store.job_dir(job.id) / rel)
+    campaign = session.get(models.Campaign, row.campaign_id)
+    name = f"stitched_{row.id}." + {"csv": "zip", "json": "json", "hdf5": "h5"}[fmt]
+    with scratch(state.store) as tmp:
+        target = tmp / ("stitched_csv" if fmt == "csv" else name)
+        written = Path(export_stitched(model, target, fmt, input_hashes=dict(campaign.files or {}) if campaign else {}))
+        if fmt == "csv":
+            buf = io.BytesIO()
+            with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as zf:
+                for path in sorted(written.iterdir()):
+                    zf.write(path, path.name)
+            content = buf.getvalue()
+        else:
+            content = written.read_bytes()
+    return content, EXPORT_MEDIA[fmt], name

@@ -1,0 +1,28 @@
+"""All settings of the service in one place; each can be set by an environment variable
+``FLIGHTID_<NAME>`` (e.g. ``FLIGHTID_DATA_DIR``, ``FLIGHTID_WORKERS``) or on the command line."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from pydantic import Field
+from pydantic_settings import BaseSettings, SettingsConfigDict
+
+
+class Settings(BaseSettings):
+    model_config = SettingsConfigDict(env_prefix="FLIGHTID_", extra="ignore")
+
+    data_dir: Path = Field(Path("flightid-data"), description="uploads, job outputs and the SQLite database")
+    database_url: str | None = Field(None, description="SQLAlchemy URL; default sqlite:///DATA_DIR/flightid.db")
+    workers: int = Field(1, ge=0, description="worker processes; 0 = none (tests drain the queue themselves)")
+    max_upload_bytes: int = Field(200 * 1024 * 1024, gt=0, description="largest accepted upload (bytes)")
+    host: str = "127.0.0.1"
+    port: int = 8000
+    extra_executors: str = Field("", description="more job kinds: module:attribute[,module:attribute]")
+    heartbeat_s: float = Field(1.0, gt=0, description="how often a running job reports (s)")
+    stale_after_s: float = Field(30.0, gt=0, description="a running job silent this long is re-queued (s)")
+    retry_after_s: int = Field(1, ge=0, description="Retry-After sent with 202 Accepted (s)")
+
+    @property
+    def db_url(self) -> str:
+        return self.database_url or f"sqlite:///{(self.data_dir / 'flightid.db').resolve()}"

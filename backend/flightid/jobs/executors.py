@@ -1,0 +1,196 @@
+"""Job kinds: each one a thin call into the library, registered in :data:`REGISTRY`.
+
+An executor receives a :class:`JobContext` and returns a JSON-able result dict; its optional
+``persist`` step stores derived rows (point models, stitched models) in the same transaction that
+marks the job succeeded. Library functions are imported when the job runs; a function missing in
+this version fails the job with code ``not_available`` (never a made-up result).
+
+More kinds can be added without editing this file: the setting ``FLIGHTID_EXTRA_EXECUTORS``
+(``module:attribute``, comma separated) names mappings ``{kind: callable or Executor}`` (or
+callables returning one) that :func:`load_registry` merges in, in the API and in every worker.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from sqlalchemy import select
+from sqlalchemy.orm import Session, sessionmaker
+
+from flightid.db import models
+from flightid.db.session import read_session
+from flightid.db.store import BlobStore, store_point_models, store_stitched
+from flightid.errors import FlightIdError
+
+Progress = Callable[[float, str], None]
+
+
+class JobCancelled(Exception):
+    """Raised by an executor (or its library call) that saw ``ctx.cancel()`` return True."""
+
+
+@dataclass(frozen=True)
+class JobContext:
+    """What an executor may use: its parameters, its inputs, a work folder and the callbacks."""
+
+    job_id: int
+    kind: str
+    params: dict[str, Any]
+    campaign_id: int | None
+    input_files: dict[str, str]  # campaign-relative path -> sha256
+    work_dir: Path
+    store: BlobStore
+    factory: sessionmaker[Session]
+    progress: Progress
+    cancel: Callable[[], bool]
+    log: Callable[[str], None]
+
+    def campaign_dir(self) -> Path:
+        """The campaign laid out as files (manifest and records) under ``work_dir/campaign``."""
+        if not self.input_files:
+            raise FlightIdError("no_campaign_files", "this job needs a campaign uploaded with its manifest")
+        return self.store.materialize(self.input_files, self.work_dir / "campaign")
+
+    def manifest_path(self) -> Path:
+        names = [rel for rel in self.input_files if rel.endswith(".toml")]
+        if not names:
+            raise FlightIdError("no_manifest", "the campaign has no manifest (campaign.toml)")
+        return self.campaign_dir() / sorted(names, key=len)[0]
+
+    def check_cancel(self) -> None:
+        if self.cancel():
+            raise JobCancelled()
+
+
+@dataclass(frozen=True)
+class Executor:
+    run: Callable[[JobContext], dict[str, Any]]
+    persist: Callable[[Session, models.Job, dict[str, Any]], dict[str, Any] | None] | None = None
+    needs_campaign: bool = True
+    description: str = ""
+
+
+def library(target: str) -> Callable[..., Any]:
+    """Import ``module:function`` of the engine, or fail the job with ``not_available``."""
+    module_name, _, attr = target.partition(":")
+    try:
+        fn = getattr(importlib.import_module(module_name), attr)
+    except (ImportError, AttributeError):
+        raise FlightIdError("not_available", f"{target} is not available in this version") from None
+    return fn
+
+
+# --- built-in kinds ----------------------------------------------------------------------------
+
+def run_validate(ctx: JobContext) -> dict[str, Any]:
+    validate_campaign = library("flightid.io.campaign:validate_campaign")
+    ctx.progress(0.1, "validating campaign")
+    problems = validate_campaign(ctx.manifest_path())
+    return {"ok": not problems, "problems": [p.as_dict() for p in problems]}
+
+
+def run_pipeline_job(ctx: JobContext) -> dict[str, Any]:
+    run_pipeline = library("flightid.pipeline:run_pipeline")
+    out_dir = ctx.work_dir / "out"
+    results = run_pipeline(ctx.manifest_path(), out_dir, only_approved=ctx.params.get("only_approved"),
+                           progress=ctx.progress, cancel=ctx.cancel)
+    ctx.check_cancel()
+    return results
+
+
+def persist_pipeline(session: Session, job: models.Job, results: dict[str, Any]) -> dict[str, Any]:
+    """Store the point models of a pipeline result; the job keeps a summary and the file path."""
+    rows = store_point_models(session, job.campaign_id, job.id, results) if job.campaign_id else []
+    return {"point_model_ids": [r.id for r in rows], "n_point_models": len(rows),
+            "stitched_tables": sorted((results.get("stitched") or {}).get("tables", {}) or {}),
+            "results_file": "out/results.json"}
+
+
+def _approved(session: Session, pm: models.PointModel) -> dict[str, Any]:
+    """A point model as the pipeline's ``only_approved`` takes it, with its provenance source."""
+    accept = session.scalar(select(models.Review).where(models.Review.point_model_id == pm.id,
+                                                        models.Review.decision == "accept")
+                            .order_by(models.Review.id.desc()).limit(1))
+    source = {"model_id": pm.id, "version": pm.version, "reviewer": accept.reviewer if accept else None,
+              "approved_at": accept.created_at.isoformat() if accept else None}
+    return pm.data | {"point_model_id": pm.id, "version": pm.version, "source": source}
+
+
+def find_export(out_dir: Path) -> Path | None:
+    """The stitched model's JSON export (``"format": "flightid-stitched"``) under ``out_dir``."""
+    for path in sorted(out_dir.rglob("*.json")):
+        with open(path, "rb") as fh:
+            if b'"flightid-stitched"' in fh.read(200):
+                return path
+    return None
+
+
+def run_stitch(ctx: JobContext) -> dict[str, Any]:
+    """Stitch from the accepted point models named in ``params.point_model_ids``."""
+    run_pipeline = library("flightid.pipeline:run_pipeline")
+    ids = list(ctx.params.get("point_model_ids", []))
+    with read_session(ctx.factory) as session:
+        pms = session.scalars(select(models.PointModel).where(models.PointModel.id.in_(ids))).all()
+        approved = [_approved(session, pm) for pm in pms if pm.status == "accepted"]
+    if len(approved) != len(ids):
+        raise FlightIdError("not_accepted", "a point model named for stitching is not (or no longer) accepted")
+    out_dir = ctx.work_dir / "out"
+    results = run_pipeline(ctx.manifest_path(), out_dir, only_approved=approved,
+                           progress=ctx.progress, cancel=ctx.cancel)
+    ctx.check_cancel()
+    if not results.get("stitched"):
+        raise FlightIdError("not_available", "this version's pipeline produced no stitched model")
+    export = find_export(out_dir)
+    return {"stitched": results["stitched"], "point_model_ids": ids,
+            "export_file": str(export.relative_to(ctx.work_dir)) if export else None}
+
+
+def persist_stitch(session: Session, job: models.Job, result: dict[str, Any]) -> dict[str, Any]:
+    row = store_stitched(session, job.campaign_id, job.id, result["stitched"], result["point_model_ids"])
+    return {"stitched_model_id": row.id, "point_model_ids": result["point_model_ids"],
+            "export_file": result.get("export_file")}
+
+
+def stage_executor(target: str) -> Callable[[JobContext], dict[str, Any]]:
+    """A single pipeline stage ``target`` = ``module:function`` called as
+    ``fn(manifest_path, out_dir, progress=, cancel=, **params) -> dict`` once the library has it."""
+    def run(ctx: JobContext) -> dict[str, Any]:
+        fn = library(target)
+        result = fn(ctx.manifest_path(), ctx.work_dir / "out", progress=ctx.progress, cancel=ctx.cancel, **ctx.params)
+        ctx.check_cancel()
+        return dict(result)
+    return run
+
+
+REGISTRY: dict[str, Executor] = {
+    "validate": Executor(run_validate, description="validate_campaign on the stored campaign"),
+    "pipeline": Executor(run_pipeline_job, persist_pipeline,
+                         description="the whole campaign pipeline; stores point models (provisional)"),
+    "stitch": Executor(run_stitch, persist_stitch, description="stitched model from accepted point models"),
+}
+for _kind in ("frequency_responses", "identify", "verify", "lss", "validate_stitched"):
+    REGISTRY[_kind] = Executor(stage_executor(f"flightid.pipeline:run_{_kind}"),
+                               description=f"flightid.pipeline.run_{_kind} (when available)")
+
+
+def _as_executor(value: Any) -> Executor:
+    if isinstance(value, Executor):
+        return value
+    if callable(value):
+        return Executor(value, needs_campaign=False)
+    raise TypeError(f"not an executor: {value!r}")
+
+
+def load_registry(extra: str = "") -> dict[str, Executor]:
+    """The built-in kinds plus those named by ``extra`` (``module:attr,module:attr``)."""
+    registry = dict(REGISTRY)
+    for target in filter(None, (t.strip() for t in extra.split(","))):
+        module_name, _, attr = target.partition(":")
+        value = getattr(importlib.import_module(module_name), attr)
+        mapping = value() if callable(value) and not isinstance(value, dict) else value
+        registry.update({kind: _as_executor(v) for kind, v in dict(mapping).items()})
+    return registry

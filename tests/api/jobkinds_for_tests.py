@@ -1,0 +1,27 @@
+"""Job kinds for the tests only, loaded through FLIGHTID_EXTRA_EXECUTORS=jobkinds_for_tests:EXECUTORS
+(in the test process and in the worker processes of a ``flightid serve`` subprocess)."""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+from flightid.jobs.executors import JobContext
+
+
+def sleep(ctx: JobContext) -> dict[str, Any]:
+    """Sleep ``seconds`` in ``steps`` steps, reporting progress and honouring cancel."""
+    seconds, steps = float(ctx.params.get("seconds", 1.0)), int(ctx.params.get("steps", 10))
+    for i in range(steps):
+        ctx.check_cancel()
+        time.sleep(seconds / steps)
+        ctx.progress((i + 1) / steps, f"step {i + 1}/{steps}")
+        ctx.log(f"step {i + 1}")
+    return {"slept_s": seconds}
+
+
+def count(ctx: JobContext) -> dict[str, Any]:
+    return {"n": ctx.params.get("n", 0)}
+
+
+EXECUTORS = {"sleep": sleep, "count": count}

@@ -1,0 +1,143 @@
+"""Point models stored by the pipeline job's service function; review with ETag checks, audit
+trail, versioning; stitched models from accepted point models only; export gate."""
+
+from __future__ import annotations
+
+import importlib.util
+
+import pytest
+
+from conftest import assert_problem, upload_campaign
+from flightid.db.store import store_point_models, store_stitched
+
+
+def results(j_ave: float = 12.5, axes: tuple[str, ...] = ("longitudinal", "lateral")) -> dict:
+    """A pipeline result shaped like flightid.pipeline.run_pipeline's."""
+    pms = []
+    for axis in axes:
+        pms.append({
+            "test_point": "TP3", "loading": "heavy", "axis": axis,
+            "parameters": {"Mq": {"value": -1.2, "cr_percent": 3.1, "insensitivity_percent": 0.8, "status": "free"},
+                           "Mde": {"value": -9.8, "cr_percent": 2.0, "insensitivity_percent": 0.5, "status": "free"}},
+            "costs": {"q/de": 10.2, "az/de": 14.8}, "j_ave": j_ave,
+            "modes": [{"name": "short period", "damping": 0.55, "frequency_radps": 3.2, "eigenvalue": [-1.76, 2.67]}],
+            "verification": {"jrms": {"tp3_doublet_1": 1.1}},
+            "responses": [{"name": "q/de", "freq_radps": [1.0, 2.0], "mag_db": [0.0, -3.0], "fit_mag_db": [0.1, -2.9]}],
+        })
+    return {"point_models": pms, "stitched": {"tables": {}, "validation": {}}}
+
+
+def seed(service, res: dict, campaign_id: int) -> list[int]:
+    with service.app.state.flightid.factory() as session:
+        rows = store_point_models(session, campaign_id, None, res)
+        session.commit()
+        return [r.id for r in rows]
+
+
+@pytest.fixture
+def campaign(service):
+    return upload_campaign(service.client)
+
+
+def test_list_get_etag_and_detail(service, campaign):
+    ids = seed(service, results(), campaign["id"])
+    listed = service.client.get("/api/point-models", params={"campaign_id": campaign["id"]}).json()
+    assert sorted(p["id"] for p in listed) == sorted(ids) and {p["status"] for p in listed} == {"provisional"}
+    r = service.client.get(f"/api/point-models/{ids[0]}")
+    pm = r.json()
+    assert r.headers["etag"] == pm["etag"] and pm["etag"].startswith('"')
+    assert pm["parameters"]["Mde"]["value"] == -9.8 and pm["costs"]["q/de"] == 10.2 and pm["j_ave"] == 12.5
+    assert pm["modes"][0]["name"] == "short period" and pm["verification"]["jrms"]["tp3_doublet_1"] == 1.1
+    assert pm["responses"][0]["fit_mag_db"] == [0.1, -2.9]
+    tp = service.client.get(f"/api/campaigns/{campaign['id']}").json()["test_points"][0]
+    assert tp["point_models"]["longitudinal"] == {"id": ids[0], "version": 1, "status": "provisional"}
+
+
+def test_review_needs_a_fresh_etag_and_keeps_an_audit_trail(service, campaign):
+    pm_id = seed(service, results(), campaign["id"])[0]
+    url = f"/api/point-models/{pm_id}"
+    etag0 = service.client.get(url).headers["etag"]
+    accept = {"decision": "accept", "reviewer": "j.doe", "note": "coherent band fine"}
+    assert_problem(service.client.post(f"{url}/review", json=accept), 428, "precondition_required")
+    assert_problem(service.client.post(f"{url}/review", json=accept, headers={"If-Match": '"stale"'}), 412, "etag_mismatch")
+    r = service.client.post(f"{url}/review", json=accept, headers={"If-Match": etag0})
+    assert r.status_code == 200, r.text
+    etag1 = r.headers["etag"]
+    assert etag1 != etag0 and r.json()["point_model"]["status"] == "accepted" and r.json()["point_model"]["etag"] == etag1
+    # a second reviewer who read before the decision is refused
+    reject = {"decision": "reject", "reviewer": "a.smith", "note": "Mq looks off"}
+    assert_problem(service.client.post(f"{url}/review", json=reject, headers={"If-Match": etag0}), 412, "etag_mismatch")
+    r = service.client.post(f"{url}/review", json=reject, headers={"If-Match": f"W/{etag1}"})
+    assert r.status_code == 200 and r.json()["point_model"]["status"] == "rejected"
+    assert service.client.get(url).headers["etag"] == r.headers["etag"] != etag1
+    trail = service.client.get(f"{url}/reviews").json()
+    print(trail)
+    assert [(x["decision"], x["reviewer"], x["etag_before"]) for x in trail] == [
+        ("accept", "j.doe", etag0), ("reject", "a.smith", etag1)]
+    assert_problem(service.client.post(f"{url}/review", json={"decision": "maybe", "reviewer": "x"},
+                                       headers={"If-Match": r.headers["etag"]}), 422, "invalid_request")
+    assert_problem(service.client.post("/api/point-models/999/review", json=accept, headers={"If-Match": etag0}),
+                   404, "not_found")
+
+
+def test_new_identification_is_a_new_version(service, campaign):
+    v1 = seed(service, results(12.5), campaign["id"])
+    url = f"/api/point-models/{v1[0]}"
+    service.client.post(f"{url}/review", json={"decision": "accept", "reviewer": "j.doe"},
+                        headers={"If-Match": service.client.get(url).headers["etag"]})
+    v2 = seed(service, results(9.0, axes=("longitudinal",)), campaign["id"])
+    everything = service.client.get("/api/point-models", params={"campaign_id": campaign["id"]}).json()
+    longi = [(p["version"], p["status"], p["j_ave"]) for p in everything if p["axis"] == "longitudinal"]
+    assert longi == [(1, "accepted", 12.5), (2, "provisional", 9.0)]  # v1 unchanged
+    latest = service.client.get("/api/point-models", params={"campaign_id": campaign["id"], "latest": True}).json()
+    assert sorted((p["axis"], p["version"]) for p in latest) == [("lateral", 1), ("longitudinal", 2)]
+    assert v2[0] not in v1
+    counts = service.client.get(f"/api/campaigns/{campaign['id']}").json()["review_counts"]
+    assert counts == {"provisional": 2}
+
+
+def test_stitch_needs_accepted_point_models(service, campaign):
+    assert_problem(service.client.post("/api/stitched-models", json={"campaign_id": campaign["id"]}), 409,
+                   "no_accepted_point_models")
+    ids = seed(service, results(), campaign["id"])
+    url = f"/api/point-models/{ids[0]}"
+    service.client.post(f"{url}/review", json={"decision": "accept", "reviewer": "j.doe"},
+                        headers={"If-Match": service.client.get(url).headers["etag"]})
+    r = service.client.post("/api/stitched-models", json={"campaign_id": campaign["id"]})
+    assert r.status_code == 202 and r.json()["kind"] == "stitch"
+    assert r.json()["params"]["point_model_ids"] == [ids[0]]  # only the accepted one
+    service.drain()
+    job = service.client.get(r.headers["location"]).json()
+    if importlib.util.find_spec("flightid.pipeline") is None:
+        assert job["status"] == "failed" and job["error"]["code"] == "not_available"
+    print(job["status"], job["error"])
+
+
+def test_stitched_read_and_export_with_provenance(service, campaign):
+    ids = seed(service, results(), campaign["id"])
+    with service.app.state.flightid.factory() as session:
+        sm = store_stitched(session, campaign["id"], None, {"tables": {"Mq": [[0.0, -1.2]]}, "validation": {"r1": 1.3},
+                                                             "trends": {"Mq": []}}, ids)
+        session.commit()
+        sm_id = sm.id
+    got = service.client.get(f"/api/stitched-models/{sm_id}").json()
+    assert got["tables"] == {"Mq": [[0.0, -1.2]]} and got["validation"] == {"r1": 1.3}
+    assert [s["id"] for s in service.client.get("/api/stitched-models", params={"campaign_id": campaign["id"]}).json()] == [sm_id]
+    # stored without a stitch job (no library export to convert): 501 problem
+    assert_problem(service.client.get(f"/api/stitched-models/{sm_id}/export", params={"format": "json"}),
+                   501, "not_available")
+    assert_problem(service.client.get(f"/api/stitched-models/{sm_id}/export", params={"format": "xls"}), 422, "invalid_request")
+
+
+def test_provenance_names_models_reviewers_and_inputs(service, campaign):
+    from flightid.api.services.stitched import provenance
+    ids = seed(service, results(), campaign["id"])
+    url = f"/api/point-models/{ids[0]}"
+    service.client.post(f"{url}/review", json={"decision": "accept", "reviewer": "j.doe"},
+                        headers={"If-Match": service.client.get(url).headers["etag"]})
+    with service.app.state.flightid.factory() as session:
+        sm = store_stitched(session, campaign["id"], None, {"tables": {}}, ids[:1])
+        session.commit()
+        prov = provenance(session, sm)
+    assert prov["point_models"][0]["accepted_by"] == "j.doe" and prov["point_models"][0]["accepted_at"]
+    assert prov["input_files"] == campaign["files"] and prov["software_version"] == "0.1.0"
