@@ -1,9 +1,110 @@
-"""Shared test fixtures. Numerical tests compare with known truth within stated tolerances."""
+"""Shared test fixtures. Numerical tests compare with known truth within stated tolerances.
+
+The quick synthetic campaign (issue 3) and the pipeline run on it (issue 6) are expensive, so they
+are built once and kept under ``tests/artifacts/cache/`` (gitignored), keyed by a hash of the
+source files that determine them: editing the generator (or the engine) builds them anew, an
+unchanged tree reuses them. Builds go to a temporary folder that is renamed into place, so
+concurrent test runs never see a half-written cache. Tests must treat both folders as read-only
+(copy them to ``tmp_path`` before changing anything).
+"""
 
 from __future__ import annotations
 
-import sys
+import hashlib
+import os
+import shutil
+import tempfile
+from collections.abc import Iterable
 from pathlib import Path
+
+import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 SHARED = ROOT.parent / "shared"
+PACKAGE = ROOT / "backend" / "flightid"
+CACHE = ROOT / "tests" / "artifacts" / "cache"
+QUICK_SEED = 0
+
+# What determines the campaign: the generator and everything it imports.
+CAMPAIGN_SOURCES = ("flightsim", "physics", "io", "aircraft.py", "conventions.py", "units.py",
+                    "errors.py")
+# What determines the pipeline result: the engine, not the service.
+ENGINE_EXCLUDED = ("api", "db", "jobs", "cli")
+
+
+def _hash_sources(paths: Iterable[Path], extra: str = "") -> str:
+    h = hashlib.sha256(extra.encode())
+    for path in sorted(paths):
+        h.update(path.relative_to(PACKAGE).as_posix().encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def _py_files(names: Iterable[str]) -> list[Path]:
+    files: list[Path] = []
+    for name in names:
+        p = PACKAGE / name
+        files.extend(p.rglob("*.py") if p.is_dir() else [p])
+    return files
+
+
+def _cached(name: str, build) -> Path:
+    """``CACHE/name``, built by ``build(tmp_dir)`` into a temporary folder and renamed into place."""
+    target = CACHE / name
+    if target.is_dir():
+        return target
+    CACHE.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{name}-", dir=CACHE))
+    try:
+        build(tmp)
+        try:
+            os.rename(tmp, target)
+        except OSError:  # another run finished first: use its copy
+            if not target.is_dir():
+                raise
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return target
+
+
+def quick_campaign_dir() -> Path:
+    """The quick synthetic campaign (``generate_campaign(quick=True, seed=0)``, CSV records)."""
+    from flightid.flightsim.campaign import generate_campaign
+
+    key = _hash_sources(_py_files(CAMPAIGN_SOURCES), f"seed={QUICK_SEED}")
+    return _cached(f"quick-campaign-{key}",
+                   lambda d: generate_campaign(d, seed=QUICK_SEED, quick=True, fmt="csv"))
+
+
+@pytest.fixture(scope="session")
+def quick_campaign() -> Path:
+    """Path to the quick campaign's ``campaign.toml`` (``truth.json`` beside it). Read-only."""
+    return quick_campaign_dir() / "campaign.toml"
+
+
+@pytest.fixture(scope="session")
+def quick_truth(quick_campaign: Path) -> dict:
+    """The quick campaign's ``truth.json``."""
+    import json
+
+    return json.loads((quick_campaign.parent / "truth.json").read_text())
+
+
+@pytest.fixture(scope="session")
+def quick_pipeline(quick_campaign: Path) -> Path:
+    """Output folder of ``flightid.pipeline.run_pipeline`` on the quick campaign (``results.json``
+    and the exports). Read-only."""
+    pipeline = pytest.importorskip("flightid.pipeline")
+    engine = [p for p in PACKAGE.rglob("*.py")
+              if p.relative_to(PACKAGE).parts[0] not in ENGINE_EXCLUDED]
+    key = _hash_sources(engine, quick_campaign.parent.name)
+    return _cached(f"quick-pipeline-{key}",
+                   lambda d: pipeline.run_pipeline(quick_campaign, d))
+
+
+@pytest.fixture(scope="session")
+def quick_results(quick_pipeline: Path) -> dict:
+    """The quick pipeline's ``results.json``."""
+    import json
+
+    return json.loads((quick_pipeline / "results.json").read_text())

@@ -1,0 +1,79 @@
+"""`flightid inspect` and `flightid validate` (issue 2: records and the campaign manifest)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from flightid.cli import command
+
+
+@command
+def _register_inspect(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("inspect", help="describe flight-record files (CSV or HDF5)",
+                       description="Read flight-record files (CSV or HDF5, told apart by content) "
+                       "and print, per record: name, format, channels with engine units, duration, "
+                       "sample rate, number of samples and metadata. Exit 2 on a bad file.")
+    p.add_argument("files", nargs="+", metavar="FILE", help="record file (.csv, .h5)")
+    p.add_argument("--json", action="store_true", help="machine-readable output (a JSON list)")
+    p.set_defaults(handler=cmd_inspect)
+
+
+def cmd_inspect(args: argparse.Namespace) -> int:
+    import json
+
+    from flightid.io.records import read_records, sniff_format
+
+    out = []
+    for file in args.files:
+        fmt = sniff_format(file)
+        for rec in read_records(file):
+            out.append({
+                "file": file, "format": fmt, "name": rec.name, "n_samples": rec.n_samples,
+                "duration_s": rec.duration_s, "sample_rate_hz": rec.sample_rate_hz,
+                "dt_s": rec.dt_s,
+                "channels": [{"name": ch, "unit": rec.units[ch], "min": float(v.min()),
+                              "max": float(v.max())} for ch, v in rec.channels.items()],
+                "metadata": rec.metadata,
+            })
+    if args.json:
+        print(json.dumps(out, indent=2))
+        return 0
+    for r in out:
+        print(f"{r['name']}  ({r['format']}, {r['file']})")
+        print(f"  {r['n_samples']} samples, {r['duration_s']:.6g} s at {r['sample_rate_hz']:.6g} Hz "
+              f"(dt {r['dt_s']:.6g} s)")
+        for c in r["channels"]:
+            unit = f"[{c['unit']}]"
+            print(f"  {c['name']:<10} {unit:<10} {c['min']:.6g} .. {c['max']:.6g}")
+        for key, value in r["metadata"].items():
+            print(f"  # {key}: {value}")
+    return 0
+
+
+@command
+def _register_validate(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("validate", help="check a campaign manifest and all its records",
+                       description="Check campaign.toml and every record it lists: manifest "
+                       "fields, references, files, units, sampling, channels each maneuver needs. "
+                       "Exit 0 with a one-line summary when valid, else exit 2 with every problem "
+                       "on stderr.")
+    p.add_argument("campaign", metavar="CAMPAIGN.toml", help="the campaign manifest")
+    p.set_defaults(handler=cmd_validate)
+
+
+def cmd_validate(args: argparse.Namespace) -> int:
+    from flightid.io.campaign import load_campaign, validate_campaign
+
+    problems = validate_campaign(args.campaign)
+    if problems:
+        for problem in problems:
+            print(f"flightid validate: {problem}", file=sys.stderr)
+        print(f"flightid validate: {args.campaign}: {len(problems)} problem(s)", file=sys.stderr)
+        return 2
+    c = load_campaign(args.campaign)
+    print(f"{args.campaign}: valid: {len(c.records)} records, {len(c.test_points)} test points, "
+          f"{len(c.loadings)} loadings, {len(c.identification)} identification specs")
+    return 0
+
+
