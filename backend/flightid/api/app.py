@@ -17,7 +17,7 @@ from starlette.types import ASGIApp, Receive, Scope, Send
 from flightid import __version__
 from flightid.api import problems
 from flightid.api.deps import AppState
-from flightid.api.routes import campaigns, jobs, point_models, records, stitched
+from flightid.api.routes import campaigns, dashboard, jobs, point_models, records, stitched
 from flightid.api.settings import Settings
 from flightid.db.session import make_engine, make_sessionmaker, upgrade
 from flightid.db.store import BlobStore
@@ -80,7 +80,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
                   "jobs, point models with review, stitched models. Errors are RFC 9457 problem documents.")
     app.state.flightid = state
     problems.install(app)
-    for module in (campaigns, records, jobs, point_models, stitched):
+    for module in (campaigns, records, jobs, point_models, stitched, dashboard):
         app.include_router(module.router)
 
     @app.get("/api/health", tags=["service"])
