@@ -17,7 +17,7 @@ from starlette.types import ASGIApp, Receive, Scope, Send
 from flightid import __version__
 from flightid.api import problems
 from flightid.api.deps import AppState
-from flightid.api.routes import campaigns, dashboard, jobs, point_models, records, stitched
+from flightid.api.routes import campaigns, dashboard, frontend, jobs, point_models, records, stitched
 from flightid.api.settings import Settings
 from flightid.db.session import make_engine, make_sessionmaker, upgrade
 from flightid.db.store import BlobStore
@@ -88,6 +88,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         return {"status": "ok", "version": __version__, "workers": settings.workers,
                 "job_kinds": sorted(state.registry)}
 
+    frontend.install(app, settings.frontend_dir)  # last: "/" must not shadow the API
     app.add_middleware(UploadLimit, max_bytes=settings.max_upload_bytes)
     return app
 

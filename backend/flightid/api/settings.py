@@ -6,6 +6,11 @@ from __future__ import annotations
 from pathlib import Path
 
 from pydantic import Field
+
+import flightid
+
+REPO_FRONTEND = Path(flightid.__file__).resolve().parents[2] / "frontend"
+"""The dashboard folder of a source checkout (``frontend/`` next to ``backend/``)."""
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
 
@@ -21,6 +26,7 @@ class Settings(BaseSettings):
     extra_executors: str = Field("", description="more job kinds: module:attribute[,module:attribute]")
     heartbeat_s: float = Field(1.0, gt=0, description="how often a running job reports (s)")
     stale_after_s: float = Field(30.0, gt=0, description="a running job silent this long is re-queued (s)")
+    frontend_dir: Path = Field(REPO_FRONTEND, description="the dashboard's static files, served at /")
     retry_after_s: int = Field(1, ge=0, description="Retry-After sent with 202 Accepted (s)")
 
     @property

@@ -1,0 +1,62 @@
+"""The dashboard's static files: frontend/ at /, Plotly.js from the installed package (no CDN),
+the favicon; the API keeps priority over the mount; a clear page while no dashboard exists."""
+
+from __future__ import annotations
+
+import hashlib
+
+from fastapi.testclient import TestClient
+
+from conftest import assert_problem
+from flightid.api.app import create_app
+from flightid.api.routes.frontend import plotly_js_path
+from flightid.api.settings import REPO_FRONTEND, Settings
+
+
+def client_for(tmp_path, frontend_dir):
+    app = create_app(Settings(data_dir=tmp_path / "data", workers=0, frontend_dir=frontend_dir))
+    return app, TestClient(app)
+
+
+def test_default_frontend_dir_is_the_repository_folder():
+    assert REPO_FRONTEND.name == "frontend" and (REPO_FRONTEND.parent / "backend" / "flightid").is_dir()
+    assert Settings().frontend_dir == REPO_FRONTEND
+
+
+def test_serves_index_assets_plotly_and_favicon(tmp_path):
+    fe = tmp_path / "fe"
+    (fe / "js").mkdir(parents=True)
+    (fe / "index.html").write_text("<!doctype html><title>flightid dashboard</title>")
+    (fe / "js" / "app.js").write_text("console.log('hi')")
+    app, client = client_for(tmp_path, fe)
+    with client:
+        r = client.get("/")
+        assert r.status_code == 200 and "flightid dashboard" in r.text and r.headers["content-type"].startswith("text/html")
+        assert client.get("/js/app.js").text == "console.log('hi')"
+        js = client.get("/vendor/plotly.min.js")
+        assert js.status_code == 200 and js.headers["content-type"].startswith("text/javascript")
+        assert hashlib.sha256(js.content).digest() == hashlib.sha256(plotly_js_path().read_bytes()).digest()
+        assert len(js.content) > 1_000_000
+        ico = client.get("/favicon.ico")
+        assert ico.status_code == 200 and ico.content.startswith(b"\x89PNG") and ico.headers["content-type"] == "image/png"
+        # the API wins over the mount, and unknown paths are problem documents
+        assert client.get("/api/health").json()["status"] == "ok"
+        assert client.get("/docs").status_code == 200
+        assert_problem(client.get("/nope.html"), 404, "not_found")
+        assert_problem(client.get("/api/nope"), 404, "not_found")
+    app.state.flightid.engine.dispose()
+
+
+def test_without_a_frontend_the_root_says_so_and_picks_it_up_later(tmp_path):
+    fe = tmp_path / "absent"
+    app, client = client_for(tmp_path, fe)
+    with client:
+        r = client.get("/")
+        assert r.status_code == 200 and "dashboard is not installed" in r.text and str(fe.resolve()) in r.text
+        assert "/docs" in r.text
+        assert client.get("/favicon.ico").status_code == 200
+        assert_problem(client.get("/app.js"), 404, "not_found")
+        fe.mkdir()
+        (fe / "index.html").write_text("<p>now here</p>")
+        assert "now here" in client.get("/").text
+    app.state.flightid.engine.dispose()
