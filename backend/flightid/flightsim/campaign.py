@@ -362,6 +362,9 @@ def _metadata(rec: PlannedRecord, seed: int, index: int) -> dict[str, str]:
     meta = {"maneuver": rec.maneuver, "axis": rec.axis, "excited_input": rec.excited_input,
             "loading": c.loading, "kias": f"{c.kias:g}", "alt_ft": f"{c.alt_ft:g}",
             "seed": f"{seed}:{index}", "condition": c.id}
+    if rec.excited_input == "none":
+        # a trim shot excites nothing: no excited_input (record-format.md), not a channel "none"
+        del meta["excited_input"]
     if c.role == "identification":
         meta["test_point"] = c.id
     if c.role == "validation":
