@@ -26,7 +26,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests" / "api"))
-from conftest import MANIFEST, csv_text  # noqa: E402  (the test suite's record and manifest writers)
+from apihelpers import MANIFEST, csv_text  # noqa: E402  (the test suite's record and manifest writers)
 
 
 def free_port() -> int:

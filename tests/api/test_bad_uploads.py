@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from conftest import MAX_UPLOAD, assert_problem
+from apihelpers import MAX_UPLOAD, assert_problem
 
 
 def rows(n: int = 50, dt: float = 0.02, t=None) -> list[str]:

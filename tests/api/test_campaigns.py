@@ -7,7 +7,7 @@ import io
 import h5py
 import numpy as np
 
-from conftest import MANIFEST, assert_problem, campaign_files, campaign_zip, csv_text, manifest_text, upload_campaign
+from apihelpers import MANIFEST, assert_problem, campaign_files, campaign_zip, csv_text, manifest_text, upload_campaign
 
 
 def test_create_and_list(service):

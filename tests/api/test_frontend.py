@@ -7,7 +7,7 @@ import hashlib
 
 from fastapi.testclient import TestClient
 
-from conftest import assert_problem
+from apihelpers import assert_problem
 from flightid.api.app import create_app
 from flightid.api.routes.frontend import plotly_js_path
 from flightid.api.settings import REPO_FRONTEND, Settings

@@ -10,7 +10,7 @@ import time
 import pytest
 from fastapi.testclient import TestClient
 
-from conftest import EXTRA, assert_problem, campaign_files, upload_campaign
+from apihelpers import EXTRA, assert_problem, campaign_files, upload_campaign
 from flightid.api.app import create_app
 from flightid.api.settings import Settings
 from flightid.jobs import queue

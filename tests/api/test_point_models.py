@@ -7,7 +7,7 @@ import importlib.util
 
 import pytest
 
-from conftest import assert_problem, upload_campaign
+from apihelpers import assert_problem, upload_campaign
 from flightid.db.store import store_point_models, store_stitched
 
 

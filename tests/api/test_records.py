@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from conftest import assert_problem, csv_text
+from apihelpers import assert_problem, csv_text, upload_campaign
 from flightid.io.records import read_csv
 
 
@@ -90,7 +90,6 @@ def test_upload_idempotency_key_replays_the_stored_response(service):
 
 
 def test_delete_refused_while_a_campaign_uses_the_record(service):
-    from conftest import upload_campaign
     upload_campaign(service.client)
     rec = service.client.get("/api/records").json()[0]
     assert_problem(service.client.delete(f"/api/records/{rec['id']}"), 409, "record_in_use")

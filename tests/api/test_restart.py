@@ -15,7 +15,7 @@ from pathlib import Path
 import httpx
 import pytest
 
-from conftest import EXTRA, HERE, csv_text
+from apihelpers import EXTRA, HERE, csv_text
 
 
 def free_port() -> int:

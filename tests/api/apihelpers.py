@@ -1,0 +1,120 @@
+"""Helpers of the API tests: the service handle, record and campaign files written in the record
+format, problem-document checks. A module of its own (not ``conftest``): several test folders
+have a ``conftest.py`` and ``from conftest import ...`` would find whichever pytest loaded last."""
+
+from __future__ import annotations
+
+import io
+import sys
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from fastapi import FastAPI
+from fastapi.testclient import TestClient
+
+from flightid.api.app import run_queued
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+EXTRA = "jobkinds_for_tests:EXECUTORS"
+MAX_UPLOAD = 2_000_000
+
+
+@dataclass
+class Service:
+    app: FastAPI
+    client: TestClient
+    data_dir: Path
+
+    def drain(self, job_id: int | None = None) -> int:
+        return run_queued(self.app, job_id)
+
+    def stored_files(self) -> list[Path]:
+        return sorted(p for p in (self.data_dir / "files").rglob("*") if p.is_file())
+
+    def tmp_leftovers(self) -> list[Path]:
+        return sorted((self.data_dir / "tmp").rglob("*"))
+
+    def count(self, table: str) -> int:
+        from sqlalchemy import text
+        with self.app.state.flightid.engine.connect() as conn:
+            return conn.execute(text(f"SELECT count(*) FROM {table}")).scalar_one()
+
+
+def csv_text(n: int = 1000, dt_s: float = 0.02, *, name: str = "tp3_doublet_1", test_point: str = "TP3",
+             maneuver: str = "doublet", axis: str = "pitch", spike_at: int | None = None) -> str:
+    """A pitch record in the CSV record format: de doublet, q and az responses."""
+    t = np.arange(n) * dt_s
+    de = np.where((t > 1) & (t < 2), 1.0, 0.0) - np.where((t >= 2) & (t < 3), 1.0, 0.0)
+    q = -2.0 * np.sin(2.0 * t) * np.exp(-0.3 * t)
+    az = 0.5 * np.cos(1.5 * t)
+    if spike_at is not None:
+        q[spike_at] = 50.0
+    lines = ["# flightid-record: 1", f"# name: {name}", f"# test_point: {test_point}",
+             f"# maneuver: {maneuver}", f"# axis: {axis}", "# excited_input: de",
+             "time [s],de [deg],q [deg/s],az [ft/s^2]"]
+    lines += [",".join(repr(float(v)) for v in row) for row in zip(t, de, q, az)]
+    return "\n".join(lines) + "\n"
+
+
+MANIFEST = """\
+[aircraft]
+name = "NF-16D VISTA (synthetic)"
+wing_area_ft2 = 300.0
+span_ft = 30.0
+chord_ft = 11.32
+
+[[loading]]
+name = "heavy"
+weight_lb = 27387
+xcg_in = 324.9
+zcg_in = 93.2
+ixx_slugft2 = 10773.0
+iyy_slugft2 = 73353.0
+izz_slugft2 = 91638.0
+ixz_slugft2 = 228.7
+
+[[test_point]]
+id = "TP3"
+alt_ft = 20000
+kias = 300
+loading = "heavy"
+"""
+
+
+def manifest_text(files: list[str]) -> str:
+    entries = "".join(f'\n[[record]]\nfile = "{f}"\ntest_point = "TP3"\nmaneuver = "doublet"\naxis = "pitch"\n'
+                      f'excited_input = "de"\n' for f in files)
+    return MANIFEST + entries
+
+
+def campaign_files(n_records: int = 2, n_samples: int = 1000) -> dict[str, str]:
+    names = [f"records/tp3_doublet_{i + 1}.csv" for i in range(n_records)]
+    files = {name: csv_text(n_samples, name=Path(name).stem) for name in names}
+    return {"campaign.toml": manifest_text(names)} | files
+
+
+def campaign_zip(files: dict[str, str], folder: str = "demo") -> bytes:
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w") as zf:
+        for rel, text in files.items():
+            zf.writestr(f"{folder}/{rel}", text)
+    return buf.getvalue()
+
+
+def upload_campaign(client: TestClient, files: dict[str, str] | None = None, **kw) -> dict:
+    files = files or campaign_files()
+    r = client.post("/api/campaigns/upload", files={"files": ("demo.zip", campaign_zip(files), "application/zip")}, **kw)
+    assert r.status_code == 201, r.text
+    return r.json()
+
+
+def assert_problem(r, status: int, code: str) -> dict:
+    assert r.status_code == status, r.text
+    assert r.headers["content-type"].startswith("application/problem+json"), r.headers
+    body = r.json()
+    assert body["status"] == status and body["code"] == code, body
+    assert {"type", "title", "detail"} <= set(body), body
+    return body
