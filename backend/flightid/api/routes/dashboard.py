@@ -1,8 +1,67 @@
 """Read endpoints shaped for the dashboard's plots (issue 8); the logic lives in
-``flightid.api.services.dashboard``."""
+``flightid.api.services.dashboard``. All under ``/api/dashboard``; nothing here writes."""
 
 from __future__ import annotations
 
-from fastapi import APIRouter
+import json
+from typing import Annotated, Any
 
-router = APIRouter(prefix="/api", tags=["dashboard"])
+from fastapi import APIRouter, File, Form, UploadFile
+
+from flightid.api.deps import ReadDb, State
+from flightid.api.problems import ApiError
+from flightid.api.services import dashboard as svc
+
+router = APIRouter(prefix="/api/dashboard", tags=["dashboard"])
+
+
+def _json_object(name: str, text: str | None) -> dict[str, str] | None:
+    if not text:
+        return None
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError as e:
+        raise ApiError(422, "invalid_request", f"form field {name!r} is not JSON: {e}", field=name) from None
+    if not isinstance(value, dict):
+        raise ApiError(422, "invalid_request", f"form field {name!r} must be a JSON object", field=name)
+    return {str(k): str(v) for k, v in value.items()}
+
+
+@router.get("/channels")
+def channels() -> dict[str, Any]:
+    """Canonical channel names with their engine units (the mapping editor's choices)."""
+    return svc.channel_catalogue()
+
+
+@router.post("/records/preview")
+def preview(state: State, file: Annotated[UploadFile, File()],
+            mapping: Annotated[str | None, Form()] = None, units: Annotated[str | None, Form()] = None) -> dict[str, Any]:
+    """Dry run of a record upload: columns, units, first rows and the reader's problems (with file,
+    row and column); stores nothing."""
+    return svc.preview_upload(state, file.file, file.filename, _json_object("mapping", mapping),
+                              _json_object("units", units))
+
+
+@router.get("/campaigns/{campaign_id}/overview")
+def overview(campaign_id: int, db: ReadDb) -> dict[str, Any]:
+    """Envelope map (altitude vs Mach by review status) and per test point records, models, jobs."""
+    return svc.overview(db, campaign_id)
+
+
+@router.get("/point-models/{pm_id}/plots")
+def point_model_plots(pm_id: int, db: ReadDb) -> dict[str, Any]:
+    """Parameter, cost and mode rows with the guidelines; fitted responses; verification."""
+    return svc.point_model_plots(db, pm_id)
+
+
+@router.get("/campaigns/{campaign_id}/checks")
+def checks(campaign_id: int, db: ReadDb, test_point: str | None = None) -> dict[str, Any]:
+    """Kinematic consistency and input cross-correlation of one test point (default: the first)."""
+    return svc.checks(db, campaign_id, test_point)
+
+
+@router.get("/campaigns/{campaign_id}/frequency-responses")
+def frequency_responses(campaign_id: int, db: ReadDb, test_point: str | None = None,
+                        axis: str | None = None) -> dict[str, Any]:
+    """Windows vs composite, direct vs JIO, and data vs model fits of one test point and axis."""
+    return svc.frequency_responses(db, campaign_id, test_point, axis)

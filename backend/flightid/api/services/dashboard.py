@@ -1,0 +1,352 @@
+"""Read models of the review dashboard (issue 8): the stored results reshaped for its plots.
+
+Every number the browser draws comes from here; the browser never recomputes. The sources are
+the database (campaign, records, jobs, point models and their reviews, stitched models) and the
+``results.json`` of the campaign's newest succeeded ``pipeline`` job (schema in
+:mod:`flightid.pipeline`). Frequency responses are sent as magnitude in dB, phase in deg
+(unwrapped) and coherence, on rad/s; time histories in engine units.
+"""
+
+from __future__ import annotations
+
+import json
+from collections import Counter
+from functools import lru_cache
+from pathlib import Path
+from typing import Any, BinaryIO
+
+import h5py
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from flightid import units as U
+from flightid.api.deps import AppState
+from flightid.api.problems import ApiError
+from flightid.api.services.campaigns import get_campaign
+from flightid.api.services.stitched import accepted_point_models
+from flightid.api.services.uploads import receive, safe_relpath, scratch
+from flightid.db import models
+from flightid.errors import FlightIdError
+from flightid.identify.derivid import CR_MAX_PERCENT, INSENSITIVITY_MAX_PERCENT, J_AVE_MAX, J_RESPONSE_MAX
+from flightid.io.records import read_records, sniff_format
+from flightid.physics.atmosphere import kias_to_vtas, mach
+
+STATUS_ORDER = ("accepted", "provisional", "rejected", "none")
+"""Review status of a test point, for the envelope map: all axes accepted, some still
+provisional, some rejected, no point model yet."""
+PREVIEW_ROWS = 5
+JRMS_MAX = 2.0
+"""Time-domain verification guideline (methods.md 9: J_rms <= 1-2 acceptable)."""
+GUIDELINES = {"cr_percent": CR_MAX_PERCENT, "insensitivity_percent": INSENSITIVITY_MAX_PERCENT,
+              "j_ave": J_AVE_MAX, "j_response": J_RESPONSE_MAX, "jrms": JRMS_MAX}
+DATA, MODEL, STITCHED = "flight data", "identified model", "stitched model"
+"""Legend names shared by every plot (the browser gives each its fixed colour)."""
+
+
+# --- sources -----------------------------------------------------------------------------------
+
+def latest_pipeline_job(session: Session, campaign_id: int) -> models.Job | None:
+    return session.scalar(select(models.Job).where(models.Job.campaign_id == campaign_id,
+                                                   models.Job.kind == "pipeline",
+                                                   models.Job.status == "succeeded",
+                                                   models.Job.result_path.is_not(None))
+                          .order_by(models.Job.id.desc()).limit(1))
+
+
+@lru_cache(maxsize=8)
+def _read_json(path: str, mtime_ns: int) -> dict[str, Any]:
+    """A results file, parsed once per (path, modification time)."""
+    with open(path, encoding="utf-8") as fh:
+        return json.load(fh)
+
+
+def campaign_results(session: Session, campaign_id: int) -> tuple[models.Job, dict[str, Any]]:
+    """The newest pipeline job of the campaign and its results.json; 404 ``no_results`` before one."""
+    get_campaign(session, campaign_id)
+    job = latest_pipeline_job(session, campaign_id)
+    if job is None or not job.result_path or not Path(job.result_path).is_file():
+        raise ApiError(404, "no_results", f"campaign {campaign_id} has no finished pipeline job yet: "
+                       "run one (Jobs view, or POST /api/jobs with kind 'pipeline')")
+    path = Path(job.result_path)
+    return job, _read_json(str(path), path.stat().st_mtime_ns)
+
+
+# --- overview ----------------------------------------------------------------------------------
+
+def point_status(statuses: list[str]) -> str:
+    """One colour per test point: ``none`` without models, ``rejected`` when any axis is,
+    ``provisional`` while any axis waits for review, ``accepted`` when all are."""
+    if not statuses:
+        return "none"
+    for s in ("rejected", "provisional"):
+        if s in statuses:
+            return s
+    return "accepted"
+
+
+def mach_of(kias: float | None, alt_ft: float | None) -> float | None:
+    """Mach of an indicated airspeed (kt) at a pressure altitude (ft), ISA."""
+    if kias is None or alt_ft is None:
+        return None
+    return float(mach(kias_to_vtas(kias, alt_ft), alt_ft))
+
+
+def overview(session: Session, campaign_id: int) -> dict[str, Any]:
+    """Envelope map (altitude vs Mach, one trace per review status) and per test point its
+    records, newest point model per axis and the jobs that produced them."""
+    camp = get_campaign(session, campaign_id)
+    summary = camp.summary or {}
+    records = session.scalars(select(models.Record).where(models.Record.campaign_id == campaign_id)
+                              .order_by(models.Record.id)).all()
+    pms = session.scalars(select(models.PointModel).where(models.PointModel.campaign_id == campaign_id)
+                          .order_by(models.PointModel.version)).all()
+    newest = {(p.test_point, p.loading, p.axis): p for p in pms}
+    jobs = session.scalars(select(models.Job).where(models.Job.campaign_id == campaign_id)
+                           .order_by(models.Job.id.desc())).all()
+    points: dict[str, dict[str, Any]] = {}
+    for tp in summary.get("test_points", []):
+        points[tp["id"]] = {"id": tp["id"], "alt_ft": tp.get("alt_ft"), "kias": tp.get("kias"),
+                            "loading": tp.get("loading"), "records": [], "point_models": [], "job_ids": []}
+    for rec in records:
+        if rec.test_point:
+            points.setdefault(rec.test_point, {"id": rec.test_point, "alt_ft": None, "kias": None, "loading": None,
+                                               "records": [], "point_models": [], "job_ids": []})
+            points[rec.test_point]["records"].append({"id": rec.id, "name": rec.name, "maneuver": rec.maneuver,
+                                                      "axis": rec.axis})
+    for (tp_id, loading, axis), p in sorted(newest.items()):
+        entry = points.setdefault(tp_id, {"id": tp_id, "alt_ft": None, "kias": None, "loading": loading,
+                                          "records": [], "point_models": [], "job_ids": []})
+        entry["point_models"].append({"id": p.id, "axis": axis, "loading": loading, "version": p.version,
+                                      "status": p.status, "j_ave": p.data.get("j_ave")})
+        if p.job_id is not None and p.job_id not in entry["job_ids"]:
+            entry["job_ids"].append(p.job_id)
+    for entry in points.values():
+        entry["mach"] = mach_of(entry["kias"], entry["alt_ft"])
+        entry["status"] = point_status([m["status"] for m in entry["point_models"]])
+    traces = []
+    for status in STATUS_ORDER:
+        members = [e for e in points.values() if e["status"] == status and e["mach"] is not None]
+        if members:
+            traces.append({"status": status, "mach": [e["mach"] for e in members],
+                           "alt_ft": [e["alt_ft"] for e in members], "test_points": [e["id"] for e in members],
+                           "kias": [e["kias"] for e in members]})
+    counts = Counter(p.status for p in newest.values())
+    return {"campaign": {"id": camp.id, "name": camp.name, "n_records": len(records),
+                         "aircraft": summary.get("aircraft", {}), "loadings": summary.get("loadings", [])},
+            "test_points": list(points.values()), "envelope": traces,
+            "review_counts": {s: counts.get(s, 0) for s in ("provisional", "accepted", "rejected")},
+            "jobs": [{"id": j.id, "kind": j.kind, "status": j.status, "progress": j.progress, "stage": j.stage}
+                     for j in jobs[:20]],
+            "has_results": latest_pipeline_job(session, campaign_id) is not None}
+
+
+# --- upload preview ----------------------------------------------------------------------------
+
+def channel_catalogue() -> dict[str, Any]:
+    """Canonical channel names and their engine units, for the mapping editor."""
+    return {"channels": {name: list(units) for name, units in U.CHANNEL_UNITS.items()}}
+
+
+def _csv_columns(path: Path) -> tuple[list[dict[str, Any]], dict[str, str], list[list[str]]]:
+    """File columns (name, unit from the header), metadata lines and the first data rows."""
+    from flightid.io.records import _decode, _header_units, _read_bytes, _scan, _split_name_unit
+    csvt = _scan(_decode(_read_bytes(path, 1 << 40), path.name), path.name)
+    names_units = [_split_name_unit(c) for c in csvt.header]
+    try:
+        header_units = _header_units(csvt, names_units, path.name)
+    except FlightIdError:
+        header_units = [u for _, u in names_units]
+    cols = [{"column": n, "unit": u} for (n, _), u in zip(names_units, header_units)]
+    rows = [line.split(csvt.delim) for line in csvt.lines[:PREVIEW_ROWS]]
+    return cols, csvt.meta, rows
+
+
+def _hdf5_columns(path: Path) -> tuple[list[dict[str, Any]], dict[str, str], list[list[str]]]:
+    cols: list[dict[str, Any]] = []
+    with h5py.File(path, "r") as h5:
+        meta = {k: str(v) for k, v in h5.attrs.items() if isinstance(v, (str, bytes, int, float))}
+
+        def visit(name: str, obj: Any) -> None:
+            if isinstance(obj, h5py.Dataset) and obj.ndim == 1:
+                unit = obj.attrs.get("units", obj.attrs.get("unit"))
+                unit = unit.decode() if isinstance(unit, bytes) else (str(unit) if unit is not None else None)
+                cols.append({"column": name.rsplit("/", 1)[-1], "path": name, "unit": unit, "n": int(obj.shape[0])})
+        h5.visititems(visit)
+    return cols, meta, []
+
+
+def preview_upload(state: AppState, stream: BinaryIO, filename: str | None, mapping: dict[str, str] | None,
+                   units: dict[str, str] | None) -> dict[str, Any]:
+    """What an upload would give, without storing anything: the file's columns with their units
+    and the canonical name each maps to, the first rows, and the reader's verdict (the records
+    it would create, or every problem with file, row and column)."""
+    with scratch(state.store) as tmp:
+        path = receive(stream, tmp / Path(safe_relpath(filename, "record.csv")).name,
+                       state.settings.max_upload_bytes)
+        fmt = sniff_format(path)
+        try:
+            cols, meta, rows = _hdf5_columns(path) if fmt == "hdf5" else _csv_columns(path)
+        except (FlightIdError, OSError):
+            cols, meta, rows = [], {}, []
+        mapping = mapping or {}
+        for c in cols:
+            canon = mapping.get(c["column"], c["column"])
+            c["canonical"] = canon
+            c["known"] = canon in U.CHANNEL_UNITS or U.base_channel(canon) is not None
+        try:
+            recs = read_records(path, mapping=mapping or None, units=units or None,
+                                max_bytes=state.settings.max_upload_bytes)
+            verdict: dict[str, Any] = {"ok": True, "problems": [],
+                                       "records": [{"name": r.name, "n_samples": r.n_samples,
+                                                    "sample_rate_hz": r.sample_rate_hz, "duration_s": r.duration_s,
+                                                    "channels": dict(r.units), "metadata": dict(r.metadata)}
+                                                   for r in recs]}
+        except FlightIdError as err:
+            verdict = {"ok": False, "records": [], "problems": [p.as_dict() for p in err.problems]}
+    return {"file": path.name, "format": fmt, "columns": cols, "metadata": meta, "rows": rows, **verdict}
+
+
+# --- curves ------------------------------------------------------------------------------------
+
+def bode(name: str, kind: str, c: dict[str, Any] | None, *, coherence: bool = True) -> dict[str, Any] | None:
+    """A results.json curve (freq_radps, mag_db, phase_deg[, coherence]) as a plot curve."""
+    if not c or not c.get("freq_radps"):
+        return None
+    out = {"name": name, "kind": kind, "freq_radps": c["freq_radps"], "mag_db": c.get("mag_db"),
+           "phase_deg": c.get("phase_deg")}
+    if coherence and c.get("coherence") is not None:
+        out["coherence"] = c["coherence"]
+    return out
+
+
+def _fit_curves(r: dict[str, Any]) -> dict[str, Any]:
+    """One fitted response of a point model: flight data vs the model, with the fit band."""
+    model = {"freq_radps": r.get("freq_radps"), "mag_db": r.get("fit_mag_db"), "phase_deg": r.get("fit_phase_deg")}
+    curves = [bode(DATA, "data", r), bode(MODEL, "model", model, coherence=False)]
+    return {"label": r.get("name") or f"{r.get('output')}/{r.get('input')}", "output": r.get("output"),
+            "input": r.get("input"), "cost": r.get("cost"), "band_radps": r.get("band_radps"),
+            "curves": [c for c in curves if c]}
+
+
+def _eigen_text(ev: Any) -> str | None:
+    if isinstance(ev, (list, tuple)) and len(ev) == 2 and all(isinstance(x, (int, float)) for x in ev):
+        re_, im = ev
+        return f"{re_:.4g}" if abs(im) < 1e-12 else f"{re_:.4g} ± {abs(im):.4g}j"
+    return None if ev is None else str(ev)
+
+
+# --- point-model review --------------------------------------------------------------------------
+
+def point_model_plots(session: Session, pm_id: int) -> dict[str, Any]:
+    """Table 1-3 rows, the fitted responses (Fig. 16) and the verification time histories
+    (Fig. 17) of one stored point model."""
+    pm = session.get(models.PointModel, pm_id)
+    if pm is None:
+        raise ApiError(404, "not_found", f"point model {pm_id} does not exist")
+    d = pm.data or {}
+    flags = d.get("flags") or {}
+    high_cr, high_ins = set(flags.get("high_cr", [])), set(flags.get("high_insensitivity", []))
+    params = []
+    for name, p in (d.get("parameters") or {}).items():
+        p = p if isinstance(p, dict) else {"value": p}
+        f = [k for k, bad in (("cr", name in high_cr), ("insensitivity", name in high_ins)) if bad]
+        params.append({"name": name, "value": p.get("value"), "unit": p.get("unit"), "status": p.get("status"),
+                       "cr_percent": p.get("cr_percent"), "insensitivity_percent": p.get("insensitivity_percent"),
+                       "flags": f})
+    costs = [{"response": k, "j": v} for k, v in (d.get("costs") or {}).items()]
+    modes = [{"name": m.get("name"), "damping": m.get("damping"), "frequency_radps": m.get("frequency_radps"),
+              "eigenvalue": _eigen_text(m.get("eigenvalue"))} for m in d.get("modes") or []]
+    ver = d.get("verification") or {}
+    histories = ver.get("time_histories") or {}
+    verification = []
+    for rec, jrms in (ver.get("jrms") or {}).items():
+        hist = histories.get(rec) or {}
+        measured, model = hist.get("measured") or {}, hist.get("model") or {}
+        outputs = [{"channel": ch, "unit": U.CHANNEL_UNITS.get(U.base_channel(ch) or "", ("-",))[0],
+                    "measured": measured[ch], "model": model[ch]} for ch in model if ch in measured]
+        verification.append({"record": rec, "jrms": jrms, "time_s": hist.get("time_s", []), "outputs": outputs})
+    return {"id": pm.id, "test_point": pm.test_point, "loading": pm.loading, "axis": pm.axis,
+            "guidelines": GUIDELINES, "parameters": params, "costs": costs, "modes": modes,
+            "fits": [_fit_curves(r) for r in d.get("responses") or []], "verification": verification,
+            "flags": flags, "structure": d.get("structure")}
+
+
+# --- data checks ---------------------------------------------------------------------------------
+
+def _choose(options: list[str], wanted: str | None, what: str) -> str | None:
+    if wanted is None:
+        return options[0] if options else None
+    if wanted not in options:
+        raise ApiError(404, "not_found", f"no {what} {wanted!r} (have: {', '.join(options)})", field=what)
+    return wanted
+
+
+def checks(session: Session, campaign_id: int, test_point: str | None) -> dict[str, Any]:
+    """Kinematic consistency (Figs. 6-7: data vs the fitted K, tau model with the numbers) and
+    input cross-correlation (Figs. 9-11: coherence between surfaces, autospectra, the
+    recommendation) of one test point, pooled over its sweeps."""
+    _, res = campaign_results(session, campaign_id)
+    pooled = (res.get("checks") or {}).get("test_points") or {}
+    tp = _choose(sorted(pooled), test_point, "test_point")
+    entry = pooled.get(tp, {}) if tp else {}
+    consistency = []
+    for name, c in (entry.get("consistency") or {}).items():
+        consistency.append({"name": name, "band_radps": c.get("band_radps"),
+                            "numbers": {k: c.get(k) for k in ("K", "K_cr", "scale_error_percent", "tau_ms",
+                                                              "tau_cr_ms", "cost")},
+                            "curves": [x for x in (bode(DATA, "data", c.get("data")),
+                                                   bode("fitted K, tau model", "model", c.get("fit"), coherence=False)) if x]})
+    correlation = []
+    for axis, c in (entry.get("correlation") or {}).items():
+        freq = c.get("freq_radps") or []
+        correlation.append({"axis": axis, "surfaces": c.get("surfaces", []), "recommendation": c.get("recommendation"),
+                            "reason": c.get("reason"), "reliable": c.get("reliable"), "band_radps": c.get("band_radps"),
+                            "primary": c.get("primary"), "max_average_coherence": c.get("max_average_coherence"),
+                            "average_coherence": c.get("average_coherence") or {},
+                            "autospectrum_ratio_db": c.get("autospectrum_ratio_db") or {},
+                            "coherence": [{"name": f"γ² {pair}", "freq_radps": freq, "y": y}
+                                          for pair, y in (c.get("coherence") or {}).items()],
+                            "autospectra": [{"name": f"G {s}", "freq_radps": freq, "y": y}
+                                            for s, y in (c.get("autospectrum_db") or {}).items()]})
+    return {"test_points": sorted(pooled), "test_point": tp, "consistency": consistency,
+            "corrections": entry.get("corrections") or {}, "correlation": correlation,
+            "records": entry.get("records", [])}
+
+
+# --- frequency responses -------------------------------------------------------------------------
+
+def frequency_responses(session: Session, campaign_id: int, test_point: str | None, axis: str | None) -> dict[str, Any]:
+    """One test point and axis: windows vs composite and direct vs the chosen (JIO) estimate for
+    the axis' figure pair (Figs. 12-13), and every response with the point model's fit and its
+    fit band (Fig. 16)."""
+    job, res = campaign_results(session, campaign_id)
+    frs = res.get("frequency_responses") or {}
+    tp = _choose(sorted(frs), test_point, "test_point")
+    axes = sorted((frs.get(tp) or {}) if tp else [])
+    ax = _choose(axes, axis, "axis")
+    entry = (frs.get(tp) or {}).get(ax) or {} if tp and ax else {}
+    fig = entry.get("figures") or {}
+    method = entry.get("method")
+    windows = [bode(f"window {w.get('window_s'):g} s", "window", w) for w in fig.get("windows", [])]
+    composite_name = f"composite ({fig.get('chosen_method') or method})"
+    windows_vs = [c for c in windows + [bode(composite_name, "data", fig.get("composite"))] if c]
+    direct_vs = [c for c in (bode("composite, direct (SISO)", "direct", fig.get("composite_direct")),
+                             bode(composite_name, "data", fig.get("composite"))) if c]
+    fits: dict[str, dict[str, Any]] = {}
+    pm = session.scalar(select(models.PointModel).where(models.PointModel.campaign_id == campaign_id,
+                                                        models.PointModel.test_point == tp,
+                                                        models.PointModel.axis == ax)
+                        .order_by(models.PointModel.version.desc()).limit(1)) if tp and ax else None
+    if pm is not None:
+        fits = {f["label"]: f for f in (_fit_curves(r) for r in pm.data.get("responses") or [])}
+    responses = []
+    for pair, c in (entry.get("responses") or {}).items():
+        f = fits.get(pair)
+        responses.append(f if f else {"label": pair, "band_radps": None, "cost": None,
+                                      "curves": [x for x in [bode(DATA, "data", c)] if x]})
+    return {"test_points": sorted(frs), "test_point": tp, "axes": axes, "axis": ax, "method": method,
+            "reason": entry.get("reason"), "surfaces": entry.get("surfaces", []),
+            "references": entry.get("references", []), "records": entry.get("records", []),
+            "figure_pair": fig.get("pair"), "figure_error": fig.get("error"),
+            "windows_vs_composite": windows_vs, "direct_vs_chosen": direct_vs, "responses": responses,
+            "point_model": {"id": pm.id, "status": pm.status, "version": pm.version} if pm is not None else None}

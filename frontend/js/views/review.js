@@ -1,0 +1,129 @@
+// View 6, point-model review: parameter table with Cramér-Rao and insensitivity columns and the
+// guideline highlighting (Table 2), costs per response (Table 1), modes (Table 3), frequency-
+// response fits (Fig. 16) and time-domain verification (Fig. 17); accept or reject with a note
+// (guarded by the model's ETag), version history and audit trail.
+import { ApiError, get, request } from '../api.js';
+import { badge, fmt, h, problemBox, table } from '../dom.js';
+import { bodeFigure, line, plot, stackedLayout, yref } from '../plots.js';
+
+export async function render(root, { campaignId, pointModelId }, { navigate }) {
+  const latest = await get(`/api/point-models?campaign_id=${campaignId}&latest=true`);
+  if (!pointModelId) {
+    if (latest.length) { navigate(`#/campaign/${campaignId}/point-model/${latest[0].id}`); return; }
+    root.append(h('h1', { id: 'title-review' }, 'Point-model review'), h('p', {}, 'No point models yet: run the pipeline (Jobs view).'));
+    return;
+  }
+  const { body: pm, res } = await request(`/api/point-models/${pointModelId}`);
+  let etag = res.headers.get('ETag');
+  const [versions, reviews, plots] = await Promise.all([
+    get(`/api/point-models?campaign_id=${campaignId}&test_point=${encodeURIComponent(pm.test_point)}&axis=${encodeURIComponent(pm.axis)}`),
+    get(`/api/point-models/${pointModelId}/reviews`),
+    get(`/api/dashboard/point-models/${pointModelId}/plots`),
+  ]);
+  const g = plots.guidelines;
+
+  // --- decision form ---------------------------------------------------------------------------
+  const reviewer = h('input', { id: 'reviewer', value: localStorage.getItem('flightid.reviewer') || '', required: true, 'aria-label': 'Reviewer' });
+  const note = h('textarea', { id: 'review-note', 'aria-label': 'Note', placeholder: 'why (shown in the audit trail)' });
+  const accept = h('button', { class: 'ok', id: 'accept' }, 'Accept');
+  const reject = h('button', { class: 'danger', id: 'reject' }, 'Reject');
+  const msg = h('div', { id: 'review-message', 'aria-live': 'polite' });
+  async function decide(decision) {
+    if (!reviewer.value.trim()) { msg.replaceChildren(h('div', { class: 'problem', role: 'alert' }, 'Enter the reviewer name first.')); reviewer.focus(); return; }
+    localStorage.setItem('flightid.reviewer', reviewer.value.trim());
+    accept.disabled = reject.disabled = true;
+    try {
+      const { body } = await request(`/api/point-models/${pointModelId}/review`, {
+        method: 'POST', json: { decision, reviewer: reviewer.value.trim(), note: note.value }, headers: { 'If-Match': etag },
+      });
+      etag = body.point_model.etag;
+      navigate(`#/campaign/${campaignId}/point-model/${pointModelId}`);
+    } catch (err) {
+      accept.disabled = reject.disabled = false;
+      if (err instanceof ApiError && err.status === 412) {
+        msg.replaceChildren(h('div', { class: 'notice', role: 'alert' }, 'Someone else decided on this model since you opened it. ',
+          h('a', { href: location.hash, onclick: e => { e.preventDefault(); navigate(location.hash); } }, 'Reload it'), ' and decide again.'));
+      } else if (err instanceof ApiError) msg.replaceChildren(problemBox(err, 'Decision not recorded'));
+      else throw err;
+    }
+  }
+  accept.addEventListener('click', () => decide('accept'));
+  reject.addEventListener('click', () => decide('reject'));
+
+  // --- tables ----------------------------------------------------------------------------------
+  const params = plots.parameters;
+  const flagged = p => (p.flags && p.flags.length ? 'flag-bad' : null);
+  const paramTable = table([
+    { label: 'Parameter', cell: p => h('code', {}, p.name) },
+    { label: 'Value', cell: p => fmt(p.value, 4), num: true },
+    { label: 'Unit', cell: p => p.unit || '—' },
+    { label: 'CR bound (%)', cell: p => fmt(p.cr_percent, 3), num: true, cls: p => (p.cr_percent > g.cr_percent ? 'flag-bad' : null) },
+    { label: 'Insensitivity (%)', cell: p => fmt(p.insensitivity_percent, 3), num: true, cls: p => (p.insensitivity_percent > g.insensitivity_percent ? 'flag-bad' : null) },
+    { label: 'Status', cell: p => p.status || '—' },
+  ], params, { id: 'parameter-table', rowClass: flagged, caption: `Parameters (guidelines: CR ≤ ${g.cr_percent} %, insensitivity ≤ ${g.insensitivity_percent} %; cells beyond them are highlighted)` });
+  const costTable = table([
+    { label: 'Response', cell: c => c.response },
+    { label: 'J', cell: c => fmt(c.j, 4), num: true, cls: c => (c.j > g.j_response ? 'flag-bad' : null) },
+  ], [...plots.costs, { response: 'J_ave (all responses)', j: pm.j_ave, ave: true }], {
+    id: 'cost-table', caption: `Costs (guidelines: J ≤ ${g.j_response} per response, J_ave ≤ ${g.j_ave})`,
+    rowClass: c => (c.ave && c.j > g.j_ave ? 'flag-bad' : null),
+  });
+  const modeTable = table([
+    { label: 'Mode', cell: m => m.name },
+    { label: 'Damping (-)', cell: m => fmt(m.damping, 3), num: true },
+    { label: 'Frequency (rad/s)', cell: m => fmt(m.frequency_radps, 3), num: true },
+    { label: 'Eigenvalue (1/s)', cell: m => m.eigenvalue || '—' },
+  ], plots.modes, { id: 'mode-table', caption: 'Modes' });
+  const verTable = table([
+    { label: 'Record', cell: v => v.record },
+    { label: 'J_rms', cell: v => fmt(v.jrms, 3), num: true, cls: v => (v.jrms > g.jrms ? 'flag-bad' : null) },
+  ], plots.verification.map(v => ({ record: v.record, jrms: v.jrms })), { id: 'verification-table', caption: `Time-domain verification (guideline J_rms ≤ ${g.jrms})` });
+  const history = table([
+    { label: 'Version', cell: v => (v.id === pm.id ? h('strong', {}, `v${v.version}`) : h('a', { href: `#/campaign/${campaignId}/point-model/${v.id}` }, `v${v.version}`)) },
+    { label: 'Status', cell: v => badge(v.status) },
+    { label: 'J_ave', cell: v => fmt(v.j_ave, 4), num: true },
+    { label: 'Job', cell: v => (v.job_id ? h('a', { href: `#/campaign/${campaignId}/jobs/${v.job_id}` }, `#${v.job_id}`) : '—') },
+    { label: 'Created', cell: v => new Date(v.created_at).toLocaleString() },
+  ], versions, { id: 'version-table', caption: 'Versions of this point model' });
+  const audit = reviews.length ? table([
+    { label: 'When', cell: r => new Date(r.created_at).toLocaleString() },
+    { label: 'Decision', cell: r => badge(r.decision === 'accept' ? 'accepted' : 'rejected') },
+    { label: 'Reviewer', cell: r => r.reviewer },
+    { label: 'Note', cell: r => r.note || '—' },
+  ], reviews, { id: 'audit-table', caption: 'Audit trail' }) : h('p', { id: 'audit-table', class: 'muted' }, 'No decision yet.');
+
+  const sideList = h('ul', { class: 'list', id: 'point-model-list' }, latest.map(m => h('li', {}, h('a', {
+    href: `#/campaign/${campaignId}/point-model/${m.id}`, 'aria-current': m.test_point === pm.test_point && m.axis === pm.axis && m.loading === pm.loading ? 'true' : null,
+  }, h('span', {}, `${m.test_point} ${m.axis}`), badge(m.status)))));
+
+  const fitBoxes = plots.fits.map((f, i) => h('div', { class: 'panel' }, h('div', { id: `plot-fit-${i}`, class: 'plot' })));
+  const verBoxes = plots.verification.filter(v => v.outputs.length).map((v, i) => h('div', { class: 'panel' }, h('div', { id: `plot-verification-${i}`, class: 'plot' })));
+  root.append(
+    h('h1', { id: 'title-review' }, `Point model ${pm.test_point} ${pm.axis} v${pm.version} `, h('span', { id: 'pm-status' }, badge(pm.status))),
+    h('div', { class: 'row' },
+      h('nav', { class: 'side', 'aria-label': 'Point models' }, sideList),
+      h('div', { class: 'grow' },
+        h('div', { class: 'panel', id: 'decision' }, h('h2', {}, 'Decision'),
+          h('p', { class: 'muted' }, `Loading ${pm.loading} · J_ave ${fmt(pm.j_ave, 4)} · ${params.filter(p => p.flags?.length).length} parameter(s) beyond the guidelines`),
+          h('div', { class: 'toolbar' }, h('label', {}, 'Reviewer', reviewer)), note, h('div', { class: 'toolbar' }, accept, reject), msg),
+        h('div', { class: 'grid2' }, h('div', {}, paramTable), h('div', {}, costTable, modeTable, verTable)),
+        h('h2', {}, 'Frequency responses: flight data vs identified model (fit band shaded)'), fitBoxes,
+        h('h2', {}, 'Time-domain verification'), verBoxes.length ? verBoxes : h('p', { class: 'muted' }, 'No verification time histories stored.'),
+        h('h2', {}, 'History'), history, audit)));
+
+  // --- plots -----------------------------------------------------------------------------------
+  for (const [i, f] of plots.fits.entries()) {
+    const fig = bodeFigure(f.curves, { band: f.band_radps, title: f.label });
+    await plot(document.getElementById(`plot-fit-${i}`), fig.data, fig.layout, `fit-${pm.test_point}-${f.label}`);
+  }
+  for (const [i, v] of plots.verification.filter(x => x.outputs.length).entries()) {
+    const layout = stackedLayout(v.outputs.map(o => ({ title: `${o.channel} (${o.unit})` })), { title: 'Time (s)' }, { height: 110 * v.outputs.length + 110 });
+    layout.title = { text: `${v.record}: J_rms = ${fmt(v.jrms, 3)}`, font: { size: 13 }, x: 0.01 };
+    layout.margin = { l: 80, r: 16, t: 60, b: 48 };
+    const data = v.outputs.flatMap((o, k) => [
+      { type: 'scatter', mode: 'lines', name: 'flight data', legendgroup: 'data', showlegend: k === 0, x: v.time_s, y: o.measured, yaxis: yref(k), line: line('data') },
+      { type: 'scatter', mode: 'lines', name: 'identified model', legendgroup: 'model', showlegend: k === 0, x: v.time_s, y: o.model, yaxis: yref(k), line: line('model') },
+    ]);
+    await plot(document.getElementById(`plot-verification-${i}`), data, layout, `verification-${v.record}`);
+  }
+}
