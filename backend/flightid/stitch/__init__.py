@@ -10,19 +10,26 @@ Pipeline entry points::
     sim = model.simulate(time_s, trim, {"de": de_deg})
     val = validate_record(model, time_s, inputs, outputs, loading, alt_ft, kias=300.0)
     export_stitched(model, "stitched.h5", input_hashes={...}); load_stitched("stitched.h5")
+
+Whole campaign (what the pipeline calls)::
+
+    res = stitch_campaign(results["point_models"], load_campaign(toml), root)
+    res.to_dict(); export_all(res, out_dir)
 """
 
 from flightid.stitch.baseline import (AnchorModel, InertiaRatio, PointModel, baseline,
                                       inertia_ratio_estimate, linear_level_trim,
                                       move_moment_reference, point_models_from_results,
                                       rescale_to_loading, to_force_form, from_force_form)
+from flightid.stitch.campaign import StitchResult, export_all, stitch_campaign
 from flightid.stitch.export import export_stitched, load_stitched
 from flightid.stitch.model import (SimulationResult, StitchedLinear, StitchedModel, StitchedTrim,
                                    ValidationResult, validate_record)
 from flightid.stitch.tables import StitchTables, TrimFit, build_tables, repurpose_lss
 
 __all__ = [
-    "AnchorModel", "InertiaRatio", "PointModel", "SimulationResult", "StitchTables",
+    "AnchorModel", "InertiaRatio", "PointModel", "SimulationResult", "StitchResult",
+    "StitchTables", "export_all", "stitch_campaign",
     "StitchedLinear", "StitchedModel", "StitchedTrim", "TrimFit", "ValidationResult", "baseline",
     "build_tables", "export_stitched", "from_force_form", "inertia_ratio_estimate",
     "linear_level_trim", "load_stitched", "move_moment_reference", "point_models_from_results",

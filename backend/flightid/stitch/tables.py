@@ -50,7 +50,8 @@ from flightid.aircraft import Loading
 from flightid.conventions import DEG, G_FTPS2, KT_TO_FTPS
 from flightid.errors import FlightIdError
 from flightid.stitch.baseline import (CONTROLS, ROWS, STATES, TRIM_KEYS, AnchorModel, PointModel,
-                                      baseline, cg_position_ft, linear_level_trim, transfer_matrix)
+                                      _density, baseline, cg_position_ft, linear_level_trim,
+                                      transfer_matrix)
 
 COLUMNS: tuple[str, ...] = STATES + CONTROLS
 DERIVATIVE_NAMES: tuple[str, ...] = tuple(f"{r}_{c}" for r in ROWS for c in COLUMNS)
@@ -233,14 +234,22 @@ def _trim_shot_at_reference(shot: Mapping[str, Any], tables_vtas: NDArray[np.flo
         raise FlightIdError("stitch.bad_trim_shot", f"trim shot at {alt:.0f} ft, not within "
                             f"1,000 ft of the reference altitude {ref_alt_ft:.0f} ft", field=where)
     loading = shot.get("loading")
-    if isinstance(loading, Loading) and loading != reference:
-        # Move the shot to the reference loading with the stitched derivatives at its airspeed.
+    loading = loading if isinstance(loading, Loading) else reference
+    gamma_deg = t["theta_deg"] - t["alpha_deg"]
+    if loading != reference or abs(gamma_deg) > 1e-9 or alt != ref_alt_ft:
+        # Move the shot to level flight at the reference loading and altitude with the stitched
+        # derivatives at its airspeed (Fig. 19): the measured balance F0 holds at the shot's
+        # attitude, cg and density; the aero part is brought to the reference density
+        # (equivalent weight m g / sigma, methods.md 11.3), thrust (lbf) is not scaled.
         row = _interp_rows(v, tables_vtas, rows)[0, :len(DERIVATIVE_NAMES)].reshape(6, 12)
         th = t["theta_deg"] * DEG
         w = loading.mass_slug * G_FTPS2
         F0 = np.array([w * math.sin(th), 0.0, -w * math.cos(th), 0.0, 0.0, 0.0])
         # derivatives are about the reference cg; the shot's balance holds about its own cg
         F0 = transfer_matrix(cg_position_ft(loading) - cg_position_ft(reference)) @ F0
+        sigma = _density(alt) / _density(ref_alt_ft)
+        thrust = row[:, 11] * t["thrust_lbf"]
+        F0 = (F0 - thrust) / sigma + thrust
         t = linear_level_trim(row[:, :6], row[:, 6:], t, v, F0, v, reference.mass_slug)
     return {"vtas_ftps": v, **t}
 
@@ -253,8 +262,9 @@ def build_tables(point_models: Sequence[PointModel], reference: Loading,
                  smooth_order: int | None = None) -> StitchTables:
     """Baseline the point models and build the derivative and trim tables (module docstring).
 
-    ``point_models`` at one or more loadings; where two share a test point the one identified at
-    the loading closest in weight to ``reference`` is the anchor (the others stay available for
+    ``point_models`` at one or more loadings; where two share a condition (true airspeed within
+    1 kt, whatever their test-point names) the one identified at the loading closest in weight
+    to ``reference`` is the anchor (the others stay available for
     the scaling checks). ``trim_shots``: plain dicts (``kias`` or ``vtas_ftps``, ``alt_ft``,
     :data:`TRIM_KEYS`, optional ``loading``: :class:`Loading`) measured at constant altitude.
     """
@@ -262,12 +272,13 @@ def build_tables(point_models: Sequence[PointModel], reference: Loading,
         raise FlightIdError("stitch.no_point_models", "no point models to stitch",
                             field="point_models")
     h_ref = float(point_models[0].alt_ft if ref_alt_ft is None else ref_alt_ft)
-    chosen: dict[str, PointModel] = {}
+    chosen: dict[float, PointModel] = {}
     for pm in point_models:
-        best = chosen.get(pm.test_point)
+        key = round(pm.vtas_ftps / KT_TO_FTPS)  # one condition: within 1 kt true airspeed
+        best = chosen.get(key)
         if best is None or (abs(pm.loading.weight_lb - reference.weight_lb)
                             < abs(best.loading.weight_lb - reference.weight_lb)):
-            chosen[pm.test_point] = pm
+            chosen[key] = pm
     anchors = sorted((baseline(pm, reference, h_ref) for pm in chosen.values()),
                      key=lambda a: a.vtas_ftps)
     v_a = np.array([a.vtas_ftps for a in anchors])
