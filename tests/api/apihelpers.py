@@ -118,3 +118,67 @@ def assert_problem(r, status: int, code: str) -> dict:
     assert body["status"] == status and body["code"] == code, body
     assert {"type", "title", "detail"} <= set(body), body
     return body
+
+
+def free_port() -> int:
+    import socket
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class LiveServer:
+    """``create_app(settings)`` under a real uvicorn on a free port, in a daemon thread (the
+    lifespan starts the settings' worker processes); ``base`` is its URL."""
+
+    def __init__(self, settings) -> None:
+        import uvicorn
+
+        from flightid.api.app import create_app
+        self.app = create_app(settings)
+        self.port = free_port()
+        self.base = f"http://127.0.0.1:{self.port}"
+        self.server = uvicorn.Server(uvicorn.Config(self.app, host="127.0.0.1", port=self.port, log_level="warning"))
+        self.thread = None
+
+    def __enter__(self) -> "LiveServer":
+        import threading
+        import time
+        self.thread = threading.Thread(target=self.server.run, name=f"uvicorn-{self.port}", daemon=True)
+        self.thread.start()
+        deadline = time.monotonic() + 30
+        while not self.server.started:
+            if time.monotonic() > deadline or not self.thread.is_alive():
+                raise RuntimeError(f"uvicorn on port {self.port} did not start")
+            time.sleep(0.05)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.server.should_exit = True
+        self.thread.join(30)
+        self.app.state.flightid.engine.dispose()
+
+
+def zip_folder(root: Path, skip: tuple[str, ...] = ("truth.json",)) -> bytes:
+    """A campaign folder as one zip (paths relative to it), without the truth."""
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED, compresslevel=1) as zf:
+        for path in sorted(root.rglob("*")):
+            if path.is_file() and path.name not in skip:
+                zf.write(path, path.relative_to(root).as_posix())
+    return buf.getvalue()
+
+
+def wait_job(client, location: str, timeout_s: float = 600.0) -> tuple[dict, list[tuple[float, str]]]:
+    """Poll a job until it is final; returns it and the (progress, stage) pairs seen on the way."""
+    import time
+    seen: list[tuple[float, str]] = []
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        job = client.get(location).json()
+        if not seen or seen[-1] != (job["progress"], job["stage"]):
+            seen.append((job["progress"], job["stage"]))
+        if job["status"] in ("succeeded", "failed", "cancelled"):
+            return job, seen
+        time.sleep(0.2)
+    raise AssertionError(f"job at {location} not final after {timeout_s} s: {seen[-3:]}")

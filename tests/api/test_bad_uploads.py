@@ -17,6 +17,18 @@ def csv(header: str, body: list[str]) -> bytes:
     return ("\n".join([header, *body]) + "\n").encode()
 
 
+def hdf5_without_records() -> bytes:
+    """A valid HDF5 file whose groups are not the record format's (/records or a group with a
+    time dataset)."""
+    import io
+
+    import h5py
+    buf = io.BytesIO()
+    with h5py.File(buf, "w") as f:
+        f.create_group("junk").create_dataset("x", data=[1.0, 2.0])
+    return buf.getvalue()
+
+
 GOOD_T = [i * 0.02 for i in range(50)]
 CASES = {
     # name: (filename, content, status, code, expected place)
@@ -27,6 +39,8 @@ CASES = {
                             422, "nonuniform_sampling", {"file": "c.csv", "row": 32}),
     "non_finite": ("d.csv", csv("time [s],q [deg/s]", rows()[:10] + ["0.2,nan"] + rows()[11:]),
                    422, "non_finite", {"file": "d.csv", "channel": "q", "row": 12}),
+    "non_finite_inf": ("d2.csv", csv("time [s],q [deg/s]", rows()[:7] + ["0.14,-inf"] + rows()[8:]),
+                       422, "non_finite", {"file": "d2.csv", "channel": "q", "row": 9}),
     "unknown_unit": ("e.csv", csv("time [s],q [furlong/s]", rows()), 422, "unknown_unit", {"file": "e.csv", "column": "q"}),
     "missing_unit": ("f.csv", csv("time [s],q", rows()), 422, "missing_unit", {"file": "f.csv"}),
     "duplicate_column": ("g.csv", csv("time [s],q [deg/s],q [deg/s]", [r + ",1.0" for r in rows()]), 422,
@@ -34,6 +48,9 @@ CASES = {
     "empty_file": ("h.csv", b"", 422, "empty_file", {"file": "h.csv"}),
     "not_csv": ("i.csv", b"\x00\x01\x02binary\x00garbage", 422, "not_csv", {"file": "i.csv"}),
     "not_hdf5": ("j.h5", csv("time [s],q [deg/s]", rows()), 422, "not_hdf5", {"file": "j.h5"}),
+    "hdf5_missing_group": ("m.h5", hdf5_without_records(), 422, "hdf5_missing_group", {"file": "m.h5"}),
+    "record_too_short": ("n.csv", csv("# maneuver: sweep\ntime [s],q [deg/s]", rows()), 422, "record_too_short",
+                         {"file": "n.csv", "field": "maneuver"}),
     "file_too_large": ("k.csv", b"time [s],q [deg/s]\n" + b"0.0,1.0\n" * (MAX_UPLOAD // 8 + 10), 413, "file_too_large", {}),
 }
 

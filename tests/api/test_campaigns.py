@@ -109,3 +109,18 @@ def test_manifest_alone_names_its_missing_files(service):
     r = service.client.post("/api/campaigns/upload",
                             files={"manifest": ("campaign.toml", manifest_text(["x.csv"]).encode())})
     assert assert_problem(r, 422, "missing_file")["file"] == "x.csv"
+
+
+def test_same_campaign_twice_is_stored_once(service):
+    first = upload_campaign(service.client)
+    assert first["created"] is True
+    n_files = len(service.stored_files())
+    r = service.client.post("/api/campaigns/upload", files={"files": ("again.zip", campaign_zip(campaign_files()))})
+    assert r.status_code == 200 and r.json()["created"] is False and r.json()["id"] == first["id"], r.text
+    assert r.json()["n_records"] == 2 and r.headers["location"] == f"/api/campaigns/{first['id']}"
+    assert service.count("campaign") == 1 and service.count("record") == 2 and len(service.stored_files()) == n_files
+    assert service.tmp_leftovers() == []
+    # one changed record is another campaign
+    other = campaign_files()
+    other["records/tp3_doublet_2.csv"] = csv_text(1200, name="tp3_doublet_2")
+    assert upload_campaign(service.client, other)["id"] != first["id"]

@@ -154,6 +154,11 @@ class CampaignOut(Out):
     n_records: int = 0
 
 
+class CampaignUploadOut(CampaignOut):
+    created: bool = Field(description="False when a campaign with the same files (same paths, same content) "
+                          "was stored before: that campaign is returned, nothing is stored twice")
+
+
 class CampaignDetail(CampaignOut):
     aircraft: dict[str, Any] = Field(default_factory=dict)
     loadings: list[Any] = Field(default_factory=list)

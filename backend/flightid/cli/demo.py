@@ -14,7 +14,6 @@ parameters give the same result, so it is not recomputed).
 from __future__ import annotations
 
 import argparse
-import hashlib
 import shutil
 import sys
 import tempfile
@@ -81,38 +80,20 @@ def campaign_files(root: Path) -> dict[str, Path]:
             if p.is_file() and p.name != TRUTH and not p.name.startswith(".")}
 
 
-def _sha256(path: Path) -> str:
-    from flightid.db.store import sha256_file
-
-    return sha256_file(path)[0]
-
-
 def ensure_uploaded(state: Any, manifest: Path) -> int:
-    """The id of the stored campaign with exactly these files, uploading it when there is none."""
-    from sqlalchemy import select
-
+    """The id of the stored campaign of these files: uploaded now, or found (same files)."""
     from flightid.api.services.campaigns import upload_campaign
-    from flightid.db import models
-    from flightid.db.session import read_session
 
     files = campaign_files(manifest.parent)
-    wanted = {rel: _sha256(p) for rel, p in files.items()}
-    with read_session(state.factory) as session:
-        for row in session.scalars(select(models.Campaign).where(models.Campaign.manifest_sha256 == wanted["campaign.toml"])
-                                   .order_by(models.Campaign.id.desc())):
-            stored = dict(row.files or {})  # the manifest and the files it names
-            if all(wanted.get(rel) == sha for rel, sha in stored.items()):
-                say(f"campaign {row.id} ({row.name!r}) is stored already")
-                return row.id
-    say(f"uploading {len(files)} files into the service store ...")
     handles = [(rel, open(p, "rb")) for rel, p in files.items()]
     try:
         with state.factory() as session:
-            out = upload_campaign(state, session, handles, None)
+            status, out = upload_campaign(state, session, handles, None)
     finally:
         for _, fh in handles:
             fh.close()
-    say(f"  campaign {out.id} ({out.name!r}): {out.n_records} records")
+    say(f"campaign {out.id} ({out.name!r}): {out.n_records} records"
+        + (" (stored now)" if out.created else " (stored before: same files)"))
     return out.id
 
 

@@ -97,17 +97,22 @@ def run_pipeline_job(ctx: JobContext) -> dict[str, Any]:
     run_pipeline = library("flightid.pipeline:run_pipeline")
     out_dir = ctx.work_dir / "out"
     results = run_pipeline(ctx.manifest_path(), out_dir, only_approved=ctx.params.get("only_approved"),
-                           progress=ctx.progress, cancel=ctx.cancel)
+                           progress=ctx.progress, cancel=ctx.cancel, log=ctx.log)
     ctx.check_cancel()
+    if results.get("cancelled"):  # the library stopped without a cancel request of ours
+        raise FlightIdError("cancelled", "the pipeline stopped before its end and wrote nothing")
     return results
 
 
 def persist_pipeline(session: Session, job: models.Job, results: dict[str, Any]) -> dict[str, Any]:
     """Store the point models of a pipeline result; the job keeps a summary and the file path."""
     rows = store_point_models(session, job.campaign_id, job.id, results) if job.campaign_id else []
+    stitched = results.get("stitched") or {}
     return {"point_model_ids": [r.id for r in rows], "n_point_models": len(rows),
-            "stitched_tables": sorted((results.get("stitched") or {}).get("tables", {}) or {}),
-            "results_file": "out/results.json"}
+            "failures": [{k: f.get(k) for k in ("id", "stage", "error")} for f in results.get("failures") or []],
+            "stitched": bool(stitched), "stitch_error": results.get("stitch_error"),
+            "stitched_exports": stitched.get("exports") or {},
+            "timings_s": results.get("timings_s") or {}, "results_file": "out/results.json"}
 
 
 def _approved(session: Session, pm: models.PointModel) -> dict[str, Any]:
@@ -120,13 +125,10 @@ def _approved(session: Session, pm: models.PointModel) -> dict[str, Any]:
     return pm.data | {"point_model_id": pm.id, "version": pm.version, "source": source}
 
 
-def find_export(out_dir: Path) -> Path | None:
-    """The stitched model's JSON export (``"format": "flightid-stitched"``) under ``out_dir``."""
-    for path in sorted(out_dir.rglob("*.json")):
-        with open(path, "rb") as fh:
-            if b'"flightid-stitched"' in fh.read(200):
-                return path
-    return None
+def find_export(out_dir: Path, stitched: dict[str, Any]) -> Path | None:
+    """The stitched model's JSON export: ``stitched.exports.json`` (relative to ``out_dir``)."""
+    rel = (stitched.get("exports") or {}).get("json")
+    return out_dir / rel if rel and (out_dir / rel).is_file() else None
 
 
 def run_stitch(ctx: JobContext) -> dict[str, Any]:
@@ -135,16 +137,16 @@ def run_stitch(ctx: JobContext) -> dict[str, Any]:
     ids = list(ctx.params.get("point_model_ids", []))
     with read_session(ctx.factory) as session:
         pms = session.scalars(select(models.PointModel).where(models.PointModel.id.in_(ids))).all()
-        approved = [_approved(session, pm) for pm in pms if pm.status == "accepted"]
+        approved = [_approved(session, pm) for pm in sorted(pms, key=lambda p: p.id) if pm.status == "accepted"]
     if len(approved) != len(ids):
         raise FlightIdError("not_accepted", "a point model named for stitching is not (or no longer) accepted")
     out_dir = ctx.work_dir / "out"
     results = run_pipeline(ctx.manifest_path(), out_dir, only_approved=approved,
-                           progress=ctx.progress, cancel=ctx.cancel)
+                           progress=ctx.progress, cancel=ctx.cancel, log=ctx.log)
     ctx.check_cancel()
     if not results.get("stitched"):
-        raise FlightIdError("not_available", "this version's pipeline produced no stitched model")
-    export = find_export(out_dir)
+        raise FlightIdError("stitch_failed", f"no stitched model: {results.get('stitch_error') or 'no reason given'}")
+    export = find_export(out_dir, results["stitched"])
     return {"stitched": results["stitched"], "point_model_ids": ids,
             "export_file": str(export.relative_to(ctx.work_dir)) if export else None}
 

@@ -29,10 +29,13 @@ def _now() -> datetime:
     return datetime.now(timezone.utc)
 
 
-def cache_key(kind: str, params: dict[str, Any], input_hashes: dict[str, str], software_version: str = __version__) -> str:
-    """sha256 of the job kind, the sorted parameters, the input file hashes and the software
-    version: two jobs with the same key compute the same result."""
-    doc = {"kind": kind, "params": params, "inputs": sorted(input_hashes.values()), "version": software_version}
+def cache_key(kind: str, params: dict[str, Any], input_hashes: dict[str, str], campaign_id: int | None = None,
+              software_version: str = __version__) -> str:
+    """sha256 of the job kind, the sorted parameters, the input files (campaign path -> sha256),
+    the campaign and the software version: two jobs with the same key compute the same result.
+    The campaign is part of it because a job stores its point models in its campaign."""
+    doc = {"kind": kind, "params": params, "inputs": sorted(input_hashes.items()), "campaign": campaign_id,
+           "version": software_version}
     return hashlib.sha256(json.dumps(doc, sort_keys=True, separators=(",", ":")).encode()).hexdigest()
 
 
@@ -43,7 +46,7 @@ def enqueue(session: Session, *, kind: str, params: dict[str, Any], campaign_id:
     Returns ``(job, reused)``; ``reused`` is True when a succeeded, queued or running job with the
     same :func:`cache_key` exists (the newest one is returned).
     """
-    key = cache_key(kind, params, input_hashes)
+    key = cache_key(kind, params, input_hashes, campaign_id)
     existing = session.scalar(
         select(Job).where(Job.cache_key == key, Job.status.in_(("succeeded", "queued", "running")))
         .order_by(Job.id.desc()).limit(1)

@@ -8,7 +8,7 @@ from fastapi import APIRouter, File, Form, Request, UploadFile
 
 from flightid.api.deps import IdempotencyKey, ReadDb, State, WriteDb
 from flightid.api.problems import ApiError
-from flightid.api.schemas import CampaignCreate, CampaignDetail, CampaignOut
+from flightid.api.schemas import CampaignCreate, CampaignDetail, CampaignOut, CampaignUploadOut
 from flightid.api.services import campaigns as svc
 from flightid.api.services.idempotency import respond
 
@@ -21,22 +21,24 @@ def create_campaign(body: CampaignCreate, db: WriteDb) -> CampaignOut:
     return svc.create_campaign(db, body.name)
 
 
-@router.post("/upload", status_code=201, response_model=CampaignOut)
+@router.post("/upload", status_code=201, response_model=CampaignUploadOut,
+             responses={200: {"model": CampaignUploadOut, "description": "the same files were stored before"}})
 def upload_campaign(request: Request, state: State, db: WriteDb, key: IdempotencyKey = None,
                     files: Annotated[list[UploadFile] | None, File(description="campaign.toml and its record files, "
                                      "or one zip of the campaign folder, or one HDF5 with the manifest in its "
                                      "root attribute 'campaign.toml'")] = None,
                     manifest: Annotated[UploadFile | None, File(description="the manifest, if not among files")] = None,
                     name: Annotated[str | None, Form()] = None):
-    """Upload a whole campaign; every record is validated before anything is stored."""
+    """Upload a whole campaign; every record is validated before anything is stored. The same
+    files uploaded again give the stored campaign (200, ``created`` false)."""
     parts = ([(manifest.filename or "campaign.toml", manifest.file)] if manifest else []) + \
             [(f.filename, f.file) for f in files or []]
     if not parts:
         raise ApiError(422, "missing_files", "send the campaign as multipart field 'files' (and 'manifest')")
 
     def compute():
-        out = svc.upload_campaign(state, db, parts, name)
-        return 201, out, {"Location": f"/api/campaigns/{out.id}"}
+        status, out = svc.upload_campaign(state, db, parts, name)
+        return status, out, {"Location": f"/api/campaigns/{out.id}"}
     return respond(state, db, key, "POST", request.url.path, compute)
 
 

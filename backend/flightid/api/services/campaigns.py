@@ -16,11 +16,12 @@ from sqlalchemy.orm import Session
 
 from flightid.api.deps import AppState
 from flightid.api.problems import ApiError
-from flightid.api.schemas import CampaignDetail, CampaignOut, TestPointOverview
+from flightid.api.schemas import CampaignDetail, CampaignOut, CampaignUploadOut, TestPointOverview
 from flightid.api.services.jobs import job_out
 from flightid.api.services.records import MEDIA_TYPES, discard_new, record_out, record_row, store_files
 from flightid.api.services.uploads import extract_zip, receive, safe_relpath, scratch
 from flightid.db import models
+from flightid.db.store import sha256_file
 from flightid.errors import FlightIdError
 from flightid.io.campaign import Campaign, load_campaign
 from flightid.io.records import sniff_format
@@ -101,9 +102,19 @@ def _place_by_basename(campaign_root: Path, wanted: list[str], uploaded: list[Pa
         os.link(spare[0], campaign_root / missing[0])
 
 
+def find_same_campaign(session: Session, files: dict[str, str]) -> models.Campaign | None:
+    """The stored campaign whose files (campaign path -> sha256) are exactly ``files``."""
+    for row in session.scalars(select(models.Campaign).where(models.Campaign.manifest_sha256.in_(set(files.values())))
+                               .order_by(models.Campaign.id)):
+        if dict(row.files or {}) == files:
+            return row
+    return None
+
+
 def upload_campaign(state: AppState, session: Session, parts: list[tuple[str | None, BinaryIO]],
-                    name: str | None) -> CampaignOut:
-    """Validate a whole campaign (manifest and every record it names) and store it at once."""
+                    name: str | None) -> tuple[int, CampaignUploadOut]:
+    """Validate a whole campaign (manifest and every record it names) and store it at once:
+    (201, the new campaign), or (200, the stored one) when the same files were uploaded before."""
     limit = state.settings.max_upload_bytes
     if not parts:
         raise FlightIdError("missing_manifest", "upload the manifest and its files, a zip, or one HDF5 file")
@@ -126,7 +137,14 @@ def upload_campaign(state: AppState, session: Session, parts: list[tuple[str | N
         rel_files = {manifest.relative_to(campaign.root).as_posix(): manifest}
         rel_files |= {entry.file: campaign.record_path(entry) for entry, _ in loaded}
         summary = _summary(campaign) | {"manifest": manifest.relative_to(campaign.root).as_posix()}
+        wanted = {rel: sha256_file(p)[0] for rel, p in rel_files.items()}
         # everything is valid: the write transaction starts here
+        same = find_same_campaign(session, wanted)
+        if same is not None:
+            n = session.scalar(select(func.count()).select_from(models.Record).where(models.Record.campaign_id == same.id))
+            out = CampaignUploadOut(**campaign_out(same, n or 0).model_dump(), created=False)
+            session.rollback()
+            return 200, out
         paths = {p.resolve(): p for p in rel_files.values()}
         existed = {sha for (sha,) in session.execute(select(models.File.sha256))}
         media = [(p, "application/toml" if p == manifest else MEDIA_TYPES[sniff_format(p)]) for p in paths.values()]
@@ -145,7 +163,7 @@ def upload_campaign(state: AppState, session: Session, parts: list[tuple[str | N
             session.rollback()
             discard_new(state.store, hashes, existed)
             raise
-        return campaign_out(row, len(loaded))
+        return 201, CampaignUploadOut(**campaign_out(row, len(loaded)).model_dump(), created=True)
 
 
 def list_campaigns(session: Session) -> list[CampaignOut]:
