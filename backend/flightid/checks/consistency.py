@@ -24,22 +24,34 @@ deg/s, accelerations ft/s^2 (specific force, body axes, at the cg).
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
+
+from scipy.interpolate import CubicSpline
 
 from flightid.conventions import DEG, G_FTPS2
 from flightid.errors import FlightIdError
 from flightid.identify.cost import MIN_COHERENCE
 from flightid.identify.tfit import TransferFunctionFit, fit_response
-from flightid.spectral.composite import N_WINDOWS, composite_responses, window_lengths
+from flightid.spectral import BAND_RADPS, flowpath_spectra, records_dt_s
+from flightid.spectral.composite import N_WINDOWS, composite_responses
 from flightid.spectral.response import FrequencyResponse
-from flightid.spectral.spectra import OVERLAP, WINDOW, spectral_matrices
+from flightid.spectral.spectra import OVERLAP, WINDOW, channels_of, record_name
 
 TAU_BOUNDS_S: tuple[float, float] = (-0.5, 0.5)
 """A time skew may have either sign."""
+J_ACCEPTABLE: float = 100.0
+"""CIFER cost up to which a check's K and tau are trusted (methods.md 7: J <= 100 acceptable)."""
 CHECKS = ("pitch", "roll", "yaw", "alpha", "beta")
+_RATE_CHECKS = {"pitch": "q", "roll": "p", "yaw": "r"}
+CHECKS_BY_AXIS: dict[str, tuple[str, ...]] = {
+    "pitch": ("pitch", "alpha"), "flaperon": ("pitch", "alpha"), "roll": ("roll",),
+    "yaw": ("roll", "yaw", "beta"),
+}
+"""Which checks each sweep axis excites (record metadata ``axis``)."""
 _NEEDS = {
     "pitch": ("q", "theta"),
     "roll": ("p", "phi", "psi"),
@@ -47,6 +59,10 @@ _NEEDS = {
     "alpha": ("alpha", "az", "q", "theta"),
     "beta": ("beta", "ay", "r", "p", "phi"),
 }
+EXPECTED = {"pitch": "q gyro: K = 1, tau = q skew", "roll": "p gyro: K = 1, tau = p skew",
+            "yaw": "r gyro: K = 1, tau = r skew",
+            "alpha": "alpha vane: K = alpha scale, tau = vane filter delay - skew of az/q",
+            "beta": "beta vane: K = beta scale, tau = vane filter delay - skew of ay/r/p"}
 
 
 @dataclass(frozen=True)
@@ -68,82 +84,223 @@ class ConsistencyResult:
     def scale_error_percent(self) -> float:
         return 100.0 * (self.K - 1.0)
 
+    @property
+    def acceptable(self) -> bool:
+        """J <= ``J_ACCEPTABLE``: the fit describes the data."""
+        return bool(self.cost <= J_ACCEPTABLE)
 
-def _derived(rec: Mapping[str, ArrayLike], U0: float, th0: float, W0: float) -> dict[str, np.ndarray]:
+    def to_dict(self, response: bool = True) -> dict[str, Any]:
+        """JSON-ready: K, tau_ms, bounds, J, band, meaning; with ``response`` the measured response
+        and the fitted K e^(-tau s) on the same grid (``fit_response``: re/im lists)."""
+        out: dict[str, Any] = {
+            "check": self.check, "K": self.K, "K_cr": self.K_cr, "tau_ms": self.tau_ms,
+            "tau_cr_ms": self.tau_cr_ms, "cost": self.cost,
+            "scale_error_percent": self.scale_error_percent, "acceptable": self.acceptable,
+            "band_radps": list(self.band_radps), "expected": EXPECTED[self.check],
+        }
+        if response:
+            out["response"] = self.response.to_dict()
+            fit = self.fit.response(self.response.freq_radps)
+            out["fit_response"] = {"re": fit.real.tolist(), "im": fit.imag.tolist()}
+        return out
+
+
+@dataclass(frozen=True)
+class ConsistencyReport:
+    """All checks run on a set of records, with the trim used (``U0_ftps``, ``W0_ftps``,
+    ``Theta0_deg``), the record names and the rate shifts (ms) applied before the vane checks.
+    ``report["alpha"]`` is one :class:`ConsistencyResult`."""
+
+    checks: dict[str, ConsistencyResult]
+    U0_ftps: float
+    W0_ftps: float
+    Theta0_deg: float
+    records: tuple[str, ...] = ()
+    rate_shifts_ms: dict[str, float] = field(default_factory=dict)
+
+    def __getitem__(self, check: str) -> ConsistencyResult:
+        return self.checks[check]
+
+    def __contains__(self, check: object) -> bool:
+        return check in self.checks
+
+    def to_dict(self, response: bool = True) -> dict[str, Any]:
+        return {"checks": {k: v.to_dict(response) for k, v in self.checks.items()},
+                "U0_ftps": self.U0_ftps, "W0_ftps": self.W0_ftps, "Theta0_deg": self.Theta0_deg,
+                "records": list(self.records), "rate_shifts_ms": dict(self.rate_shifts_ms)}
+
+
+def trim_from_records(records: Sequence[object]) -> tuple[float, float, float]:
+    """(U0_ftps, W0_ftps, Theta0_deg): record means of u, w (else vtas cos/sin alpha) and theta."""
+    chans = [channels_of(r) for r in records]
+
+    def mean(name: str) -> float | None:
+        vals = [np.asarray(c[name], float) for c in chans if isinstance(c, Mapping) and name in c]
+        return float(np.mean(np.concatenate(vals))) if len(vals) == len(chans) else None
+
+    u, w, vt, al, th = (mean(n) for n in ("u", "w", "vtas", "alpha", "theta"))
+    if u is None or w is None:
+        if vt is None or al is None:
+            raise FlightIdError("missing_channel", "give U0_ftps: the records have neither u, w nor "
+                                "vtas, alpha", channel="u")
+        u, w = vt * np.cos(al * DEG), vt * np.sin(al * DEG)
+    if th is None:
+        raise FlightIdError("missing_channel", "give Theta0_deg: the records have no theta",
+                            channel="theta")
+    return float(u), float(w), float(th)
+
+
+def _ddt(x: np.ndarray, dt_s: float) -> np.ndarray:
+    """Central-difference derivative (one-sided at the ends), frequency response
+    D(w) = j sin(w dt) / dt with no phase lag: :func:`_ddt_correction` undoes it exactly."""
+    return np.gradient(x, dt_s)
+
+
+def _ddt_correction(freq_radps: np.ndarray, dt_s: float) -> np.ndarray:
+    """j w / D(w) = w dt / sin(w dt): multiply a response whose INPUT was differentiated by
+    :func:`_ddt` by 1 / this, one whose OUTPUT was, by this."""
+    x = freq_radps * dt_s
+    return x / np.sin(x)
+
+
+def _derived(rec: Mapping[str, ArrayLike], U0: float, th0: float, W0: float,
+             dt_s: float) -> dict[str, np.ndarray]:
+    """The signals each check compares, both sides with nearly flat spectra.
+
+    The integrated side (attitude, U0 alpha, U0 beta) is differentiated in the time domain rather
+    than multiplying its response by s afterwards: an H1 estimate of q/theta ~ s is biased low by
+    several dB at each window's lowest frequencies (the Hann main lobe reaches down where theta's
+    power, ~ 1/w^2 of q's, dominates), while q/(d theta/dt) ~ 1 is flat across the lobe.
+    """
     c = {k: np.asarray(v, dtype=float) for k, v in rec.items()}
     out: dict[str, np.ndarray] = {}
     if {"q", "theta"} <= c.keys():
-        out["q"], out["theta"] = c["q"], c["theta"]
+        out["q"], out["s_theta"] = c["q"], _ddt(c["theta"], dt_s)
     if {"p", "phi", "psi"} <= c.keys():
-        out["p"], out["phi_kin"] = c["p"], c["phi"] - c["psi"] * np.sin(th0)
+        out["p"], out["s_phi_kin"] = c["p"], _ddt(c["phi"] - c["psi"] * np.sin(th0), dt_s)
     if {"r", "psi"} <= c.keys():
-        out["r"], out["psi_kin"] = c["r"], c["psi"] * np.cos(th0)
+        out["r"], out["s_psi_kin"] = c["r"], _ddt(c["psi"] * np.cos(th0), dt_s)
     if set(_NEEDS["alpha"]) <= c.keys():
-        out["w_alpha"] = U0 * c["alpha"] * DEG
+        out["s_w_alpha"] = _ddt(U0 * c["alpha"] * DEG, dt_s)
         out["wdot_kin"] = c["az"] + U0 * c["q"] * DEG - G_FTPS2 * np.sin(th0) * c["theta"] * DEG
     if set(_NEEDS["beta"]) <= c.keys():
-        out["v_beta"] = U0 * c["beta"] * DEG
+        out["s_v_beta"] = _ddt(U0 * c["beta"] * DEG, dt_s)
         out["vdot_kin"] = (c["ay"] - U0 * c["r"] * DEG + W0 * c["p"] * DEG
                            + G_FTPS2 * np.cos(th0) * c["phi"] * DEG)
     return out
 
 
-# check -> (input channel, output channel, power of s multiplying the measured output/input ratio)
+# check -> (sensor under test, reconstruction). The H1 estimate is biased low by noise on its
+# INPUT, so the spectral input is always the less noisy side at the high end of the band, the
+# other side being the output: the differentiated signal (noise ~ w) is the output, H1 = (diff'd)
+# / (other), then turned into sensor / reconstruction.
 _PAIRS = {
-    "pitch": ("theta", "q", -1),
-    "roll": ("phi_kin", "p", -1),
-    "yaw": ("psi_kin", "r", -1),
-    "alpha": ("wdot_kin", "w_alpha", 1),
-    "beta": ("vdot_kin", "v_beta", 1),
+    "pitch": ("q", "s_theta"),
+    "roll": ("p", "s_phi_kin"),
+    "yaw": ("r", "s_psi_kin"),
+    "alpha": ("s_w_alpha", "wdot_kin"),
+    "beta": ("s_v_beta", "vdot_kin"),
 }
 
 
+def advance(x: np.ndarray, dt_s: float, shift_s: float) -> np.ndarray:
+    """``x`` advanced by ``shift_s`` (s): value at t is x(t + shift), cubic interpolation, the
+    ends held (undoes a skew of ``shift_s``; methods.md 6: shift the channel by tau)."""
+    if shift_s == 0.0:
+        return x
+    t = np.arange(x.size) * dt_s
+    return CubicSpline(t, x)(np.clip(t + shift_s, 0.0, t[-1]))
+
+
+def _check(c: str, derived: Sequence[dict[str, np.ndarray]], dt: float,
+           band_radps: tuple[float, float], min_coherence: float, n_windows: int, window: str,
+           overlap: float) -> ConsistencyResult:
+    sensor, recon = _PAIRS[c]
+    # spectral input: the undifferentiated side; output: the differentiated one
+    x, y = (recon, sensor) if sensor.startswith("s_") else (sensor, recon)
+    spectra = flowpath_spectra(derived, dt, [x, y], band_radps=band_radps, n_windows=n_windows,
+                               window=window, overlap=overlap)
+    r = composite_responses(spectra, [x], [y])[(y, x)]
+    h = r.response * _ddt_correction(r.freq_radps, dt)  # undo the central difference
+    ratio = h if y == sensor else 1.0 / h  # sensor / reconstruction
+    resp = FrequencyResponse(r.freq_radps, ratio, r.coherence, r.random_error,
+                             recon.replace("s_", "s*"), sensor.replace("s_", "s*"), "direct",
+                             r.windows_s, "", "", "ordinary", (), r.flagged)
+    fit = fit_response(resp.freq_radps, resp.response, resp.coherence, 0, 0,
+                       min_coherence=min_coherence, tau_bounds_s=TAU_BOUNDS_S)
+    return ConsistencyResult(
+        c, fit.K, float(fit.cr[0]), 1e3 * fit.tau_s, 1e3 * float(fit.cr[-1]), fit.cost,
+        (float(fit.points.freq_radps[0]), float(fit.points.freq_radps[-1])), resp, fit,
+    )
+
+
 def kinematic_checks(
-    records: Sequence[Mapping[str, ArrayLike]],
-    dt_s: float,
+    records: Sequence[object],
+    dt_s: float | None = None,
     *,
-    U0_ftps: float,
-    Theta0_deg: float,
-    W0_ftps: float = 0.0,
+    U0_ftps: float | None = None,
+    Theta0_deg: float | None = None,
+    W0_ftps: float | None = None,
     checks: Sequence[str] | None = None,
-    band_radps: tuple[float, float] = (0.3, 20.0),
+    correct_rate_skews: bool = False,
+    band_radps: tuple[float, float] = BAND_RADPS,
     min_coherence: float = MIN_COHERENCE,
     n_windows: int = N_WINDOWS,
     window: str = WINDOW,
     overlap: float = OVERLAP,
-) -> dict[str, ConsistencyResult]:
-    """Run the checks of ``checks`` (default: every check whose channels all records hold)."""
-    th0 = Theta0_deg * DEG
-    derived = [_derived(r, U0_ftps, th0, W0_ftps) for r in records]
-    if not derived:
+) -> ConsistencyReport:
+    """Run the checks of ``checks`` (default: every check whose channels all records hold) on the
+    records analysed together (``Record`` objects or dicts of channels in record units).
+
+    ``dt_s`` None takes the Records' sample time; trim values not given come from
+    :func:`trim_from_records`. Each check's response is composited over ``n_windows`` windows and
+    fitted as K e^(-tau s) (CIFER cost, tau in ``TAU_BOUNDS_S``) over its longest band with
+    coherence >= ``min_coherence``.
+
+    ``correct_rate_skews`` (methods.md 6, "shift the channel by tau"): the rate checks run first;
+    each rate whose check is acceptable (J <= ``J_ACCEPTABLE``) is advanced by its tau before the
+    alpha/beta checks, so their tau is the vane lag relative to the accelerometers alone
+    (``rate_shifts_ms`` in the report). Choose the records per axis: pitch sweeps for pitch and
+    alpha, roll sweeps for roll, yaw sweeps for yaw and beta (:data:`CHECKS_BY_AXIS`); a check on
+    an axis that was not excited fits noise (large J, ``acceptable`` False).
+    """
+    if not records:
         raise FlightIdError("no_records", "no records given")
+    dt = records_dt_s(records, dt_s)
+    if U0_ftps is None or Theta0_deg is None or W0_ftps is None:
+        u0, w0, th = trim_from_records(records)
+        U0_ftps = u0 if U0_ftps is None else U0_ftps
+        W0_ftps = w0 if W0_ftps is None else W0_ftps
+        Theta0_deg = th if Theta0_deg is None else Theta0_deg
+    th0 = Theta0_deg * DEG
+    chans = [channels_of(r) for r in records]
+    if not all(isinstance(c, Mapping) for c in chans):
+        raise FlightIdError("bad_record", "consistency checks need records with named channels")
+    derived = [_derived(c, U0_ftps, th0, W0_ftps, dt) for c in chans]  # type: ignore[arg-type]
     have = set.intersection(*(set(d) for d in derived))
-    todo = [c for c in CHECKS if {_PAIRS[c][0], _PAIRS[c][1]} <= have] if checks is None else list(checks)
+    todo = [c for c in CHECKS if set(_PAIRS[c]) <= have] if checks is None else list(checks)
     for c in todo:
         if c not in _PAIRS:
             raise FlightIdError("bad_check", f"unknown check {c!r}; known: {CHECKS}", field="checks")
-        if not {_PAIRS[c][0], _PAIRS[c][1]} <= have:
+        if not set(_PAIRS[c]) <= have:
+            missing = next(n for n in _NEEDS[c] if not all(n in ch for ch in chans))  # type: ignore[operator]
             raise FlightIdError("missing_channel", f"check {c!r} needs channels {_NEEDS[c]}",
-                                channel=next(n for n in _NEEDS[c] if not all(n in r for r in records)))
+                                channel=missing)
     if not todo:
         raise FlightIdError("no_checks", "the records hold the channels of no kinematic check")
-    names = sorted(have)
-    wins = window_lengths([len(d[names[0]]) * dt_s for d in derived], band_radps, n_windows)
-    spectra = spectral_matrices(derived, dt_s, wins, channels=names, band_radps=band_radps,
-                                window=window, overlap=overlap)
-    out = {}
-    for c in todo:
-        x, y, power = _PAIRS[c]
-        r = composite_responses(spectra, [x], [y])[(y, x)]
-        s_pow = (1j * r.freq_radps) ** power
-        resp = FrequencyResponse(r.freq_radps, r.response * s_pow, r.coherence, r.random_error,
-                                 f"s*{x}" if power < 0 else x,
-                                 y if power < 0 else f"s*{y}", "direct", r.windows_s, "", "",
-                                 "ordinary", (), r.flagged)
-        fit = fit_response(resp.freq_radps, resp.response, resp.coherence, 0, 0,
-                           min_coherence=min_coherence, tau_bounds_s=TAU_BOUNDS_S)
-        out[c] = ConsistencyResult(
-            c, fit.K, float(fit.cr[0]), 1e3 * fit.tau_s, 1e3 * float(fit.cr[-1]), fit.cost,
-            (float(fit.points.freq_radps[0]), float(fit.points.freq_radps[-1])), resp, fit,
-        )
-    return out
+    args = (dt, band_radps, min_coherence, n_windows, window, overlap)
+    out = {c: _check(c, derived, *args) for c in todo if c in _RATE_CHECKS}
+    shifts = {}
+    if correct_rate_skews:
+        shifts = {_RATE_CHECKS[c]: 1e-3 * r.tau_ms for c, r in out.items() if r.acceptable}
+    vane = [c for c in todo if c not in _RATE_CHECKS]
+    if vane:
+        if shifts:
+            fixed = [{**c, **{k: advance(np.asarray(c[k], float), dt, v) for k, v in shifts.items()
+                              if k in c}} for c in chans]  # type: ignore[union-attr]
+            derived = [_derived(c, U0_ftps, th0, W0_ftps, dt) for c in fixed]
+        out.update({c: _check(c, derived, *args) for c in vane})
+    return ConsistencyReport({c: out[c] for c in todo}, float(U0_ftps), float(W0_ftps),
+                             float(Theta0_deg),
+                             tuple(record_name(r, i) for i, r in enumerate(records)),
+                             {k: 1e3 * v for k, v in shifts.items()})

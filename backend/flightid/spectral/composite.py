@@ -90,8 +90,9 @@ def composite_arrays(
 ) -> dict[str, NDArray]:
     """Composite of the windows' conditioned spectra as arrays (freq, output, input), on the union
     band only: keys freq_radps, H, coherence, random_error, multiple_coherence (freq, output),
-    flagged (freq,), Gii_r and Gyy_r (composite conditioned autospectra, per Hz). The composite multiple coherence uses the same closed form, its own weights
-    from eps(gamma^2_y:x, n_d)."""
+    flagged (freq,), Gii_r and Gyy_r (composite conditioned autospectra, per Hz). The composite
+    multiple coherence uses the same closed form, its own weights from eps(gamma^2_y:x, n_d).
+    ``flagged``: some valid window has an ill-conditioned input matrix (cond > ``cond_max``)."""
     if not spectra:
         raise FlightIdError("no_windows", "no window spectra given")
     cs = [condition(s, inputs, outputs, cond_max=cond_max) for s in spectra]
@@ -105,10 +106,13 @@ def composite_arrays(
         p,
     )
     mult = np.stack([c.multiple_coherence for c in cs])
-    e_m = np.where(valid[:, :, None], EPS_FLOOR + random_error(mult, np.array([c.n_d for c in cs])[:, None, None]), np.inf)
-    W = np.where(valid[:, :, None], (e_m.min(axis=0) / e_m) ** p, 0.0)
     band = valid.any(axis=0)
-    mult_c = (W * mult).sum(axis=0)[band] / W.sum(axis=0)[band]
+    # weights only on the union band: elsewhere no window is valid and e_min would be inf
+    v = valid[:, band, None]
+    n_d = np.array([c.n_d for c in cs])[:, None, None]
+    e_m = np.where(v, EPS_FLOOR + random_error(mult[:, band], n_d), np.inf)
+    W = np.where(v, (e_m.min(axis=0) / e_m) ** p, 0.0)
+    mult_c = (W * mult[:, band]).sum(axis=0) / W.sum(axis=0)
     flagged = (np.stack([c.ill_conditioned for c in cs]) & valid).any(axis=0)
     return {
         "freq_radps": spectra[0].freq_radps[band], "H": h[band], "coherence": g2[band],
@@ -146,3 +150,26 @@ def composite_responses(
                 units.get(y, ""), cmethod, tuple(u for u in inputs if u != x), c["flagged"],
             )
     return out
+
+
+def pair_coherences(
+    spectra: Sequence[SpectralMatrix], names: Sequence[str], *, p: float = WEIGHT_EXPONENT
+) -> tuple[NDArray[np.float64], dict[tuple[str, str], NDArray[np.float64]], dict[str, NDArray[np.float64]]]:
+    """Composite ordinary coherence of every ordered pair of ``names`` and their composite
+    autospectra (per Hz), on the union band: (freq_radps, {(a, b): gamma^2_ab}, {a: G_aa}).
+
+    Used for the input cross-correlation report (paper Figs. 9-11) and the ``auto`` method choice.
+    gamma^2_ab is composited with the weights of a as input, so (a, b) and (b, a) can differ
+    slightly."""
+    coh: dict[tuple[str, str], NDArray[np.float64]] = {}
+    auto: dict[str, NDArray[np.float64]] = {}
+    freq = spectra[0].freq_radps
+    for a in names:
+        others = [b for b in names if b != a] or [a]
+        c = composite_arrays(spectra, [a], others, p=p)
+        freq = c["freq_radps"]
+        auto[a] = c["Gii_r"][:, 0, 0]
+        for k, b in enumerate(others):
+            if b != a:
+                coh[(a, b)] = c["coherence"][:, k, 0]
+    return freq, coh, auto

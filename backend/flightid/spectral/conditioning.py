@@ -37,6 +37,29 @@ from flightid.spectral.spectra import SpectralMatrix, random_error
 
 COND_MAX: float = 10.0
 """Flag frequencies where cond(input coherence matrix) exceeds this."""
+DIRECT_MAX: float = 0.1
+"""Band-average input-to-input coherence up to which SISO (direct) responses are used."""
+GUIDELINE: float = 0.5
+"""Band-average input-to-input coherence up to which conditioning is reliable (methods.md 3, the
+paper's "low correlation" (gamma^2)_ave <= 0.5)."""
+
+
+def recommend_method(max_average_coherence: float, has_references: bool) -> tuple[str, bool, str]:
+    """(method, reliable, reason) for inputs whose largest band-average pair coherence is given.
+
+    ``direct`` up to ``DIRECT_MAX``; ``conditioned`` up to ``GUIDELINE``; above it ``jio`` when
+    references are available, else ``conditioned`` with ``reliable = False``.
+    """
+    top = float(max_average_coherence)
+    if top <= DIRECT_MAX:
+        return "direct", True, f"max average input coherence {top:.2f} <= {DIRECT_MAX}"
+    if top <= GUIDELINE:
+        return "conditioned", True, f"max average input coherence {top:.2f} <= guideline {GUIDELINE}"
+    if has_references:
+        return "jio", True, (f"max average input coherence {top:.2f} > guideline {GUIDELINE}, "
+                             "references available")
+    return "conditioned", False, (f"max average input coherence {top:.2f} > guideline {GUIDELINE}"
+                                  " and no references: conditioning unreliable")
 
 
 @dataclass(frozen=True)

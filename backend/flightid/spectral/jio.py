@@ -26,7 +26,8 @@ Coherence attached to T_yu (``coherence_method``, methods.md 5.2):
 * ``"multiple"``: multiple coherence of y with all references gamma^2_y:r (ignores the surfaces).
 
 Frequencies where T_ur (rows scaled to unit norm, so units do not matter) has condition number
-above ``COND_MAX`` = 100 are flagged. Surfaces ganged in a fixed ratio must be combined into one
+above ``COND_MAX`` = 100, or where the references are mutually too coherent for the conditioning
+on them (cond of their coherence matrix > 10 in some valid window), are flagged. Surfaces ganged in a fixed ratio must be combined into one
 pseudo-control first (n_u <= n_r).
 """
 
@@ -102,7 +103,9 @@ def jio_responses(
     else:
         g2 = np.repeat(c["multiple_coherence"][:, :n_y, None], n_u, axis=2)
     Bn = B / np.linalg.norm(B, axis=2, keepdims=True)
-    flagged = np.linalg.cond(Bn) > cond_max
+    # T_ur ill-conditioned, or the references themselves too coherent to be separated (methods.md
+    # 5.1 item 3: the conditioning on the references flags cond > conditioning.COND_MAX)
+    flagged = (np.linalg.cond(Bn) > cond_max) | c["flagged"]
     windows = tuple(s.window_s for s in spectra)
     out = {}
     for k, y in enumerate(outputs):

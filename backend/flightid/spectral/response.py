@@ -25,6 +25,8 @@ class FrequencyResponse:
     ``conditioned_on`` lists them), ``jio`` (T_yr T_ur^-1, ``conditioned_on`` lists the references).
     ``windows_s``: the window lengths (s) used; one entry is a window-wise response, several a
     composite. ``flagged``: frequencies where the inversion behind the estimate is ill-conditioned.
+    ``window_responses``: optionally, the window-wise responses the composite was made of (same
+    method, each on its own valid band), for plots of windows against the composite.
     """
 
     freq_radps: NDArray[np.float64]
@@ -40,6 +42,7 @@ class FrequencyResponse:
     coherence_method: str = "ordinary"
     conditioned_on: tuple[str, ...] = ()
     flagged: NDArray[np.bool_] = field(default=None)  # type: ignore[assignment]
+    window_responses: tuple["FrequencyResponse", ...] = ()
 
     def __post_init__(self) -> None:
         w = np.asarray(self.freq_radps, dtype=float)
@@ -51,6 +54,7 @@ class FrequencyResponse:
         object.__setattr__(self, "flagged", np.asarray(flagged, dtype=bool))
         object.__setattr__(self, "windows_s", tuple(float(t) for t in self.windows_s))
         object.__setattr__(self, "conditioned_on", tuple(self.conditioned_on))
+        object.__setattr__(self, "window_responses", tuple(self.window_responses))
         for name in ("response", "coherence", "random_error", "flagged"):
             if getattr(self, name).shape != w.shape:
                 raise ValueError(f"{name} has shape {getattr(self, name).shape}, grid {w.shape}")
@@ -88,27 +92,38 @@ class FrequencyResponse:
             flagged=flagged,
         )
 
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict; floats are written as Python floats so a JSON round trip is exact."""
+    def to_dict(self, views: bool = True) -> dict[str, Any]:
+        """JSON-ready dict; floats are written as Python floats so a JSON round trip is exact.
+
+        ``response`` is {"re": [...], "im": [...]}; ``window_responses`` a list of such dicts. With
+        ``views`` the dB magnitude ``mag_db`` and unwrapped phase ``phase_deg`` are added for
+        plotting (derived, ignored by :meth:`from_dict`).
+        """
         out: dict[str, Any] = {}
         for f in fields(self):
             v = getattr(self, f.name)
             if f.name == "response":
                 out[f.name] = {"re": v.real.tolist(), "im": v.imag.tolist()}
+            elif f.name == "window_responses":
+                out[f.name] = [w.to_dict(views) for w in v]
             elif isinstance(v, np.ndarray):
                 out[f.name] = v.tolist()
             elif isinstance(v, tuple):
                 out[f.name] = list(v)
             else:
                 out[f.name] = v
+        if views:
+            out["mag_db"] = self.mag_db.tolist()
+            out["phase_deg"] = self.phase_deg.tolist()
         return out
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> "FrequencyResponse":
-        d = dict(data)
+        d = {k: v for k, v in data.items() if k not in ("mag_db", "phase_deg")}
         r = d.pop("response")
         resp = np.asarray(r["re"], dtype=float) + 1j * np.asarray(r["im"], dtype=float)
-        return cls(response=resp, **d)
+        wins = tuple(cls.from_dict(w) for w in d.pop("window_responses", []))
+        return cls(response=resp, window_responses=wins, **d)
 
     def to_hdf5(self, group: Any) -> None:
         """Write into an h5py group: arrays as datasets, names and settings as attributes."""
@@ -121,6 +136,11 @@ class FrequencyResponse:
         group.attrs["windows_s"] = np.asarray(self.windows_s, dtype=float)
         group.attrs["conditioned_on"] = list(self.conditioned_on) or [""]
         group.attrs["n_conditioned_on"] = len(self.conditioned_on)
+        for name in [k for k in group if k.startswith("window_")]:
+            del group[name]
+        for i, w in enumerate(self.window_responses):
+            w.to_hdf5(group.create_group(f"window_{i}"))
+        group.attrs["n_window_responses"] = len(self.window_responses)
 
     @classmethod
     def from_hdf5(cls, group: Any) -> "FrequencyResponse":
@@ -144,4 +164,6 @@ class FrequencyResponse:
             coherence_method=text(a["coherence_method"]),
             windows_s=tuple(float(t) for t in np.atleast_1d(a["windows_s"])),
             conditioned_on=tuple(cond),
+            window_responses=tuple(cls.from_hdf5(group[f"window_{i}"])
+                                   for i in range(int(a.get("n_window_responses", 0)))),
         )

@@ -109,16 +109,32 @@ class SpectralMatrix:
         return self.G[:, i, i].real
 
 
+def channels_of(record: object) -> Mapping[str, ArrayLike] | ArrayLike:
+    """The channel mapping of a record: a ``flightid.io.records.Record`` (anything with a
+    ``channels`` mapping; duck-typed so this layer does not import io), a dict of 1-D arrays, or a
+    2-D array (samples, channels) returned as is."""
+    ch = getattr(record, "channels", None)
+    return ch if isinstance(ch, Mapping) else record  # type: ignore[return-value]
+
+
+def record_name(record: object, index: int) -> str:
+    """A record's name for messages (``Record.name``, else ``record <index>``)."""
+    return str(getattr(record, "name", f"record {index}"))
+
+
 def _as_matrix(
-    record: Mapping[str, ArrayLike] | ArrayLike, channels: Sequence[str] | None
+    record: Mapping[str, ArrayLike] | ArrayLike, channels: Sequence[str] | None,
+    name: str | None = None,
 ) -> NDArray[np.float64]:
+    record = channels_of(record)
     if isinstance(record, Mapping):
         if channels is None:
             raise FlightIdError("missing_channels", "channel names are needed for dict records")
         missing = [c for c in channels if c not in record]
         if missing:
-            raise FlightIdError("missing_channel", f"record has no channel {missing[0]!r}",
-                                channel=missing[0])
+            raise FlightIdError("missing_channel",
+                                f"{name or 'record'} has no channel {missing[0]!r}"
+                                f" (it has {sorted(record)})", channel=missing[0])
         cols = [np.asarray(record[c], dtype=float) for c in channels]
         if len({c.shape for c in cols}) != 1 or cols[0].ndim != 1:
             raise FlightIdError("ragged_record", "channels of one record must be 1-D of equal length")
@@ -148,15 +164,15 @@ def spectral_matrices(
 ) -> list[SpectralMatrix]:
     """Spectral matrices of all ``channels`` for each window length in ``windows_s`` (s).
 
-    ``records``: the records of one flowpath, each a dict of 1-D channel arrays (then ``channels``
-    names them and fixes the order) or a 2-D array (samples, channels). They are averaged together
+    ``records``: the records of one flowpath, each a ``Record``, a dict of 1-D channel arrays (then
+    ``channels`` names them and fixes the order) or a 2-D array (samples, channels). They are averaged together
     (2.8). ``freq_radps`` overrides the log grid of ``band_radps``/``n_freq``.
     """
     if not dt_s > 0:
         raise FlightIdError("bad_dt", f"sample time must be positive, got {dt_s}", field="dt_s")
     if not 0.0 <= overlap < 1.0:
         raise FlightIdError("bad_overlap", f"overlap must be in [0, 1), got {overlap}", field="overlap")
-    mats = [_as_matrix(r, channels) for r in records]
+    mats = [_as_matrix(r, channels, record_name(r, i)) for i, r in enumerate(records)]
     if not mats:
         raise FlightIdError("no_records", "no records given")
     n_ch = mats[0].shape[1]
