@@ -1,8 +1,65 @@
-"""`flightid pipeline` and `flightid demo`: the offline campaign pipeline (issue 6)."""
+"""`flightid pipeline`: the offline campaign pipeline (issue 6).
+
+``flightid pipeline CAMPAIGN.toml --out DIR [--only-approved FILE]`` runs
+:func:`flightid.pipeline.run_pipeline`, prints one progress line per stage and every warning on
+stderr, and the summary of the results on stdout. ``--only-approved FILE``: a JSON list of approved
+point models (or ``{"point_models": [...]}``, e.g. a results.json) to stitch instead of
+identifying.
+"""
 
 from __future__ import annotations
 
 import argparse
+import json
 import sys
+import time
+from pathlib import Path
 
 from flightid.cli import command
+
+
+def _approved(path: str) -> list[dict]:
+    from flightid.errors import FlightIdError
+
+    try:
+        doc = json.loads(Path(path).read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise FlightIdError("missing_file", "file not found", file=path) from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise FlightIdError("bad_approved", f"not a JSON file: {err}", file=path) from None
+    items = doc.get("point_models") if isinstance(doc, dict) else doc
+    if not isinstance(items, list) or not all(isinstance(x, dict) for x in items) or not items:
+        raise FlightIdError("bad_approved", "expected a non-empty JSON list of point models (or "
+                            "an object with 'point_models')", file=path)
+    return items
+
+
+def cmd_pipeline(args: argparse.Namespace) -> int:
+    from flightid.pipeline import run_pipeline, summary
+
+    approved = _approved(args.only_approved) if args.only_approved else None
+    t0 = time.perf_counter()
+
+    def progress(fraction: float, stage: str) -> None:
+        print(f"[{time.perf_counter() - t0:6.1f} s] {100 * fraction:3.0f} % {stage}",
+              file=sys.stderr, flush=True)
+
+    def log(message: str) -> None:
+        print(f"  {message}", file=sys.stderr, flush=True)
+
+    results = run_pipeline(args.campaign, args.out, only_approved=approved, progress=progress,
+                           log=log)
+    print(summary(results))
+    print(f"results: {Path(args.out) / 'results.json'}")
+    return 1 if results.get("failures") else 0
+
+
+@command
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("pipeline", help="run the whole campaign pipeline: checks, frequency "
+                       "responses, point models, verification, stitched model, exports")
+    p.add_argument("campaign", help="campaign manifest (campaign.toml)")
+    p.add_argument("--out", required=True, help="output folder (results.json and the exports)")
+    p.add_argument("--only-approved", metavar="FILE",
+                   help="JSON list of approved point models to stitch (skips identification)")
+    p.set_defaults(handler=cmd_pipeline)

@@ -312,6 +312,21 @@ def fit_point_model(structure: ModelStructure, responses: Iterable[Any],
     return _fit(fit, ps, n_starts, start_spread, max_nfev)
 
 
+def _physical(structure: ModelStructure, full: NDArray) -> NDArray:
+    """Parameter vector with delays (``tau_*``) as |value|: the unconstrained optimizer works on
+    a delay's magnitude, so a step through zero never builds a model with a negative delay."""
+    k = [i for i, n in enumerate(structure.parameter_names) if n.startswith("tau_")]
+    if not k:
+        return full
+    out = np.array(full, dtype=float)
+    out[k] = np.abs(out[k])
+    return out
+
+
+def _build(structure: ModelStructure, full: NDArray) -> StateSpaceModel:
+    return structure.build_vector(_physical(structure, full))
+
+
 def _fit(fit: _Fit, ps: ParameterSet, n_starts: int, spread: float, max_nfev: int
          ) -> PointModelResult:
     c, P = _affine(ps)
@@ -320,7 +335,7 @@ def _fit(fit: _Fit, ps: ParameterSet, n_starts: int, spread: float, max_nfev: in
     scale = np.where(np.abs(theta0) > 0, np.abs(theta0), 0.01)
 
     def res(x: NDArray) -> NDArray:
-        return fit.residuals(fit.structure.build_vector(c + P @ (x * scale)))
+        return fit.residuals(_build(fit.structure, c + P @ (x * scale)))
 
     best = None
     x_start = theta0 / scale
@@ -346,7 +361,7 @@ def _fit(fit: _Fit, ps: ParameterSet, n_starts: int, spread: float, max_nfev: in
 
 def _result(fit: _Fit, ps: ParameterSet, theta: NDArray, c: NDArray, P: NDArray, scale: NDArray,
             message: str) -> PointModelResult:
-    full = c + P @ theta
+    full = _physical(fit.structure, c + P @ theta)
     model = fit.structure.build_vector(full)
     r = fit.residuals(model)
     costs = fit.costs(model)
@@ -359,8 +374,8 @@ def _result(fit: _Fit, ps: ParameterSet, theta: NDArray, c: NDArray, P: NDArray,
         tp, tm = theta.copy(), theta.copy()
         tp[j] += h
         tm[j] -= h
-        S[:, j] = (fit.residuals(fit.structure.build_vector(c + P @ tp))
-                   - fit.residuals(fit.structure.build_vector(c + P @ tm))) / (2 * h)
+        S[:, j] = (fit.residuals(_build(fit.structure, c + P @ tp))
+                   - fit.residuals(_build(fit.structure, c + P @ tm))) / (2 * h)
     H = 2.0 * S.T @ S
     cov = np.linalg.pinv(H, rcond=1e-13) if nf else np.zeros((0, 0))
     n_res = r.size

@@ -473,3 +473,63 @@ TABLE2_LONGITUDINAL: Mapping[str, float] = {
     "Mdt": -0.00056, "tau_de": 0.0, "tau_df": 0.0, "tau_dt": 0.0,
 }
 """Table 2 of the paper (300 KIAS heavy), Eq. 7 names; units of the module docstring."""
+
+
+# --------------------------------------------------------------------------- a priori starts
+A_PRIORI_COEFFICIENTS: Mapping[str, float] = {
+    # longitudinal, per rad (rates nondimensional with c/2V), surfaces per deg
+    "CL_alpha": 3.5, "CD_alpha": 0.3, "Cm_alpha": -0.1, "Cm_q": -5.0, "CL_q": 0.0,
+    "CL_de": 0.01, "Cm_de": -0.008, "CL_df": 0.01, "Cm_df": 0.0005, "CD_d": 0.0,
+    # lateral, per rad (rates with b/2V), surfaces per deg
+    "CY_beta": -1.0, "Cl_beta": -0.1, "Cn_beta": 0.1, "Cl_p": -0.3, "Cn_p": -0.02,
+    "Cl_r": 0.1, "Cn_r": -0.3, "CY_p": 0.0, "CY_r": 0.0,
+    "CY_da": 0.0, "Cl_da": -0.002, "Cn_da": 0.0001, "CY_dh": -0.0005, "Cl_dh": -0.001,
+    "Cn_dh": -0.0001, "CY_dr": 0.003, "Cl_dr": 0.0003, "Cn_dr": -0.0008,
+}
+"""Generic fighter-class coefficients for start values only (a priori, not the truth): signs and
+orders of magnitude as in textbook data; the fit moves them by factors of several."""
+
+
+def a_priori_start(axis: str, trim: Any, qbar_psf: float, mass_slug: float,
+                   inertia_slugft2: tuple[float, float, float], wing_area_ft2: float,
+                   span_ft: float, chord_ft: float, inputs: Sequence[str],
+                   coefficients: Mapping[str, float] | None = None) -> dict[str, float]:
+    """Dimensional start values of Eqs. 7/8 from :data:`A_PRIORI_COEFFICIENTS` (or
+    ``coefficients``), the flight condition and the loading; ``inertia_slugft2`` = (Ixx, Iyy,
+    Izz). Surfaces without a coefficient start at 0; delays at 0. Units of the module docstring.
+
+    ``Zw = -qS (CL_alpha + CD0)/(mV)``, ``Mq = qS c^2 Cm_q/(2 V Iyy)``, ``Lp = qS b^2 Cl_p/(2 V Ixx)``
+    and so on (standard small-perturbation definitions, L and N not primed: the start is rough).
+    """
+    k = {**A_PRIORI_COEFFICIENTS, **(coefficients or {})}
+    t = reference_trim(trim)
+    V = t.V0_ftps
+    qS = qbar_psf * wing_area_ft2
+    ixx, iyy, izz = inertia_slugft2
+    CL0 = mass_slug * G_FTPS2 * np.cos(t.Theta0_rad) / max(qS, 1e-9)
+    out: dict[str, float] = {}
+    if axis == "longitudinal":
+        out.update(Xu=-2 * 0.03 * qS / (mass_slug * V), Xw=qS * (CL0 - k["CD_alpha"]) / (mass_slug * V),
+                   Xq=0.0, Zu=-2 * G_FTPS2 / V, Zw=-qS * k["CL_alpha"] / (mass_slug * V),
+                   Zq=-qS * chord_ft * k["CL_q"] / (2 * mass_slug * V),
+                   Mu=0.0, Mw=qS * chord_ft * k["Cm_alpha"] / (iyy * V),
+                   Mq=qS * chord_ft**2 * k["Cm_q"] / (2 * V * iyy))
+        for i in inputs:
+            key = i.lower()
+            out["X" + key] = 0.0
+            out["Z" + key] = -qS * k.get("CL_" + key, 0.0) / mass_slug
+            out["M" + key] = qS * chord_ft * k.get("Cm_" + key, 0.0) / iyy
+    elif axis == "lateral":
+        f, l, n = qS / (mass_slug * V), qS * span_ft / (ixx * V), qS * span_ft / (izz * V)
+        out.update(Yv=f * k["CY_beta"], Yp=0.0, Yr=0.0, Lv=l * k["Cl_beta"], Nv=n * k["Cn_beta"],
+                   Lp=l * span_ft / 2 * k["Cl_p"], Lr=l * span_ft / 2 * k["Cl_r"],
+                   Np=n * span_ft / 2 * k["Cn_p"], Nr=n * span_ft / 2 * k["Cn_r"])
+        for i in inputs:
+            key = i.lower()
+            out["Y" + key] = qS * k.get("CY_" + key, 0.0) / mass_slug
+            out["L" + key] = qS * span_ft * k.get("Cl_" + key, 0.0) / ixx
+            out["N" + key] = qS * span_ft * k.get("Cn_" + key, 0.0) / izz
+    else:
+        raise FlightIdError("bad_axis", f"axis {axis!r} is not longitudinal or lateral",
+                            field="axis")
+    return {name: float(v) for name, v in out.items()}

@@ -1,0 +1,211 @@
+"""Pipeline stages: kinematic consistency checks and input cross-correlation (methods.md 3, 6).
+
+Per sweep record, the checks of :mod:`flightid.checks.consistency` (K, tau, J with the data and
+fit curves) and the surface cross-correlation report of :mod:`flightid.checks.correlation`. Per
+test point, the same checks over all its sweeps give the **sensor corrections** the
+identification uses: the rate-gyro lags (pitch, roll, yaw checks) are removed from the rate
+responses, the vane scale factors (alpha, beta checks) divide the vane responses, and the vane
+lags start the Pade sensor delays ``tau_alpha``/``tau_beta``. A check is used only when its cost is
+at most :data:`CHECK_J_MAX` and its bound is tight (CR of tau below 5 ms, CR of K below 2 %).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from flightid.checks.consistency import kinematic_checks
+from flightid.checks.correlation import input_correlation
+from flightid.errors import FlightIdError
+from flightid.pipeline.common import (LAT_REFERENCES, LAT_SURFACES, LON_REFERENCES, LON_SURFACES,
+                                      Run, curve)
+
+CHECK_J_MAX: float = 50.0
+RATE_CHECKS: Mapping[str, str] = {"pitch": "q", "roll": "p", "yaw": "r"}
+VANE_CHECKS: Mapping[str, str] = {"alpha": "alpha", "beta": "beta"}
+
+
+@dataclass(frozen=True)
+class SensorCorrections:
+    """What the consistency checks found at one test point.
+
+    ``lag_s``: rate-gyro lags (s) to remove from q, p, r; ``scale``: vane scale factors of alpha,
+    beta (measured / true); ``vane_lag_s``: vane lags (s), start values of the Pade delays.
+    """
+
+    lag_s: dict[str, float] = field(default_factory=dict)
+    scale: dict[str, float] = field(default_factory=dict)
+    vane_lag_s: dict[str, float] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"lag_s": self.lag_s, "scale": self.scale, "vane_lag_s": self.vane_lag_s}
+
+    def response_factor(self, output: str, freq_radps: Any) -> np.ndarray:
+        """Multiply a measured output/input response by this to correct the sensor: e^{+j w lag}
+        for a lagging rate gyro, 1/K for a vane scale factor."""
+        w = np.asarray(freq_radps, dtype=float)
+        f = np.exp(1j * w * self.lag_s.get(output, 0.0))
+        return f / self.scale.get(output, 1.0)
+
+    def correct_signal(self, output: str, time_s: Any, x: Any) -> np.ndarray:
+        """A measured time history corrected the same way (lag removed by interpolation)."""
+        t, x = np.asarray(time_s, dtype=float), np.asarray(x, dtype=float)
+        lag = self.lag_s.get(output, 0.0)
+        if lag:
+            x = np.interp(t + lag, t, x)
+        return x / self.scale.get(output, 1.0)
+
+
+def check_dict(c: Any) -> dict[str, Any]:
+    """One consistency result for results.json: numbers, the data curve and the fit curve."""
+    r = c.response
+    fit = c.fit.response(r.freq_radps)
+    data = curve(r.freq_radps, r.response, r.coherence)
+    fit_c = curve(r.freq_radps, fit)
+    return {"check": c.check, "K": c.K, "K_cr": c.K_cr, "tau_ms": c.tau_ms,
+            "tau_cr_ms": c.tau_cr_ms, "cost": c.cost, "band_radps": list(c.band_radps),
+            "scale_error_percent": 100.0 * (c.K - 1.0),
+            "data": data, "fit": {"freq_radps": fit_c["freq_radps"], "mag_db": fit_c["mag_db"],
+                                  "phase_deg": fit_c["phase_deg"]}}
+
+
+def run_checks(records: Sequence[Any], dt_s: float, trim: Mapping[str, float]
+               ) -> dict[str, Any]:
+    """Kinematic checks over ``records`` (Records or channel dicts) at a trim (U0, W0 ft/s,
+    theta_deg)."""
+    rep = kinematic_checks(list(records), dt_s, U0_ftps=trim["U0"],
+                           Theta0_deg=trim["theta_deg"], W0_ftps=trim["W0"])
+    return dict(getattr(rep, "checks", rep))
+
+
+def corrections_from(checks: Mapping[str, Any]) -> SensorCorrections:
+    """Sensor corrections from pooled checks (module docstring for the acceptance rule)."""
+    lag, scale, vlag = {}, {}, {}
+    for name, c in checks.items():
+        ok = np.isfinite(c.cost) and c.cost <= CHECK_J_MAX
+        if name in RATE_CHECKS and ok and c.tau_cr_ms < 5.0:
+            lag[RATE_CHECKS[name]] = c.tau_ms / 1e3
+        if name in VANE_CHECKS and ok:
+            if c.K_cr < 0.02 * abs(c.K):
+                scale[VANE_CHECKS[name]] = c.K
+            if c.tau_cr_ms < 5.0 and c.tau_ms > 0:
+                vlag[VANE_CHECKS[name]] = c.tau_ms / 1e3
+    return SensorCorrections(lag, scale, vlag)
+
+
+def references_present(records: Sequence[Any], candidates: Sequence[str]) -> list[str]:
+    """The candidate reference channels that are excited (nonzero variance) in some record."""
+    out = []
+    for ref in candidates:
+        if any(ref in getattr(r, "channels", r)
+               and float(np.std(getattr(r, "channels", r)[ref])) > 1e-9 for r in records):
+            out.append(ref)
+    return out
+
+
+def surfaces_present(records: Sequence[Any], candidates: Sequence[str]) -> list[str]:
+    return [s for s in candidates if all(s in getattr(r, "channels", r) for r in records)
+            and any(float(np.std(getattr(r, "channels", r)[s])) > 1e-9 for r in records)]
+
+
+def axis_channels(axis: str) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """(surfaces, reference candidates) of a model axis."""
+    if axis == "longitudinal":
+        return LON_SURFACES, LON_REFERENCES
+    if axis == "lateral":
+        return LAT_SURFACES, LAT_REFERENCES
+    raise FlightIdError("bad_axis", f"axis {axis!r}", field="axis")
+
+
+def correlation(records: Sequence[Any], dt_s: float, surfaces: Sequence[str],
+                references: Sequence[str]) -> Any:
+    return input_correlation(list(records), dt_s, list(surfaces),
+                             references=list(references) or None)
+
+
+def correlation_dict(rep: Any) -> dict[str, Any]:
+    """A correlation report for results.json (coherence curves, autospectra, recommendation)."""
+    from flightid.pipeline.common import decimate_index
+    k = decimate_index(len(rep.freq_radps), 120)
+    return {"surfaces": list(rep.surfaces), "freq_radps": np.asarray(rep.freq_radps)[k],
+            "coherence": {f"{a}/{b}": np.asarray(v)[k] for (a, b), v in rep.coherence.items()
+                          if a < b},
+            "autospectrum_db": {a: np.asarray(v)[k] for a, v in rep.autospectrum_db.items()},
+            "average_coherence": {f"{a}/{b}": v for (a, b), v in rep.average_coherence.items()
+                                  if a < b},
+            "band_radps": list(rep.band_radps), "primary": rep.primary,
+            "autospectrum_ratio_db": dict(rep.autospectrum_ratio_db),
+            "max_average_coherence": rep.max_average_coherence,
+            "recommendation": rep.recommendation, "reliable": rep.reliable,
+            "reason": rep.reason}
+
+
+def checks_stage(run: Run, test_points: Sequence[str], trims: Mapping[str, Mapping[str, float]]
+                 ) -> tuple[dict[str, Any], dict[str, SensorCorrections], dict[str, Any]]:
+    """Per-record consistency and correlation, per-test-point pooled checks and corrections.
+
+    Returns (the ``checks`` section of results.json, corrections by test point, pooled
+    correlation reports by (test point, axis) for the frequency-response stage).
+    """
+    per_record: dict[str, Any] = {}
+    pooled: dict[str, Any] = {}
+    corrections: dict[str, SensorCorrections] = {}
+    reports: dict[str, Any] = {}
+    for tp in test_points:
+        run.check_cancel()
+        trim = trims[tp]
+        names = run.select(test_point=tp, maneuver="sweep")
+        recs = [run.records[n] for n in names]
+        if not recs:
+            continue
+        dt = recs[0].dt_s
+        for n, r in zip(names, recs):
+            entry: dict[str, Any] = {"test_point": tp, "axis": run.entries[n].axis,
+                                     "excited_input": run.entries[n].excited_input}
+            try:
+                entry["consistency"] = {k: check_dict(c) for k, c in
+                                        run_checks([r], dt, trim).items()}
+            except FlightIdError as err:
+                entry["consistency_error"] = str(err)
+            axis = "longitudinal" if run.entries[n].axis in ("pitch", "flaperon", "throttle") \
+                else "lateral"
+            surf, refs = axis_channels(axis)
+            surf = surfaces_present([r], surf)
+            if len(surf) >= 2:
+                try:
+                    entry["correlation"] = correlation_dict(
+                        correlation([r], dt, surf, references_present([r], refs)))
+                except FlightIdError as err:
+                    entry["correlation_error"] = str(err)
+            per_record[n] = entry
+        try:
+            checks = run_checks(recs, dt, trim)
+        except FlightIdError as err:
+            run.note(f"{tp}: pooled consistency checks failed: {err}")
+            checks = {}
+        corr = corrections_from(checks)
+        corrections[tp] = corr
+        by_axis: dict[str, Any] = {}
+        for axis in ("longitudinal", "lateral"):
+            from flightid.pipeline.common import SWEEP_AXES
+            sel = [run.records[n] for n in names if run.entries[n].axis in SWEEP_AXES[axis]]
+            surf, refs = axis_channels(axis)
+            surf = surfaces_present(sel, surf)
+            if len(sel) == 0 or len(surf) < 1:
+                continue
+            refs_p = references_present(sel, refs)
+            if len(surf) >= 2:
+                rep = correlation(sel, dt, surf, refs_p)
+                reports[f"{tp}/{axis}"] = rep
+                by_axis[axis] = correlation_dict(rep)
+            else:
+                by_axis[axis] = {"surfaces": surf, "recommendation": "direct",
+                                 "reason": "one surface", "reliable": True}
+                reports[f"{tp}/{axis}"] = None
+        pooled[tp] = {"consistency": {k: check_dict(c) for k, c in checks.items()},
+                      "corrections": corr.to_dict(), "correlation": by_axis,
+                      "records": names}
+    return {"records": per_record, "test_points": pooled}, corrections, reports

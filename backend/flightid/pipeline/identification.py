@@ -1,0 +1,251 @@
+"""Pipeline stage: point models per (test point, loading, axis) (methods.md 7-8, paper Sec. III).
+
+For each axis the structure is Eq. 7 or Eq. 8 with the surfaces the sweeps moved and the outputs of
+:data:`flightid.pipeline.common.LON_OUTPUTS` / ``LAT_OUTPUTS`` the records hold (a duplicate
+sensor such as ``az2`` only when the manifest's ``[sensors]`` table gives its location). The
+responses are corrected for the sensor errors the consistency checks found
+(:class:`flightid.pipeline.checks.SensorCorrections`), each is fitted over its coherent band
+(gamma^2 >= 0.6, kept only if the band spans at least a factor :data:`MIN_BAND_RATIO`), and the
+start values are the a priori estimates of :func:`flightid.identify.structures.a_priori_start`.
+
+Default parameter status (a manifest ``[[identification]]`` table overrides it):
+
+* longitudinal: Xu, Zu, Mu **constrained** by Eq. 11 from the LSS gradients (without LSS data:
+  ``Zu = -2 g/U0`` fixed, Xu, Mu fixed at 0), input delays of measured surfaces fixed at 0, the
+  vane's Pade delay ``tau_alpha`` free (start: the alpha-check lag), all other derivatives free;
+* lateral: the same with ``tau_beta``.
+
+Then the structure determination of methods.md 8.6 (:func:`flightid.identify.derivid.
+determine_structure`) removes what the data do not support, with its log.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from flightid.conventions import G_FTPS2
+from flightid.errors import FlightIdError
+from flightid.identify import cost as cifer
+from flightid.identify.derivid import PointModelResult, ResponseData, determine_structure
+from flightid.identify.structures import (ModelStructure, Sensor, a_priori_start,
+                                          lateral_structure, longitudinal_structure,
+                                          parameter_set)
+from flightid.pipeline.checks import SensorCorrections
+from flightid.pipeline.common import LAT_OUTPUTS, LON_OUTPUTS, Run, curve
+from flightid.pipeline.responses import AxisResponses
+
+MIN_BAND_RATIO: float = 3.0
+"""A response is fitted only where its coherent band spans at least this frequency ratio."""
+SENSOR_DELAYS: Mapping[str, str] = {"longitudinal": "tau_alpha", "lateral": "tau_beta"}
+DEFAULT_VANE_LAG_S: float = 0.03
+
+
+def sensors_from_campaign(run: Run) -> dict[str, Sensor]:
+    """Duplicate sensors declared in the manifest: ``[sensors] az2 = {kind = "az", x_ft = 6.0,
+    y_ft = 0.0, z_ft = 0.5}`` (ft from the cg, body axes)."""
+    table = run.campaign.extra.get("sensors") or {}
+    out = {}
+    for name, spec in dict(table).items():
+        try:
+            out[str(name)] = Sensor(str(spec["kind"]), float(spec.get("x_ft", 0.0)),
+                                    float(spec.get("y_ft", 0.0)), float(spec.get("z_ft", 0.0)))
+        except (KeyError, TypeError, ValueError):
+            raise FlightIdError("bad_sensor", "a [sensors] entry needs kind and x_ft, y_ft, z_ft",
+                                field=f"sensors.{name}") from None
+    return out
+
+
+def default_outputs(axis: str, available: Sequence[str], sensors: Mapping[str, Sensor]
+                    ) -> list[str]:
+    base = LON_OUTPUTS if axis == "longitudinal" else LAT_OUTPUTS
+    extra = [n for n, s in sensors.items() if s.kind in base]
+    return [o for o in (*base, *extra) if o in available]
+
+
+def prepared_responses(ar: AxisResponses, outputs: Sequence[str], corr: SensorCorrections,
+                       min_coherence: float = cifer.MIN_COHERENCE
+                       ) -> tuple[list[ResponseData], list[dict[str, Any]]]:
+    """Corrected responses with their fit bands, and the ones left out (with why)."""
+    keep, dropped = [], []
+    for (o, i), r in ar.responses.items():
+        if o not in outputs:
+            continue
+        name = f"{o}/{i}"
+        w = np.asarray(r.freq_radps)
+        g2 = np.nan_to_num(np.asarray(r.coherence, dtype=float), nan=0.0)
+        h = np.asarray(r.response) * corr.response_factor(o, w)
+        ok = np.isfinite(h) & np.isfinite(w)
+        w, h, g2 = w[ok], h[ok], g2[ok]
+        band = cifer.coherent_band(w, g2, min_coherence) if w.size > 2 else None
+        if band is None or band[1] / band[0] < MIN_BAND_RATIO:
+            dropped.append({"name": name, "reason": "no coherent band" if band is None else
+                            f"coherent band {band[0]:.2f}-{band[1]:.2f} rad/s is narrower than "
+                            f"a factor {MIN_BAND_RATIO:g}"})
+            continue
+        keep.append(ResponseData(o, i, w, h, g2, band))
+    return keep, dropped
+
+
+def default_config(axis: str, structure: ModelStructure, trim: Mapping[str, float],
+                   lss: Mapping[str, Any] | None, vane_lag_s: float | None) -> dict[str, Any]:
+    """Default status (module docstring) as a manifest-like identification table."""
+    names = set(structure.parameter_names)
+    fixed: dict[str, float] = {}
+    constraints: list[dict[str, Any]] = []
+    for n in names:
+        if n.startswith("tau_") and n != SENSOR_DELAYS[axis]:
+            fixed[n] = 0.0
+    if axis == "longitudinal":
+        if lss and lss.get("constraints"):
+            for c in lss["constraints"]:
+                eq = {k: v for k, v in c["equation"].items() if k == "c0" or k in names}
+                constraints.append({"parameter": c["parameter"], "equation": eq})
+        else:
+            fixed.update({"Zu": -2.0 * G_FTPS2 / trim["U0"], "Xu": 0.0, "Mu": 0.0})
+    return {"fixed": fixed, "constraints": constraints}
+
+
+def merge_config(default: Mapping[str, Any], spec: Any) -> dict[str, Any]:
+    """Default config with a manifest ``[[identification]]`` spec applied on top."""
+    cfg = {"fixed": dict(default.get("fixed", {})),
+           "constraints": list(default.get("constraints", [])), "eliminated": []}
+    if spec is None:
+        return cfg
+    named = set(spec.fixed) | set(spec.eliminated) | set(spec.free) | \
+        {c.get("parameter") for c in spec.constraints}
+    cfg["fixed"] = {k: v for k, v in cfg["fixed"].items() if k not in named}
+    cfg["constraints"] = [c for c in cfg["constraints"] if c["parameter"] not in named]
+    cfg["fixed"].update(spec.fixed)
+    cfg["eliminated"] = list(spec.eliminated)
+    cfg["constraints"] += [{"parameter": c["parameter"], "equation": dict(c["equation"])}
+                           for c in spec.constraints if "equation" in c]
+    if spec.free:
+        cfg["free"] = list(spec.free)
+    return cfg
+
+
+def fit_axis(run: Run, ar: AxisResponses, loading_name: str, trim: Mapping[str, float],
+             corr: SensorCorrections, lss: Mapping[str, Any] | None
+             ) -> tuple[PointModelResult, list[ResponseData], list[dict[str, Any]],
+                        dict[str, Any]]:
+    """Structure, parameter status, start values, responses; then structure determination."""
+    camp = run.campaign
+    loading = camp.loadings[loading_name]
+    geo = camp.aircraft.geometry
+    sensors = sensors_from_campaign(run)
+    outputs = default_outputs(ar.axis, ar.outputs, sensors)
+    data, dropped = prepared_responses(ar, outputs, corr)
+    if not data:
+        raise FlightIdError("no_responses", f"{ar.test_point} {ar.axis}: no response has a "
+                            "coherent band", field=ar.test_point)
+    used_out = tuple(dict.fromkeys(d.output for d in data))
+    used_in = tuple(s for s in ar.surfaces if any(d.input == s for d in data))
+    sens = {o: s for o, s in sensors.items() if o in used_out}
+    build = longitudinal_structure if ar.axis == "longitudinal" else lateral_structure
+    structure = build(trim, inputs=used_in, outputs=used_out, sensors=sens)
+    start = a_priori_start(ar.axis, trim, trim["qbar_psf"], loading.mass_slug,
+                           (loading.ixx_slugft2, loading.iyy_slugft2, loading.izz_slugft2),
+                           geo.wing_area_ft2, geo.span_ft, geo.chord_ft, used_in)
+    vane = "alpha" if ar.axis == "longitudinal" else "beta"
+    lag = corr.vane_lag_s.get(vane)
+    for name in structure.parameter_names:
+        if name.startswith("tau_") and name not in start:
+            start[name] = (lag if lag else DEFAULT_VANE_LAG_S) if name.startswith(
+                SENSOR_DELAYS[ar.axis]) else 0.0
+    spec = next((s for s in camp.identification if s.test_point == ar.test_point
+                 and s.axis == ar.axis), None)
+    cfg = merge_config(default_config(ar.axis, structure, trim, lss, lag), spec)
+    ps = parameter_set(structure, start, cfg)
+    for name in structure.parameter_names:  # Pade sensor delays are identified by default
+        if (name.startswith(SENSOR_DELAYS[ar.axis]) and ps.status[name] == "fixed"
+                and name not in cfg["fixed"] and "free" not in cfg):
+            ps = ps.with_status(name, "free")
+    result = determine_structure(structure, data, ps, n_starts=3)
+    return result, data, dropped, cfg
+
+
+def modes_list(result: PointModelResult) -> list[dict[str, Any]]:
+    """Modes as the service and dashboard take them (Table 3)."""
+    out = []
+    for m in result.modes:
+        lam = max(m.roots, key=lambda z: z.imag) if m.roots else complex("nan")
+        out.append({"name": m.name, "damping": m.zeta, "frequency_radps": m.omega_radps,
+                    "eigenvalue": [lam.real, lam.imag],
+                    "roots": [[r.real, r.imag] for r in m.roots],
+                    "oscillatory": m.oscillatory, "stable": m.stable})
+    return out
+
+
+def point_model_dict(run: Run, ar: AxisResponses, loading: str, trim: Mapping[str, float],
+                     result: PointModelResult, data: Sequence[ResponseData],
+                     dropped: Sequence[dict[str, Any]], cfg: Mapping[str, Any],
+                     corr: SensorCorrections) -> dict[str, Any]:
+    """One ``point_models`` entry of results.json (schema in :mod:`flightid.pipeline`)."""
+    params = {p.name: {"value": p.value, "status": p.status, "cr_percent": p.cr_percent,
+                       "cr_scaled_percent": p.cr_scaled_percent,
+                       "insensitivity_percent": p.insensitivity_percent, "cr": p.cr,
+                       "insensitivity": p.insensitivity} for p in result.parameters}
+    if ar.axis == "longitudinal" and "Xdt" not in params:
+        # thrust is not an identified input (sweeps at fixed throttle): along body x through
+        # the cg, Xdt = 1/m, Zdt = Mdt = 0 (flightid.conventions), as the LSS equations use
+        m = run.campaign.loadings[loading].mass_slug
+        for k, v in (("Xdt", 1.0 / m), ("Zdt", 0.0), ("Mdt", 0.0)):
+            params[k] = {"value": v, "status": "fixed", "cr_percent": None,
+                         "cr_scaled_percent": None, "insensitivity_percent": None, "cr": None,
+                         "insensitivity": None, "note": "thrust along body x through the cg"}
+    costs = {f"{c.output}/{c.input}": c.cost for c in result.costs}
+    bands = {f"{c.output}/{c.input}": list(c.band_radps) for c in result.costs}
+    responses = []
+    for d in data:
+        name = f"{d.output}/{d.input}"
+        lo, hi = bands[name]
+        sel = (d.freq_radps >= lo / 1.5) & (d.freq_radps <= hi * 1.5)
+        w = d.freq_radps[sel]
+        fit = result.model.frequency_response(w, d.output, d.input)
+        dc = curve(w, d.response[sel], d.coherence[sel])
+        k = np.searchsorted(w, dc["freq_radps"])
+        fc = curve(w, fit, max_points=w.size)
+        responses.append({"name": name, "output": d.output, "input": d.input,
+                          "method": ar.method, **dc,
+                          "fit_mag_db": np.asarray(fc["mag_db"])[k],
+                          "fit_phase_deg": _align_phase(np.asarray(fc["phase_deg"])[k],
+                                                        np.asarray(dc["phase_deg"])),
+                          "band_radps": [lo, hi], "cost": costs[name]})
+    flags = result.flags
+    return {
+        "id": f"{ar.test_point}/{loading}/{ar.axis}",
+        "test_point": ar.test_point, "loading": loading, "axis": ar.axis,
+        "alt_ft": trim.get("alt_ft"), "kias": trim.get("kias"), "mach": trim.get("mach"),
+        "trim": dict(trim),
+        "structure": result.structure.name, "inputs": list(result.structure.inputs),
+        "outputs": list(result.structure.outputs),
+        "parameters": params, "free": list(result.free),
+        "correlation": {"names": list(result.free), "matrix": result.correlation},
+        "constraints": [c.to_dict() for c in result.parameter_set.constraints.values()],
+        "costs": costs, "bands": bands, "j_total": result.j_total, "j_ave": result.j_ave,
+        "modes": modes_list(result),
+        "eigenvalues": [[z.real, z.imag] for z in result.eigenvalues],
+        "flags": {"j_ave_ok": flags.j_ave_ok, "high_cost_responses": list(flags.high_cost_responses),
+                  "high_cr": list(flags.high_cr),
+                  "high_insensitivity": list(flags.high_insensitivity),
+                  "correlated_pairs": [list(p) for p in flags.correlated_pairs],
+                  "all_ok": flags.all_ok},
+        "structure_log": [s.__dict__ for s in result.log],
+        "config": cfg, "sensor_corrections": corr.to_dict(),
+        "frequency_response_method": ar.method, "records": list(ar.records),
+        "responses": responses, "dropped_responses": list(dropped),
+        "optimizer_message": result.optimizer_message,
+        "verification": {"jrms": {}},
+        "provisional": True,
+    }
+
+
+def _align_phase(fit_deg: np.ndarray, data_deg: np.ndarray) -> np.ndarray:
+    """Shift the fit's unwrapped phase by whole turns to sit next to the data's (plotting)."""
+    if fit_deg.size == 0:
+        return fit_deg
+    turns = np.round(np.median(data_deg - fit_deg) / 360.0)
+    return fit_deg + 360.0 * turns

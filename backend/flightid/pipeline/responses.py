@@ -1,0 +1,113 @@
+"""Pipeline stage: bare-airframe frequency responses per test point and axis (methods.md 2-5).
+
+All sweeps of one test point that excite an axis are one flowpath (their spectra are pooled, so
+every reference has power). The method is the correlation report's recommendation
+(:mod:`flightid.checks.correlation`): ``direct`` (SISO per surface), ``conditioned`` (MISO) or
+``jio`` (T_yu = T_yr T_ur^-1 with the pilot inceptors and injected excitations as references; the
+closed-loop default whenever references are available and there are no more surfaces than
+references, because conditioning on feedback surfaces is biased by process noise fed back).
+For the dashboard (Figs. 12-13) the stage also keeps, for one response per axis, the single-window
+responses next to the composite and the direct (SISO) estimate next to the chosen one.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from flightid.pipeline.checks import axis_channels, references_present, surfaces_present
+from flightid.pipeline.common import SWEEP_AXES, Run, curve
+from flightid.spectral import flowpath_spectra, responses_from_spectra
+from flightid.spectral.response import FrequencyResponse
+
+BAND_RADPS: tuple[float, float] = (0.3, 20.0)
+FIGURE_PAIRS: Mapping[str, tuple[str, str]] = {"longitudinal": ("q", "de"),
+                                               "lateral": ("p", "da")}
+
+
+@dataclass(frozen=True)
+class AxisResponses:
+    """The responses of one test point and axis, with the method used and why."""
+
+    test_point: str
+    axis: str
+    surfaces: tuple[str, ...]
+    references: tuple[str, ...]
+    outputs: tuple[str, ...]
+    method: str
+    reason: str
+    responses: dict[tuple[str, str], FrequencyResponse]
+    records: tuple[str, ...]
+    spectra: tuple[Any, ...] = ()
+
+
+def choose_method(report: Any, surfaces: Sequence[str], references: Sequence[str]) -> tuple[str, str]:
+    """(method, reason). JIO when the references can invert T_ur; else the report's choice."""
+    if len(references) >= len(surfaces) >= 1:
+        why = report.reason if report is not None else "one surface"
+        return "jio", f"closed loop with {len(references)} references ({', '.join(references)}); {why}"
+    if len(surfaces) == 1:
+        return "direct", "one surface, no references"
+    rec = report.recommendation if report is not None else "direct"
+    return ("conditioned" if rec == "jio" else rec), report.reason if report is not None else ""
+
+
+def axis_responses(run: Run, test_point: str, axis: str, outputs: Sequence[str],
+                   report: Any) -> AxisResponses | None:
+    """Composite responses of ``outputs`` to the axis surfaces (None without sweeps)."""
+    names = [n for n in run.select(test_point=test_point, maneuver="sweep")
+             if run.entries[n].axis in SWEEP_AXES[axis]]
+    recs = [run.records[n] for n in names]
+    if not recs:
+        return None
+    surf_all, ref_all = axis_channels(axis)
+    surf = surfaces_present(recs, surf_all)
+    refs = references_present(recs, ref_all)
+    outs = [o for o in outputs if all(o in r.channels for r in recs)]
+    if not surf or not outs:
+        return None
+    method, reason = choose_method(report, surf, refs)
+    spectra = flowpath_spectra(recs, None, list(dict.fromkeys(surf + outs + refs)),
+                               band_radps=BAND_RADPS)
+    fr = responses_from_spectra(spectra, surf, outs, references=refs if method == "jio" else (),
+                                method=method)
+    return AxisResponses(test_point, axis, tuple(surf), tuple(refs), tuple(outs), method, reason,
+                         fr, tuple(names), tuple(spectra))
+
+
+def figure_data(run: Run, ar: AxisResponses) -> dict[str, Any]:
+    """Figs. 12-13 data for the axis' figure pair: windows vs composite, direct vs chosen."""
+    out_name, in_name = FIGURE_PAIRS[ar.axis]
+    if (out_name, in_name) not in ar.responses:
+        out_name, in_name = next(iter(ar.responses))
+    direct = responses_from_spectra(ar.spectra, [in_name], [out_name], method="direct",
+                                    keep_windows=True)[(out_name, in_name)]
+    windows = [{"window_s": float(t), **curve(r.freq_radps, r.response, r.coherence)}
+               for t, r in zip(direct.windows_s, direct.window_responses)]
+    chosen = ar.responses[(out_name, in_name)]
+    return {"pair": f"{out_name}/{in_name}", "windows": windows,
+            "composite_direct": curve(direct.freq_radps, direct.response, direct.coherence),
+            "chosen_method": ar.method,
+            "composite": curve(chosen.freq_radps, chosen.response, chosen.coherence)}
+
+
+def responses_dict(run: Run, ar: AxisResponses) -> dict[str, Any]:
+    """The ``frequency_responses[tp][axis]`` entry of results.json."""
+    try:
+        fig = figure_data(run, ar)
+    except Exception as err:  # the figure is a by-product; never let it stop the pipeline
+        fig = {"error": str(err)}
+    return {"method": ar.method, "reason": ar.reason, "surfaces": list(ar.surfaces),
+            "references": list(ar.references), "outputs": list(ar.outputs),
+            "records": list(ar.records),
+            "responses": {f"{o}/{i}": curve(r.freq_radps, r.response, r.coherence)
+                          for (o, i), r in ar.responses.items()},
+            "figures": fig}
+
+
+def replace_response(r: FrequencyResponse, response: Any) -> FrequencyResponse:
+    from dataclasses import replace
+    return replace(r, response=np.asarray(response, dtype=complex))
