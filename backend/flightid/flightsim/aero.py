@@ -14,10 +14,12 @@ heavy the exact linearization matches the paper's Table 2 and Table 3 (see
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from flightid.conventions import DEG
 from flightid.physics.atmosphere import RHO0_SLUGFT3
@@ -125,33 +127,68 @@ def leading_edge_flap_deg(alpha_rad: Any, p: AeroParams) -> Any:
     return half * (1.0 + np.tanh((p.lef_gain * alpha_rad / DEG + p.lef_bias_deg - half) / half))
 
 
+LINEAR_TERMS: tuple[str, ...] = ("beta", "phat", "qhat", "rhat", "de", "df", "da", "dh", "dr",
+                                 "dlef")
+"""Variables that enter the coefficients linearly with constant weights (:func:`linear_weights`)."""
+
+
+@functools.lru_cache(maxsize=16)
+def linear_weights(p: AeroParams) -> NDArray[np.float64]:
+    """(10, 5) constant weights of :data:`LINEAR_TERMS` in the linear parts of CL, Cm, CY, Cl,
+    Cn (columns in that order): one matrix product evaluates all of them for a batch."""
+    k = np.zeros((len(LINEAR_TERMS), 5))
+    row = {name: i for i, name in enumerate(LINEAR_TERMS)}
+    for col, terms in enumerate((
+            {"de": p.CL_de, "df": p.CL_df, "qhat": p.CL_q, "dlef": p.CL_lef},
+            {"de": p.Cm_de, "df": p.Cm_df, "dlef": p.Cm_lef},
+            {"beta": p.CY_beta, "phat": p.CY_p, "rhat": p.CY_r, "da": p.CY_da, "dh": p.CY_dh,
+             "dr": p.CY_dr},
+            {"phat": p.Cl_p, "rhat": p.Cl_r0, "da": p.Cl_da, "dh": p.Cl_dh, "dr": p.Cl_dr},
+            {"beta": p.Cn_beta, "phat": p.Cn_p, "rhat": p.Cn_r, "da": p.Cn_da, "dh": p.Cn_dh,
+             "dr": p.Cn_dr})):
+        for name, value in terms.items():
+            k[row[name], col] = value
+    return k
+
+
 def aero_coefficients(alpha_rad: Any, beta_rad: Any, mach: Any, phat: Any, qhat: Any, rhat: Any,
                       de_deg: Any, df_deg: Any, da_deg: Any, dh_deg: Any, dr_deg: Any,
                       p: AeroParams) -> AeroCoefficients:
-    """The truth aerodynamic coefficients (see :class:`AeroParams` for the model)."""
+    """The truth aerodynamic coefficients (see :class:`AeroParams` for the model)::
+
+        CL = CL0 + CL_alpha0 (1 + CL_alpha_mach2 M^2) (alpha - CL_alpha3 alpha^3)
+             + CL_de de + CL_df df + CL_q qhat + CL_lef dlef
+        CD = CD0 + CD_wave step(M) + k_induced (1 - lef_relief dlef/lef_max) (CL - CL_min_drag)^2
+             + CD_de2 de^2 + CD_df2 df^2 + CD_beta2 beta^2
+        Cm = Cm0 + Cm_mach (M - mach_ref) + (Cm_alpha0 + Cm_alpha_tuck step(M)) alpha
+             + Cm_alpha2 alpha^2 + Cm_de de + Cm_df df + Cm_q0 (1 + Cm_q_mach2 M^2) qhat
+             + Cm_lef dlef
+        CY = CY_beta beta + CY_p phat + CY_r rhat + CY_da da + CY_dh dh + CY_dr dr
+        Cl = (Cl_beta0 + Cl_beta_alpha alpha) beta + Cl_p phat + (Cl_r0 + Cl_r_CL CL) rhat
+             + Cl_da da + Cl_dh dh + Cl_dr dr
+        Cn = Cn_beta beta + Cn_p phat + Cn_r rhat + Cn_da da + Cn_dh dh + Cn_dr dr
+
+    The terms linear with constant weights are one matrix product (:func:`linear_weights`);
+    the batch simulation evaluates this function four times per Runge-Kutta step."""
     a, b = alpha_rad, beta_rad
     dlef = leading_edge_flap_deg(a, p)
-    cla = p.CL_alpha0 * (1.0 + p.CL_alpha_mach2 * mach**2)
-    cl = (p.CL0 + cla * (a - p.CL_alpha3 * a**3) + p.CL_de * de_deg + p.CL_df * df_deg
-          + p.CL_q * qhat + p.CL_lef * dlef)
-    k = p.k_induced * (1.0 - p.lef_relief * dlef / p.lef_max_deg)
+    terms = np.stack(np.broadcast_arrays(b, phat, qhat, rhat, de_deg, df_deg, da_deg, dh_deg,
+                                         dr_deg, dlef), axis=-1)
+    lin = terms @ linear_weights(p)
+    m2 = mach * mach
+    cl = p.CL0 + p.CL_alpha0 * (1.0 + p.CL_alpha_mach2 * m2) * (a - p.CL_alpha3 * a**3) \
+        + lin[..., 0]
+    k = p.k_induced * (1.0 - (p.lef_relief / p.lef_max_deg) * dlef)
     cd = (p.CD0 + p.CD_wave * smooth_step(mach, p.mach_drag_rise, p.mach_drag_width)
           + k * (cl - p.CL_min_drag) ** 2 + p.CD_de2 * de_deg**2 + p.CD_df2 * df_deg**2
           + p.CD_beta2 * b**2)
     cma = p.Cm_alpha0 + p.Cm_alpha_tuck * smooth_step(mach, p.mach_tuck, p.mach_tuck_width)
-    cmq = p.Cm_q0 * (1.0 + p.Cm_q_mach2 * mach**2)
-    cm = (p.Cm0 + p.Cm_mach * (mach - p.mach_ref) + cma * a + p.Cm_alpha2 * a**2
-          + p.Cm_de * de_deg + p.Cm_df * df_deg + cmq * qhat + p.Cm_lef * dlef)
-    cy = (p.CY_beta * b + p.CY_p * phat + p.CY_r * rhat + p.CY_da * da_deg + p.CY_dh * dh_deg
-          + p.CY_dr * dr_deg)
-    cl_roll = ((p.Cl_beta0 + p.Cl_beta_alpha * a) * b + p.Cl_p * phat
-               + (p.Cl_r0 + p.Cl_r_CL * cl) * rhat + p.Cl_da * da_deg + p.Cl_dh * dh_deg
-               + p.Cl_dr * dr_deg)
-    cn = (p.Cn_beta * b + p.Cn_p * phat + p.Cn_r * rhat + p.Cn_da * da_deg + p.Cn_dh * dh_deg
-          + p.Cn_dr * dr_deg)
+    cm = (p.Cm0 + p.Cm_mach * (mach - p.mach_ref) + (cma + p.Cm_alpha2 * a) * a
+          + p.Cm_q0 * (1.0 + p.Cm_q_mach2 * m2) * qhat + lin[..., 1])
+    cl_roll = (p.Cl_beta0 + p.Cl_beta_alpha * a) * b + p.Cl_r_CL * cl * rhat + lin[..., 3]
     ca, sa = np.cos(a), np.sin(a)
-    return AeroCoefficients(CX=-cd * ca + cl * sa, CY=cy, CZ=-cd * sa - cl * ca, Cl=cl_roll,
-                            Cm=cm, Cn=cn, CL=cl, CD=cd, dlef_deg=dlef)
+    return AeroCoefficients(CX=-cd * ca + cl * sa, CY=lin[..., 2], CZ=-cd * sa - cl * ca,
+                            Cl=cl_roll, Cm=cm, Cn=lin[..., 4], CL=cl, CD=cd, dlef_deg=dlef)
 
 
 def thrust_gain_lbf_per_deg(mach: Any, density_slugft3: Any, p: AeroParams) -> Any:

@@ -292,6 +292,32 @@ class Airframe:
         self.r_thrust_ft = np.array([self.r_ref_ft[0], 0.0,
                                      (loading.zcg_in - aero.thrust_z_in) / 12.0])
         self._inertia_inv = np.linalg.inv(self.inertia_slugft2)
+        self._ref_offset = bool(np.any(self.r_ref_ft != 0.0))
+
+    @classmethod
+    def stacked(cls, airframes: "list[Airframe] | tuple[Airframe, ...]") -> "Airframe":
+        """One airframe for a batch of records with different loadings (same geometry and
+        aerodynamics): mass, inertia and cg vectors become per-record arrays along the leading
+        batch axis, so :meth:`state_derivative`, :meth:`forces_moments` and :meth:`outputs` take
+        states of shape (len(airframes), 14) and give each record its own loading's dynamics in
+        one call. ``loading`` is the tuple of loadings; :meth:`trim` needs a single loading."""
+        if not airframes:
+            raise FlightIdError("bad_shape", "stacked() needs at least one airframe",
+                                field="airframes")
+        first = airframes[0]
+        if any(a.geometry != first.geometry or a.aero != first.aero for a in airframes):
+            raise FlightIdError("bad_shape", "stacked airframes must share geometry and "
+                                "aerodynamics", field="airframes")
+        out = cls.__new__(cls)
+        out.loading = tuple(a.loading for a in airframes)  # type: ignore[assignment]
+        out.geometry, out.aero = first.geometry, first.aero
+        out.mass_slug = np.array([a.mass_slug for a in airframes])
+        out.inertia_slugft2 = np.array([a.inertia_slugft2 for a in airframes])
+        out._inertia_inv = np.array([a._inertia_inv for a in airframes])
+        out.r_ref_ft = np.array([a.r_ref_ft for a in airframes])
+        out.r_thrust_ft = np.array([a.r_thrust_ft for a in airframes])
+        out._ref_offset = bool(np.any(out.r_ref_ft != 0.0))
+        return out
 
     # --- dynamics ---------------------------------------------------------------------------
     def _evaluate(self, x: Any, controls: Any, wind_ftps: Any, wind_rates_radps: Any
@@ -300,36 +326,43 @@ class Airframe:
 
         The aerodynamics see the air velocity at the aerodynamic reference point,
         ``v - v_wind + (omega - omega_wind) x r_ref``, so they belong to the airframe and do not
-        change when the cg moves (only the moment transfer and the inertia do)."""
+        change when the cg moves (only the moment transfer and the inertia do). Written component
+        by component (few numpy calls: the batch simulation's cost is per call, not per record).
+        """
         x, controls = np.asarray(x), np.asarray(controls)
         if x.shape[-1:] != (14,) or controls.shape[-1:] != (6,):
             raise FlightIdError("bad_shape", f"airframe states must end in 14 entries {STATE_NAMES}"
                                 f" and controls in 6 {CONTROL_NAMES}, got shapes {x.shape} and "
                                 f"{controls.shape}", field="x")
-        vel = x[..., 0:3] if wind_ftps is None else x[..., 0:3] - np.asarray(wind_ftps)
-        rates = x[..., 3:6] if wind_rates_radps is None else x[..., 3:6] - np.asarray(
-            wind_rates_radps)
-        if np.any(self.r_ref_ft != 0.0):
-            vel = vel + cross(rates, self.r_ref_ft)
-        vt, alpha, beta = air_angles(vel)
+        u, v, w, p, q, r = (x[..., i] for i in range(6))
+        if wind_ftps is not None:
+            wind = np.asarray(wind_ftps)
+            u, v, w = u - wind[..., 0], v - wind[..., 1], w - wind[..., 2]
+        if wind_rates_radps is not None:
+            wr = np.asarray(wind_rates_radps)
+            p, q, r = p - wr[..., 0], q - wr[..., 1], r - wr[..., 2]
+        rx, ry, rz = (self.r_ref_ft[..., k] for k in range(3))
+        if self._ref_offset:  # v + omega x r_ref
+            u, v, w = u + (q * rz - r * ry), v + (r * rx - p * rz), w + (p * ry - q * rx)
+        uw2 = u * u + w * w
+        vt = np.sqrt(uw2 + v * v)
+        alpha, beta = np.arctan(w / u), np.arctan(v / np.sqrt(uw2))
         atm = isa(x[..., 11])
         mach = vt / atm.speed_of_sound_ftps
         g = self.geometry
         half_b, half_c = 0.5 * g.span_ft / vt, 0.5 * g.chord_ft / vt
-        c = aero_coefficients(alpha, beta, mach, rates[..., 0] * half_b, rates[..., 1] * half_c,
-                              rates[..., 2] * half_b, controls[..., 0], controls[..., 1],
-                              controls[..., 2], controls[..., 3], controls[..., 4], self.aero)
-        qbar = 0.5 * atm.density_slugft3 * vt * vt
-        qs = (qbar * g.wing_area_ft2)[..., None]
-        force_aero = qs * np.stack([c.CX, c.CY, c.CZ], axis=-1)
-        moment_ref = qs * np.stack([g.span_ft * c.Cl, g.chord_ft * c.Cm, g.span_ft * c.Cn],
-                                   axis=-1)
+        c = aero_coefficients(alpha, beta, mach, p * half_b, q * half_c, r * half_b,
+                              controls[..., 0], controls[..., 1], controls[..., 2],
+                              controls[..., 3], controls[..., 4], self.aero)
+        qs = 0.5 * g.wing_area_ft2 * atm.density_slugft3 * vt * vt
+        fx, fy, fz = qs * c.CX, qs * c.CY, qs * c.CZ
         thrust = x[..., 12]
         # M_cg = M_ref + r_ref x F_aero + r_thrust x (T, 0, 0)
-        rt = self.r_thrust_ft
-        moment_thrust = np.stack([0.0 * thrust, rt[2] * thrust, -rt[1] * thrust], axis=-1)
-        moment = moment_ref + cross(self.r_ref_ft, force_aero) + moment_thrust
-        force = force_aero + np.stack([thrust, 0.0 * thrust, 0.0 * thrust], axis=-1)
+        ty, tz = self.r_thrust_ft[..., 1], self.r_thrust_ft[..., 2]
+        moment = np.stack([qs * (g.span_ft * c.Cl) + (ry * fz - rz * fy),
+                           qs * (g.chord_ft * c.Cm) + (rz * fx - rx * fz) + tz * thrust,
+                           qs * (g.span_ft * c.Cn) + (rx * fy - ry * fx) - ty * thrust], axis=-1)
+        force = np.stack([fx + thrust, fy, fz], axis=-1)
         t_cmd = controls[..., 5] * thrust_gain_lbf_per_deg(mach, atm.density_slugft3, self.aero)
         return _Evaluation(force, moment, c, t_cmd)
 
@@ -355,8 +388,11 @@ class Airframe:
         rb = rigid_body_derivative(x[..., :12], e.force_lbf, e.moment_ftlbf, self.mass_slug,
                                    self.inertia_slugft2, inertia_inv=self._inertia_inv)
         wt, zt = self.aero.omega_T_radps, self.aero.zeta_T
-        thrust_ddot = wt * wt * (e.thrust_command_lbf - x[..., 12]) - 2.0 * zt * wt * x[..., 13]
-        return np.concatenate([rb, np.stack([x[..., 13], thrust_ddot], axis=-1)], axis=-1)
+        out = np.empty(rb.shape[:-1] + (14,), dtype=np.result_type(rb, e.thrust_command_lbf))
+        out[..., :12] = rb
+        out[..., 12] = x[..., 13]
+        out[..., 13] = wt * wt * (e.thrust_command_lbf - x[..., 12]) - 2.0 * zt * wt * x[..., 13]
+        return out
 
     def state_derivative(self, x: Any, controls: Any, wind_ftps: Any = None,
                          wind_rates_radps: Any = None) -> Any:
@@ -376,7 +412,7 @@ class Airframe:
         x = np.asarray(x)
         e = self._evaluate(x, controls, wind_ftps, wind_rates_radps)
         xdot = self._derivative(x, e)
-        acc = e.force_lbf / self.mass_slug
+        acc = e.force_lbf / np.asarray(self.mass_slug)[..., None]
         vel = x[..., 0:3] if wind_ftps is None else x[..., 0:3] - np.asarray(wind_ftps)
         vt, alpha, beta = air_angles(vel)
         atm = isa(x[..., 11])
@@ -401,7 +437,7 @@ class Airframe:
         x = np.asarray(x)
         e = self._evaluate(x, controls, wind_ftps, wind_rates_radps)
         xdot = self._derivative(x, e)
-        return acceleration_at_point(e.force_lbf / self.mass_slug, x[..., 3:6], xdot[..., 3:6],
+        return acceleration_at_point(e.force_lbf / np.asarray(self.mass_slug)[..., None], x[..., 3:6], xdot[..., 3:6],
                                      r_sensor_ft)
 
     # --- trim -------------------------------------------------------------------------------
@@ -436,6 +472,9 @@ class Airframe:
         ``df_deg``, 0, 0, 0. Least squares, then Newton steps with the complex-step Jacobian;
         raises FlightIdError ``trim_failed`` if the accelerations do not vanish (< 1e-6).
         """
+        if not isinstance(self.loading, Loading):
+            raise FlightIdError("bad_trim_request", "a stacked airframe has no single loading "
+                                "to trim", field="loading")
         if (kias is None) == (vtas_ftps is None):
             raise FlightIdError("bad_trim_request", "give exactly one of kias and vtas_ftps",
                                 field="kias")

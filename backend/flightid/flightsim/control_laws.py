@@ -31,6 +31,7 @@ the maneuver amplitudes.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, field, fields, replace
 from typing import Any
@@ -433,8 +434,15 @@ def fcs_step(gains: FcsGains, config: FcsConfig, state: FcsState, *,
 def actuator_rates(position_deg: NDArray[np.float64], command_deg: NDArray[np.float64],
                    config: FcsConfig) -> NDArray[np.float64]:
     """First-order actuators with position and rate limits: d(position)/dt in deg/s, (B, 5)."""
-    lim = np.asarray(config.position_limit_deg)
-    rate = np.asarray(config.actuator_bandwidth_radps) * (np.clip(command_deg, -lim, lim)
-                                                          - position_deg)
-    rl = np.asarray(config.rate_limit_degps)
-    return np.clip(rate, -rl, rl)
+    lim, bw, rl = _actuator_arrays(config)
+    rate = bw * (np.minimum(np.maximum(command_deg, -lim), lim) - position_deg)
+    return np.minimum(np.maximum(rate, -rl), rl)
+
+
+@functools.lru_cache(maxsize=16)
+def _actuator_arrays(config: FcsConfig) -> tuple[NDArray[np.float64], ...]:
+    """Position limits (deg), bandwidths (rad/s), rate limits (deg/s) as arrays (called at every
+    Runge-Kutta stage, so converted once)."""
+    return (np.asarray(config.position_limit_deg, dtype=float),
+            np.asarray(config.actuator_bandwidth_radps, dtype=float),
+            np.asarray(config.rate_limit_degps, dtype=float))

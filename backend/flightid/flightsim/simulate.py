@@ -102,10 +102,10 @@ def simulate_batch(cases: Sequence[SimCase], fcs: FcsConfig = FcsConfig(),
     dt_frame = fcs.frame_s
     h = dt_frame / substeps
     # --- per-record constants and input tables (B, n_frames) ----------------------------
-    groups: dict[int, tuple[Airframe, NDArray[np.intp]]] = {}
-    for i, c in enumerate(cases):
-        key = id(c.airframe)
-        groups[key] = (c.airframe, np.append(groups[key][1], i) if key in groups else np.array([i]))
+    # one airframe for the whole batch (per-record loadings): one call per Runge-Kutta stage
+    first = cases[0].airframe
+    batch_af = first if all(c.airframe is first for c in cases) else Airframe.stacked(
+        [c.airframe for c in cases])
     refs = {name: np.zeros((B, n_frames)) for name in cases[0].maneuver.inputs}
     for i, c in enumerate(cases):
         for name, sig in c.maneuver.inputs.items():
@@ -154,15 +154,11 @@ def simulate_batch(cases: Sequence[SimCase], fcs: FcsConfig = FcsConfig(),
         x, act = z[:, :14], z[:, 14:19]
         controls = np.concatenate([act, thr], axis=1)
         dz = np.empty_like(z)
-        for af, idx in groups.values():
-            if idx.size == B:
-                dz[:, :14] = af.state_derivative(x, controls, wind[:, :3], wind[:, 3:])
-            else:
-                dz[idx, :14] = af.state_derivative(x[idx], controls[idx], wind[idx, :3],
-                                                   wind[idx, 3:])
+        dz[:, :14] = batch_af.state_derivative(x, controls, wind[:, :3], wind[:, 3:])
         dz[:, 14:19] = actuator_rates(act, cmd, fcs)
         a, b = _air_angles_deg(x, wind)
-        dz[:, 19:21] = pade_a * (scale * np.stack([a, b], -1) - z[:, 19:21])
+        dz[:, 19] = pade_a[0] * (scale[0] * a - z[:, 19])
+        dz[:, 20] = pade_a[1] * (scale[1] * b - z[:, 20])
         return dz
 
     X = np.empty((n_frames, B, 21))

@@ -53,11 +53,14 @@ def isa(alt_ft: Any) -> Atmosphere:
     h = np.asarray(alt_ft)
     tropo = np.real(h) <= H_TROPOPAUSE_FT
     t_trop = T0_K - LAPSE_K_PER_FT * h
-    temperature = np.where(tropo, t_trop, T_TROPOPAUSE_K + 0.0 * h)
     p_trop = P0_PSF * (t_trop / T0_K) ** _EXPONENT
-    p_strat = P_TROPOPAUSE_PSF * np.exp(-G_FTPS2 * (h - H_TROPOPAUSE_FT)
-                                        / (R_FTLBF_SLUGK * T_TROPOPAUSE_K))
-    pressure = np.where(tropo, p_trop, p_strat)
+    if np.all(tropo):  # the common case: skip the stratosphere branch (same values)
+        temperature, pressure = t_trop, p_trop
+    else:
+        temperature = np.where(tropo, t_trop, T_TROPOPAUSE_K + 0.0 * h)
+        p_strat = P_TROPOPAUSE_PSF * np.exp(-G_FTPS2 * (h - H_TROPOPAUSE_FT)
+                                            / (R_FTLBF_SLUGK * T_TROPOPAUSE_K))
+        pressure = np.where(tropo, p_trop, p_strat)
     density = pressure / (R_FTLBF_SLUGK * temperature)
     sound = np.sqrt(GAMMA_AIR * R_FTLBF_SLUGK * temperature)
     return Atmosphere(temperature, pressure, density, sound)

@@ -52,37 +52,52 @@ def gravity_body(phi: Any, theta: Any, g_ftps2: float = G_FTPS2) -> Any:
                                np.cos(theta) * np.cos(phi)], axis=-1)
 
 
-def rigid_body_derivative(x: Any, force_body_lbf: Any, moment_cg_ftlbf: Any, mass_slug: float,
-                          inertia_slugft2: NDArray[np.float64],
-                          g_ftps2: float = G_FTPS2,
-                          inertia_inv: NDArray[np.float64] | None = None) -> Any:
+def rigid_body_derivative(x: Any, force_body_lbf: Any, moment_cg_ftlbf: Any, mass_slug: Any,
+                          inertia_slugft2: Any, g_ftps2: float = G_FTPS2,
+                          inertia_inv: Any = None) -> Any:
     """Time derivative of the 12-state rigid body (methods.md 11.4), shape ``(..., 12)``.
 
     ``m (v_dot + omega x v) = F + m g_body``; ``J omega_dot + omega x (J omega) = M``;
     Euler-angle kinematics; ``p_ned_dot = C_bn v``, ``h_dot = -down_dot``. ``inertia_inv``
-    (optional) is the precomputed inverse of ``inertia_slugft2``.
+    (optional) is the precomputed inverse of ``inertia_slugft2``. ``mass_slug`` may be a scalar
+    or one value per record (shape of the batch), ``inertia_slugft2`` a (3, 3) matrix or one per
+    record (batch shape + (3, 3)).
+
+    Written component by component (no stacking of intermediate vectors): the batch simulation
+    calls it four times per Runge-Kutta step, so the number of numpy calls is what costs.
     """
     x = np.asarray(x)
     u, v, w, p, q, r, phi, theta, psi = (x[..., i] for i in range(9))
     jmat = np.asarray(inertia_slugft2, dtype=float)
-    jinv = np.linalg.inv(jmat) if inertia_inv is None else inertia_inv
-    f = np.asarray(force_body_lbf) / mass_slug
+    jinv = np.linalg.inv(jmat) if inertia_inv is None else np.asarray(inertia_inv)
+    f = np.asarray(force_body_lbf) / np.asarray(mass_slug)[..., None]
     sf, cf = np.sin(phi), np.cos(phi)
     st, ct = np.sin(theta), np.cos(theta)
     sp, cp = np.sin(psi), np.cos(psi)
-    u_dot = f[..., 0] - g_ftps2 * st - (q * w - r * v)
-    v_dot = f[..., 1] + g_ftps2 * ct * sf - (r * u - p * w)
-    w_dot = f[..., 2] + g_ftps2 * ct * cf - (p * v - q * u)
+    out = np.empty(x.shape[:-1] + (12,), dtype=np.result_type(x, f, moment_cg_ftlbf, float))
+    gct = g_ftps2 * ct
+    out[..., 0] = f[..., 0] - g_ftps2 * st - (q * w - r * v)
+    out[..., 1] = f[..., 1] + gct * sf - (r * u - p * w)
+    out[..., 2] = f[..., 2] + gct * cf - (p * v - q * u)
     omega = x[..., 3:6]
-    omega_dot = (np.asarray(moment_cg_ftlbf) - cross(omega, omega @ jmat.T)) @ jinv.T
+    # J omega and J^-1 (M - omega x J omega); one matrix for all records or one per record
+    if jmat.ndim == 2:
+        torque = np.asarray(moment_cg_ftlbf) - cross(omega, omega @ jmat.T)
+        out[..., 3:6] = torque @ jinv.T
+    else:
+        h = np.matmul(jmat, omega[..., None])[..., 0]
+        torque = np.asarray(moment_cg_ftlbf) - cross(omega, h)
+        out[..., 3:6] = np.matmul(jinv, torque[..., None])[..., 0]
     qr = q * sf + r * cf
+    out[..., 6] = p + qr * st / ct
+    out[..., 7] = q * cf - r * sf
+    out[..., 8] = qr / ct
     # v_ned = C_bn v_body (see body_to_ned)
-    north_dot = ct * cp * u + (sf * st * cp - cf * sp) * v + (cf * st * cp + sf * sp) * w
-    east_dot = ct * sp * u + (sf * st * sp + cf * cp) * v + (cf * st * sp - sf * cp) * w
-    down_dot = -st * u + sf * ct * v + cf * ct * w
-    return np.stack([u_dot, v_dot, w_dot, omega_dot[..., 0], omega_dot[..., 1],
-                     omega_dot[..., 2], p + qr * st / ct, q * cf - r * sf, qr / ct, north_dot,
-                     east_dot, -down_dot], axis=-1)
+    stcp, stsp = st * cp, st * sp
+    out[..., 9] = ct * cp * u + (sf * stcp - cf * sp) * v + (cf * stcp + sf * sp) * w
+    out[..., 10] = ct * sp * u + (sf * stsp + cf * cp) * v + (cf * stsp - sf * cp) * w
+    out[..., 11] = st * u - sf * ct * v - cf * ct * w
+    return out
 
 
 def acceleration_at_point(a_cg_ftps2: Any, omega_radps: Any, omega_dot_radps2: Any,

@@ -27,6 +27,7 @@ probability-of-exceedance chart); linear interpolation of L and sigma in between
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -138,8 +139,20 @@ def dryden_gusts(spec: DrydenSpec, vtas_ftps: float, dt_s: float, n_samples: int
     n_warm = int(min(20000, np.ceil(5.0 * L_max / vtas_ftps / dt_s)))
     noise = rng.standard_normal((n_warm + n_samples, 4)) * np.sqrt(np.pi / dt_s)
     out = np.empty((n_samples, 6))
-    for j, name in enumerate(GUST_NAMES):
-        num, den = filters.tf[name]
-        numd, dend, _ = scipy.signal.cont2discrete((num, den), dt_s, method="zoh")
-        out[:, j] = scipy.signal.lfilter(np.ravel(numd), dend, noise[:, filters.source[name]])[n_warm:]
+    for j, (numd, dend) in enumerate(_discrete_filters(spec, float(vtas_ftps), float(dt_s))):
+        source = noise[:, filters.source[GUST_NAMES[j]]]
+        out[:, j] = scipy.signal.lfilter(numd, dend, source)[n_warm:]
     return out
+
+
+@functools.lru_cache(maxsize=256)
+def _discrete_filters(spec: DrydenSpec, vtas_ftps: float, dt_s: float
+                      ) -> tuple[tuple[NDArray[np.float64], NDArray[np.float64]], ...]:
+    """Zero-order-hold discretization of the shaping filters, in ``GUST_NAMES`` order; cached
+    because every record of a flight condition uses the same ones (a campaign asks ~100 times)."""
+    filters = shaping_filters(spec, vtas_ftps)
+    out = []
+    for name in GUST_NAMES:
+        numd, dend, _ = scipy.signal.cont2discrete(filters.tf[name], dt_s, method="zoh")
+        out.append((np.ravel(numd), np.asarray(dend)))
+    return tuple(out)

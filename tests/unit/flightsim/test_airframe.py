@@ -448,7 +448,9 @@ def test_outputs_and_sensor_acceleration() -> None:
                                rtol=1e-13)
     # the specific force plus gravity is the inertial acceleration (udot + omega x v)
     g_body = G_FTPS2 * np.array([-np.sin(x[7]), 0.0, np.cos(x[7])])
-    np.testing.assert_allclose(a_cg + g_body, xdot[0:3] + np.cross(w, x[0:3]), rtol=1e-12)
+    # each side is a sum of terms of ~30 ft/s^2 that nearly cancel in x: rounding ~1e-14 ft/s^2
+    np.testing.assert_allclose(a_cg + g_body, xdot[0:3] + np.cross(w, x[0:3]), rtol=1e-12,
+                               atol=1e-12)
 
 
 def test_leading_edge_flap_is_scheduled_and_smooth() -> None:
