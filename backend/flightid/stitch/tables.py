@@ -26,9 +26,11 @@ Trim table
     terms; the cubic pieces keep alpha and de within 0.03 deg of the truth trims and the
     quasi-static Xu, Zu within 7 % of the point models (Mu, which is tiny, within 20 %). One
     piece per anchor interval also keeps scatter of trim shots from being followed.
-    The fits are evaluated on a grid of ``trim_step_kt`` (2 kt) over the data range; linear
-    between grid points, end values held outside. theta0 = alpha0 (gamma = 0 by design: the trim
-    shots' small flight-path angles are not carried into the table, cf. the paper's Fig. 24).
+    The fit passes exactly through each anchor's own (baselined) trim with the gradients its
+    Xu, Zu, Mu imply (equality constraints, :func:`fit_trim`; knots also at the anchors). The fits are evaluated on a grid of ``trim_step_kt`` (2 kt) over the
+    data range plus the anchor airspeeds; linear between grid points, end values held outside.
+    theta0 = alpha0: every trim point is first moved to level flight (gamma = 0) at the
+    reference loading and altitude with the derivatives at its airspeed.
 
 Altitude is not a table axis: aero derivatives and the aero part of the trim force scale with
 ``sigma = rho(h)/rho_ref`` at a fixed true airspeed (methods.md 11.3); the thrust column is not
@@ -44,7 +46,7 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.interpolate import BSpline, make_lsq_spline
+from scipy.interpolate import BSpline
 
 from flightid.aircraft import Loading
 from flightid.conventions import DEG, G_FTPS2, KT_TO_FTPS
@@ -71,11 +73,27 @@ def unit_of(name: str) -> str:
     return f"{'lbf' if row in 'XYZ' else 'ft*lbf'}/({_COL_UNIT[col]})"
 
 
+TRIM_VARIABLES: tuple[str, ...] = ("inverse_square", "airspeed")
+"""Abscissa of the trim fits: ``x = (v_scale / V)^2`` (default) or ``x = V`` (ft/s)."""
+
+
+def trim_abscissa(vtas_ftps: Any, variable: str, v_scale_ftps: float) -> NDArray[np.float64]:
+    """The fit abscissa of :data:`TRIM_VARIABLES` at true airspeeds (ft/s)."""
+    v = np.asarray(vtas_ftps, dtype=float)
+    if variable == "inverse_square":
+        return (v_scale_ftps / v) ** 2
+    if variable == "airspeed":
+        return v
+    raise FlightIdError("stitch.bad_trim_variable", f"trim fit variable {variable!r} (one of "
+                        f"{', '.join(TRIM_VARIABLES)})", field="trim_variable")
+
+
 @dataclass(frozen=True)
 class TrimFit:
-    """Least-squares piecewise polynomial (B-spline of ``degree``) of one trim value over true
-    airspeed (Fig. 24). ``knots`` (ft/s, full knot vector) and ``coefficients`` define it;
-    ``rms_residual`` in the value's unit over the ``n_points`` data points."""
+    """Least-squares piecewise polynomial (B-spline of ``degree``) of one trim value (Fig. 24)
+    over ``x`` = :func:`trim_abscissa` of the true airspeed (``variable``, ``v_scale_ftps``).
+    ``knots`` (in x, full knot vector) and ``coefficients`` define it; ``rms_residual`` in the
+    value's unit over the ``n_points`` data points."""
 
     name: str
     degree: int
@@ -83,46 +101,116 @@ class TrimFit:
     coefficients: tuple[float, ...]
     rms_residual: float
     n_points: int
+    variable: str = "airspeed"
+    v_scale_ftps: float = 1.0
 
     def __call__(self, vtas_ftps: Any) -> NDArray[np.float64]:
         spline = BSpline(np.array(self.knots), np.array(self.coefficients), self.degree)
-        return spline(np.clip(np.asarray(vtas_ftps, dtype=float), self.knots[0], self.knots[-1]))
+        x = trim_abscissa(vtas_ftps, self.variable, self.v_scale_ftps)
+        return spline(np.clip(x, self.knots[0], self.knots[-1]))
 
     def to_dict(self) -> dict[str, Any]:
-        return {"name": self.name, "degree": self.degree, "knots": list(self.knots),
+        return {"name": self.name, "degree": self.degree, "variable": self.variable,
+                "v_scale_ftps": self.v_scale_ftps, "knots": list(self.knots),
                 "coefficients": list(self.coefficients), "rms_residual": self.rms_residual,
                 "n_points": self.n_points}
 
 
+def _basis(knots: NDArray[np.float64], k: int, v: NDArray[np.float64],
+           nu: int = 0) -> NDArray[np.float64]:
+    """B-spline basis (or its ``nu``-th derivative) at ``v``: (len(v), n_coefficients)."""
+    n = knots.size - k - 1
+    if v.size == 0:
+        return np.zeros((0, n))
+    if nu == 0:
+        return BSpline.design_matrix(v, knots, k).toarray()
+    return np.column_stack([BSpline(knots, np.eye(n)[i], k).derivative(nu)(v)
+                            for i in range(n)])
+
+
 def fit_trim(points: Sequence[Mapping[str, float]], anchor_vtas_ftps: Sequence[float],
-             degree: int = 3) -> dict[str, TrimFit]:
+             degree: int = 3, through: Sequence[Mapping[str, float]] = (),
+             slopes: Sequence[Mapping[str, float]] = (),
+             variable: str = "inverse_square") -> dict[str, TrimFit]:
     """Fit every trim value of ``points`` (dicts with ``vtas_ftps`` and :data:`TRIM_KEYS`) by a
-    least-squares spline of ``degree`` with interior knots midway between the anchors."""
-    v = np.array([float(p["vtas_ftps"]) for p in points])
-    order = np.argsort(v, kind="stable")
-    v = v[order]
-    n_speeds = np.unique(np.round(v, 6)).size
+    least-squares spline of ``degree``; interior knots midway between the anchors (and at the
+    anchors when ``slopes`` are given).
+
+    ``through``: points the fit passes through exactly; ``slopes``: exact gradients (per ft/s)
+    at ``vtas_ftps``. Both are equality constraints, solved in their null space. Why: each
+    anchor's derivatives are a linearization about its own trim, and its Xu, Zu, Mu imply the
+    local trim gradients (the LSS relation, methods.md 10). A fit residual at an anchor would
+    move the stitched trim (U0, W0, Theta0, hence the phugoid) away from the point model's; a
+    gradient error would make the quasi-static speed derivatives (trim-table path, 11.5)
+    disagree with the point model's, so the result would depend on the filter constant.
+
+    ``variable``: the abscissa (:func:`trim_abscissa`). Why ``(V_s/V)^2`` by default: in level
+    flight at one altitude the lift needed is W/qbar, so alpha and de are nearly linear in 1/V^2
+    and thrust nearly quadratic; cubic pieces in V cannot follow that curvature over wide gaps
+    between anchors (quick campaign, anchors 200 and 300 KIAS with the value and gradient
+    constraints: 0.36 deg alpha error at 250 KIAS in V, see the README's stitch section).
+    """
+    allp = [*points, *through]
+    v_all = np.array([float(p["vtas_ftps"]) for p in allp])
+    v_scale = float(np.mean(anchor_vtas_ftps))
+    to_x = lambda vv: trim_abscissa(vv, variable, v_scale)  # noqa: E731
+    v = to_x(v_all)
+    vs = np.sort(v)
+    n_speeds = np.unique(np.round(vs, 6)).size
     if n_speeds < 2:
         raise FlightIdError("stitch.trim_data", "trim data need at least two airspeeds",
                             field="trim_shots")
     k = int(min(degree, n_speeds - 1))
-    va = np.sort(np.asarray(anchor_vtas_ftps, dtype=float))
-    inner = 0.5 * (va[1:] + va[:-1])
-    inner = inner[(inner > v[0]) & (inner < v[-1])]
-    knots = np.r_[[v[0]] * (k + 1), inner, [v[-1]] * (k + 1)]
+    va_v = np.sort(np.asarray(anchor_vtas_ftps, dtype=float))
+    va = np.sort(to_x(va_v))
+    inner = np.sort(to_x(0.5 * (va_v[1:] + va_v[:-1])))
+    if slopes:
+        inner = np.union1d(inner, va)
+    inner = inner[(inner > vs[0] + 1e-6) & (inner < vs[-1] - 1e-6)]
+    knots = np.r_[[vs[0]] * (k + 1), inner, [vs[-1]] * (k + 1)]
+    n_fit = len(points)
+    vd, vc = v[:n_fit], v[n_fit:]
+    vg_v = np.array([float(p["vtas_ftps"]) for p in slopes])
+    vg = to_x(vg_v)
+    # chain rule: dy/dx = (dy/dV) / (dx/dV)
+    h = 1e-3 * vg_v
+    dxdv = (to_x(vg_v + h) - to_x(vg_v - h)) / (2.0 * h) if vg_v.size else vg_v
+    Bd = _basis(knots, k, vd)
+    C = np.vstack([_basis(knots, k, vc), _basis(knots, k, vg, 1)])
+    if C.shape[0]:
+        _, sv, Vt = np.linalg.svd(C)
+        rank = int(np.sum(sv > sv[0] * 1e-10))
+        if rank < C.shape[0]:
+            raise FlightIdError("stitch.trim_data", "trim constraints (anchor trims and "
+                                "gradients) are inconsistent", field="point_models")
+        N = Vt[rank:].T  # c = c_p + N z satisfies C c = d for any z
+    else:
+        N = np.eye(Bd.shape[1])
+    if N.shape[1] and np.linalg.matrix_rank(Bd @ N) < N.shape[1]:
+        raise FlightIdError("stitch.trim_data", "cannot fit the trim data: each anchor interval "
+                            "needs trim data (too few airspeeds between anchors)",
+                            field="trim_shots")
     out = {}
     for name in TRIM_KEYS:
-        y = np.array([float(p.get(name, 0.0)) for p in points])[order]
-        try:
-            spline = make_lsq_spline(v, y, knots, k=k)
-        except (ValueError, np.linalg.LinAlgError) as exc:
-            raise FlightIdError("stitch.trim_data", f"cannot fit the trim data of {name} "
-                                f"({exc}); each anchor interval needs trim data",
-                                field="trim_shots") from None
+        y = np.array([float(p.get(name, 0.0)) for p in allp])
+        d = np.r_[y[n_fit:], np.array([float(p.get(name, 0.0)) for p in slopes]) / dxdv]
+        cp = np.linalg.lstsq(C, d, rcond=None)[0] if C.shape[0] else np.zeros(Bd.shape[1])
+        z = (np.linalg.lstsq(Bd @ N, y[:n_fit] - Bd @ cp, rcond=None)[0] if N.shape[1]
+             else np.zeros(0))
+        c = cp + N @ z
+        spline = BSpline(knots, c, k)
         res = y - spline(v)
-        out[name] = TrimFit(name, k, tuple(map(float, spline.t)), tuple(map(float, spline.c)),
-                            float(np.sqrt(np.mean(res**2))), int(v.size))
+        out[name] = TrimFit(name, k, tuple(map(float, knots)), tuple(map(float, c)),
+                            float(np.sqrt(np.mean(res**2))), int(v.size), variable, v_scale)
     return out
+
+
+def anchor_trim_gradient(anchor: AnchorModel, dv_kt: float = 0.5) -> dict[str, float]:
+    """d(trim value)/dV (per ft/s) at the anchor from its linear level-trim (central difference
+    of :func:`repurpose_lss` at +-``dv_kt``): the LSS gradients the point model implies."""
+    lo, hi = repurpose_lss(anchor, (-dv_kt, dv_kt))
+    dv = hi["vtas_ftps"] - lo["vtas_ftps"]
+    return {"vtas_ftps": anchor.vtas_ftps, **{k: (hi[k] - lo[k]) / dv for k in TRIM_KEYS}}
 
 
 def repurpose_lss(anchor: AnchorModel,
@@ -259,7 +347,9 @@ def build_tables(point_models: Sequence[PointModel], reference: Loading,
                  trim_shots: Sequence[Mapping[str, Any]] = (),
                  lss_offsets_kt: Sequence[float] = (-20.0, -10.0, 0.0, 10.0, 20.0),
                  trim_degree: int = 3, trim_step_kt: float = 2.0,
-                 smooth_order: int | None = None) -> StitchTables:
+                 smooth_order: int | None = None,
+                 trim_variable: str = "inverse_square",
+                 trim_gradients: bool = True) -> StitchTables:
     """Baseline the point models and build the derivative and trim tables (module docstring).
 
     ``point_models`` at one or more loadings; where two share a condition (true airspeed within
@@ -292,14 +382,21 @@ def build_tables(point_models: Sequence[PointModel], reference: Loading,
         rows = V @ np.linalg.lstsq(V, rows, rcond=None)[0]
     points: list[dict[str, float]] = []
     for a in anchors:
-        points += repurpose_lss(a, lss_offsets_kt)
+        points += [p for p in repurpose_lss(a, lss_offsets_kt)
+                   if abs(p["vtas_ftps"] - a.vtas_ftps) > 1e-9]
     points += [_trim_shot_at_reference(s, v_a, rows, reference, h_ref, i)
                for i, s in enumerate(trim_shots)]
-    fits = fit_trim(points, v_a, trim_degree)
-    v_all = np.array([p["vtas_ftps"] for p in points])
+    through = [{"vtas_ftps": a.vtas_ftps, **a.trim} for a in anchors]
+    slopes = [anchor_trim_gradient(a) for a in anchors] if trim_gradients else []
+    fits = fit_trim(points, v_a, trim_degree, through=through, slopes=slopes,
+                    variable=trim_variable)
+    v_all = np.array([p["vtas_ftps"] for p in (*points, *through)])
     step = trim_step_kt * KT_TO_FTPS
     n = max(2, int(math.ceil((v_all.max() - v_all.min()) / step)) + 1)
     v_grid = np.linspace(v_all.min(), v_all.max(), n)
+    # the anchors are grid points, so the tabulated trim equals each anchor's trim exactly
+    v_grid = np.union1d(v_grid[np.min(np.abs(v_grid[:, None] - v_a[None, :]), axis=1) > 0.1],
+                        v_a)
     trim = np.column_stack([fits[k](v_grid) for k in TRIM_KEYS])
     trim[:, TRIM_KEYS.index("theta_deg")] = trim[:, TRIM_KEYS.index("alpha_deg")]
     provenance = {

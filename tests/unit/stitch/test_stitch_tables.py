@@ -69,8 +69,10 @@ def test_trim_fits_and_table_rules(model: StitchedModel, truth_heavy: Airframe) 
 def test_speed_derivatives_quasi_static(model: StitchedModel,
                                         heavy_points: list[PointModel]) -> None:
     """With the schedule following the airspeed (tau_f -> 0) the speed derivatives come from the
-    trim-table gradients (methods.md 10, 11.5). Printed: how consistent the fitted tables are
-    with the point models' Xu, Zu, Mu (the cubic pieces keep the anchors' LSS gradients)."""
+    trim-table gradients (methods.md 10, 11.5). The trim fit is constrained to each anchor's
+    LSS gradients, so they agree with the point models' Xu, Zu, Mu; what is left (< 1.5 % on the
+    truth anchors) is the 2-kt tabulation: the look-up is linear between grid points, and its
+    chord slopes either side of an anchor differ slightly from the spline's tangent."""
     print(f"\n{'TP':>4} {'':>3} {'frozen':>12} {'quasi-static':>12} {'rel %':>7}")
     for pm in heavy_points:
         tr = model.trim(pm.vtas_ftps)
@@ -79,9 +81,8 @@ def test_speed_derivatives_quasi_static(model: StitchedModel,
         for k in ("Xu", "Zu", "Mu"):
             print(f"{pm.test_point:>4} {k:>3} {fz[k]:12.5g} {qs[k]:12.5g} "
                   f"{100 * (qs[k] / fz[k] - 1):7.1f}")
-        assert qs["Zu"] == pytest.approx(fz["Zu"], rel=0.05)
-        assert qs["Xu"] == pytest.approx(fz["Xu"], rel=0.10)
-        assert qs["Mu"] == pytest.approx(fz["Mu"], rel=0.25)
+        for k in ("Xu", "Zu", "Mu"):
+            assert qs[k] == pytest.approx(fz[k], rel=0.03), (pm.test_point, k)
 
 
 def test_smoothing_and_bad_data(heavy_points: list[PointModel]) -> None:
