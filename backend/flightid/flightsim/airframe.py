@@ -32,6 +32,7 @@ from flightid.conventions import DEG, G_FTPS2
 from flightid.errors import FlightIdError
 from flightid.flightsim.aero import (AeroCoefficients, AeroParams, aero_coefficients,
                                      thrust_gain_lbf_per_deg)
+from flightid.linear.modes import Mode, name_modes
 from flightid.physics.atmosphere import isa, kias_to_vtas, vtas_to_kias
 from flightid.physics.rigidbody import acceleration_at_point, cross, rigid_body_derivative
 
@@ -97,77 +98,6 @@ class Trim:
         d["x0"] = dict(zip(STATE_NAMES, map(float, self.x0)))
         d["controls0"] = dict(zip(CONTROL_NAMES, map(float, self.controls0)))
         return d
-
-
-class Mode(NamedTuple):
-    """One mode: name, eigenvalue (1/s; the upper one of a complex pair), damping ratio, natural
-    frequency (rad/s). A real root ``lam`` has damping ``-sign(lam)`` and frequency ``|lam|``."""
-
-    name: str
-    eigenvalue: complex
-    damping: float
-    frequency_radps: float
-
-
-def _pairs_and_reals(eig: NDArray[np.complex128]) -> list[list[complex]]:
-    """Group eigenvalues into conjugate pairs (upper first) and single real roots."""
-    groups: list[list[complex]] = []
-    for lam in sorted(eig, key=lambda z: (abs(z), -z.imag)):
-        if abs(lam.imag) > 1e-9 * max(1.0, abs(lam)):
-            if lam.imag > 0:
-                groups.append([complex(lam), complex(np.conj(lam))])
-        else:
-            groups.append([complex(lam.real)])
-    return groups
-
-
-def _mode(name: str, lam: complex) -> Mode:
-    w = abs(lam)
-    if lam.imag == 0.0:
-        return Mode(name, lam, -float(np.sign(lam.real)), w)
-    return Mode(name, lam, -lam.real / w, w)
-
-
-def name_modes(lon_eig: NDArray[np.complex128], lat_eig: NDArray[np.complex128]) -> list[Mode]:
-    """Name the modes of the 4-state longitudinal and lateral models by frequency.
-
-    Longitudinal: two complex pairs -> the faster is the short period, the slower the phugoid;
-    one pair and two real roots -> the pair is the short period if it is the fastest, else the
-    phugoid (a statically unstable airframe, where one short-period root has left to couple with
-    the phugoid) and the real roots are "short period 1/2"; four real roots -> the two fastest
-    are "short period 1/2", the others "phugoid 1/2" (real roots numbered by increasing
-    |lambda|). Lateral: a complex pair is the Dutch roll,
-    the fastest remaining real root the roll mode, the slowest the spiral.
-    """
-    modes: list[Mode] = []
-    groups = _pairs_and_reals(np.asarray(lon_eig))  # sorted by |lambda|
-    pairs = [g for g in groups if len(g) == 2]
-    reals = [g[0] for g in groups if len(g) == 1]
-    if len(pairs) == 1 and len(reals) == 2:
-        pair_is_phugoid = groups[-1] is not pairs[0]
-        named = {"phugoid": pairs[0] if pair_is_phugoid else reals,
-                 "short period": reals if pair_is_phugoid else pairs[0]}
-    elif len(pairs) == 2:
-        named = {"phugoid": pairs[0], "short period": pairs[1]}
-    else:
-        named = {"phugoid": reals[:2], "short period": reals[2:]}
-    for label in ("phugoid", "short period"):
-        roots = named[label]
-        if roots[0].imag != 0.0:  # a conjugate pair, upper root first
-            modes.append(_mode(label, roots[0]))
-        else:
-            modes.extend(_mode(f"{label} {k + 1}", lam) for k, lam in enumerate(roots))
-    groups = _pairs_and_reals(np.asarray(lat_eig))
-    pairs = [g for g in groups if len(g) == 2]
-    reals = [g[0] for g in groups if len(g) == 1]
-    for g in pairs:
-        modes.append(_mode("Dutch roll", g[0]))
-    if len(reals) == 2:
-        modes.append(_mode("spiral", reals[0]))
-        modes.append(_mode("roll", reals[1]))
-    else:
-        modes.extend(_mode(f"lateral real {k + 1}", lam) for k, lam in enumerate(reals))
-    return modes
 
 
 @dataclass(frozen=True)
@@ -242,20 +172,23 @@ class LinearAirframe:
         dd = np.vstack([np.zeros((2, 3)), g[0], np.zeros((2, 3)), g[0]])
         return LAT_OUTPUTS, c, dd
 
-    def modes(self) -> list[Mode]:
-        """Modes of the 4-state Eq. 7 and Eq. 8 models, named by :func:`name_modes`."""
-        return name_modes(np.linalg.eigvals(self.longitudinal_matrices()[0]),
-                          np.linalg.eigvals(self.lateral_matrices()[0]))
+    def modes(self) -> tuple[Mode, ...]:
+        """Modes of the 4-state Eq. 7 and Eq. 8 models, named by
+        :func:`flightid.linear.modes.name_modes` (longitudinal first)."""
+        return (name_modes(np.linalg.eigvals(self.longitudinal_matrices()[0]), "longitudinal")
+                + name_modes(np.linalg.eigvals(self.lateral_matrices()[0]), "lateral"))
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready summary: trim, Eq. 7/8 derivatives, modes."""
+        """JSON-ready summary: trim, Eq. 7/8 derivatives, modes (name, the upper root of a pair
+        ``eigenvalue_real``/``eigenvalue_imag`` in rad/s, ``damping`` zeta, ``frequency_radps``
+        omega; a real root has damping -sign(lambda) and frequency |lambda|)."""
         return {
             "trim": self.trim.to_dict(),
             "longitudinal": {k: float(v) for k, v in self.longitudinal.items()},
             "lateral": {k: float(v) for k, v in self.lateral.items()},
-            "modes": [{"name": m.name, "eigenvalue_real": float(m.eigenvalue.real),
-                       "eigenvalue_imag": float(m.eigenvalue.imag), "damping": float(m.damping),
-                       "frequency_radps": float(m.frequency_radps)} for m in self.modes()],
+            "modes": [{"name": m.name, "eigenvalue_real": float(m.roots[0].real),
+                       "eigenvalue_imag": float(m.roots[0].imag), "damping": float(m.zeta),
+                       "frequency_radps": float(m.omega_radps)} for m in self.modes()],
         }
 
 

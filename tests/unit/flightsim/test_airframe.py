@@ -17,7 +17,7 @@ from flightid.conventions import DEG, G_FTPS2
 from flightid.errors import FlightIdError
 from flightid.flightsim import CONTROL_NAMES, STATE_NAMES, Airframe, LinearAirframe, Trim
 from flightid.flightsim.aero import AeroParams, aero_coefficients
-from flightid.flightsim.airframe import name_modes
+from flightid.linear.modes import name_modes
 from flightid.physics.rigidbody import rk4_step
 
 ALT_FT = 20000.0
@@ -48,7 +48,7 @@ def linear(loading: str, kias: float, method: str = "complex") -> LinearAirframe
 
 
 def modes_by_name(lin: LinearAirframe) -> dict[str, tuple[complex, float, float]]:
-    return {m.name: (m.eigenvalue, m.damping, m.frequency_radps) for m in lin.modes()}
+    return {m.name: (m.roots[0], m.zeta, m.omega_radps) for m in lin.modes()}
 
 
 def short_period_roots(lin: LinearAirframe) -> list[complex]:
@@ -365,30 +365,29 @@ def test_modes_at_every_test_point_and_json() -> None:
         assert "Dutch roll" in names and "roll" in names and "spiral" in names
         assert sum(n.startswith("short period") for n in names) in (1, 2)
         for m in lin.modes():
-            print(f"{loading:5s} {kias:4.0f}  {m.name:15s} {m.eigenvalue.real: 9.4f}"
-                  f"{m.eigenvalue.imag:+9.4f}j {m.damping: 8.4f} {m.frequency_radps: 8.4f}")
+            print(f"{loading:5s} {kias:4.0f}  {m.name:15s} {m.roots[0].real: 9.4f}"
+                  f"{m.roots[0].imag:+9.4f}j {m.zeta: 8.4f} {m.omega_radps: 8.4f}")
         d = json.loads(json.dumps(lin.to_dict()))
         assert d["trim"]["loading"] == loading and "Mde" in d["longitudinal"]
         assert len(d["modes"]) == len(names)
 
 
-def test_name_modes_rules() -> None:
-    lon = np.array([-0.5 + 0.2j, -0.5 - 0.2j, 0.01 + 0.1j, 0.01 - 0.1j])
-    lat = np.array([-0.02, -2.0, -0.4 + 2.4j, -0.4 - 2.4j])
-    modes = {m.name: m for m in name_modes(lon, lat)}
-    assert set(modes) == {"short period", "phugoid", "Dutch roll", "roll", "spiral"}
-    assert modes["phugoid"].damping < 0 and modes["short period"].eigenvalue.imag > 0
-    assert modes["roll"].frequency_radps == 2.0 and modes["spiral"].damping == 1.0
-    split = [m.name for m in name_modes(np.array([1.2, -4.1, -0.01 + 0.02j, -0.01 - 0.02j]), lat)]
-    assert split[:3] == ["phugoid", "short period 1", "short period 2"]
-    # statically unstable: the phugoid splits into two real roots, one faster than the pair
-    mixed = name_modes(np.array([-0.17, -1.9, 0.25 + 0.18j, 0.25 - 0.18j]), lat)
-    assert [m.name for m in mixed[:3]] == ["phugoid", "short period 1", "short period 2"]
-    assert mixed[2].eigenvalue == -1.9
-    fast_pair = name_modes(np.array([-0.02, 0.03, -0.6 + 0.2j, -0.6 - 0.2j]), lat)
-    assert [m.name for m in fast_pair[:3]] == ["phugoid 1", "phugoid 2", "short period"]
-    four = [m.name for m in name_modes(np.array([0.01, -0.03, 1.2, -3.2]), lat)]
-    assert four[:4] == ["phugoid 1", "phugoid 2", "short period 1", "short period 2"]
+def test_modes_are_named_by_linear_modes() -> None:
+    """One implementation: the airframe's modes are flightid.linear.modes.name_modes of its
+    Eq. 7 and Eq. 8 matrices (the naming rules are tested in tests/unit/linear/test_modes.py);
+    truth.json's mode entries are those modes."""
+    for loading, kias in (("heavy", 200.0), ("heavy", 300.0), ("heavy", 420.0)):
+        lin = linear(loading, kias)
+        lon = name_modes(np.linalg.eigvals(lin.longitudinal_matrices()[0]), "longitudinal")
+        lat = name_modes(np.linalg.eigvals(lin.lateral_matrices()[0]), "lateral")
+        assert lin.modes() == lon + lat
+        d = lin.to_dict()["modes"]
+        for m, e in zip(lin.modes(), d):
+            assert e["name"] == m.name and e["damping"] == m.zeta
+            assert complex(e["eigenvalue_real"], e["eigenvalue_imag"]) == m.roots[0]
+            assert e["frequency_radps"] == m.omega_radps
+    names = [m.name for m in linear("heavy", 420.0).modes()]  # four real longitudinal roots
+    assert names[:4] == ["short period 1", "short period 2", "phugoid 1", "phugoid 2"]
 
 
 # --- vectorization, wind, outputs -------------------------------------------------------------
