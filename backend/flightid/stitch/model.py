@@ -32,7 +32,8 @@ from flightid.aircraft import Loading
 from flightid.conventions import DEG, G_FTPS2
 from flightid.errors import FlightIdError
 from flightid.physics.atmosphere import isa, kias_to_vtas, vtas_to_kias
-from flightid.physics.rigidbody import RB_STATE_NAMES, rigid_body_derivative
+from flightid.physics.rigidbody import RB_STATE_NAMES
+from flightid.stitch import kernel
 from flightid.stitch.baseline import (CONTROLS, LAT_DERIVATIVES, LON_DERIVATIVES, TRIM_KEYS,
                                       cg_position_ft, transfer_matrix)
 from flightid.stitch.tables import DERIVATIVE_NAMES, StitchTables
@@ -112,7 +113,7 @@ class SimulationResult:
 class _Run:
     """Per-loading constants of a simulation: tables moved to the cg, mass, inertia."""
 
-    __slots__ = ("table", "slope", "mass", "inertia", "loading")
+    __slots__ = ("table", "slope", "mass", "inertia", "inertia_inv", "loading")
 
     def __init__(self, model: "StitchedModel", loading: Loading) -> None:
         d = cg_position_ft(model.tables.reference) - cg_position_ft(loading)
@@ -124,6 +125,7 @@ class _Run:
         self.slope[:-1] = np.diff(self.table, axis=0) / np.diff(model._grid)[:, None]
         self.mass = loading.mass_slug
         self.inertia = loading.inertia_slugft2
+        self.inertia_inv = np.linalg.inv(self.inertia)
         self.loading = loading
 
 
@@ -171,42 +173,37 @@ class StitchedModel:
             run = self._runs[loading] = _Run(self, loading)
         return run
 
-    def _lookup(self, run: _Run, vs: NDArray[np.float64]) -> NDArray[np.float64]:
-        g = self._grid
-        vc = np.clip(vs, g[0], g[-1])
-        k = np.clip(np.searchsorted(g, vc, side="right") - 1, 0, g.size - 2)
-        return run.table[k] + run.slope[k] * (vc - g[k])[:, None]
-
     def _forces(self, run: _Run, x: NDArray[np.float64], u: NDArray[np.float64],
                 wind: NDArray[np.float64] | None, quasi_static: bool = False
                 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """(force, moment about the cg) (N, 6) and air-relative Vt (N,) at states ``x`` (N, 13)."""
-        vel = x[:, 0:3] if wind is None else x[:, 0:3] - wind[:, 0:3]
-        rates = x[:, 3:6] if wind is None else x[:, 3:6] - wind[:, 3:6]
-        vt = np.sqrt(np.einsum("ni,ni->n", vel, vel))
-        row = self._lookup(run, vt if quasi_static else x[:, 12])
-        z = np.empty((x.shape[0], 12))
-        z[:, 0] = 1.0
-        z[:, 1:4] = vel
-        z[:, 1] -= row[:, _NK]
-        z[:, 3] -= row[:, _NK + 1]
-        z[:, 4:7] = rates
-        z[:, 7:12] = u[:, :5] - row[:, _NK + 2:]
-        K = row[:, :_NK].reshape(-1, 6, 13)
-        sigma = np.interp(x[:, 11], self._h_grid, self._sigma)
-        F = sigma[:, None] * np.matmul(K[:, :, :12], z[:, :, None])[:, :, 0]
-        F += K[:, :, 12] * u[:, 5:6]
+        """(force, moment about the cg) (N, 6) and air-relative Vt (N,) at states ``x`` (N, 13)
+        (:func:`flightid.stitch.kernel.forces_into`)."""
+        n = x.shape[0]
+        F, vt = np.empty((n, 6)), np.empty(n)
+        kernel.forces_into(np.ascontiguousarray(x, dtype=float),
+                           np.ascontiguousarray(u, dtype=float), self._wind(wind, n),
+                           run.table, run.slope, self._grid, self._h_grid, self._sigma,
+                           quasi_static, F, vt)
         return F, vt
+
+    @staticmethod
+    def _wind(wind: NDArray[np.float64] | None, n: int) -> NDArray[np.float64]:
+        if wind is None:
+            return np.zeros((n, 6))
+        return np.ascontiguousarray(np.broadcast_to(wind, (n, 6)), dtype=float)
 
     def _derivative(self, run: _Run, x: NDArray[np.float64], u: NDArray[np.float64],
                     wind: NDArray[np.float64] | None, quasi_static: bool = False
                     ) -> NDArray[np.float64]:
-        F, vt = self._forces(run, x, u, wind, quasi_static)
-        xdot = np.empty_like(x)
-        xdot[:, :12] = rigid_body_derivative(x[:, :12], F[:, :3], F[:, 3:], run.mass,
-                                             run.inertia)
-        xdot[:, 12] = (vt - x[:, 12]) / self.tau_f_s
-        return xdot
+        """dx/dt (N, 13) (:func:`flightid.stitch.kernel.derivative_into`)."""
+        n = x.shape[0]
+        out = np.empty((n, 13))
+        kernel.derivative_into(np.ascontiguousarray(x, dtype=float),
+                               np.ascontiguousarray(u, dtype=float), self._wind(wind, n),
+                               run.table, run.slope, self._grid, self._h_grid, self._sigma,
+                               run.mass, run.inertia, run.inertia_inv, self.tau_f_s,
+                               quasi_static, np.empty((n, 6)), np.empty(n), out)
+        return out
 
     def state_derivative(self, x: ArrayLike, controls: ArrayLike, loading: Loading | None = None,
                          wind: ArrayLike | None = None) -> NDArray[np.float64]:
@@ -388,20 +385,12 @@ class StitchedModel:
         X = np.empty((nt, batch, 13))
         X[0] = initial.x0 if x0 is None else np.atleast_2d(np.asarray(x0, dtype=float))
         run = self._run(initial.loading)
-        f = self._derivative
-        Um = 0.5 * (U[1:] + U[:-1])
-        Wm = None if W is None else 0.5 * (W[1:] + W[:-1])
-        x = X[0].copy()
-        for k in range(nt - 1):
-            w0 = None if W is None else W[k]
-            wm = None if Wm is None else Wm[k]
-            w1 = None if W is None else W[k + 1]
-            k1 = f(run, x, U[k], w0)
-            k2 = f(run, x + (0.5 * h) * k1, Um[k], wm)
-            k3 = f(run, x + (0.5 * h) * k2, Um[k], wm)
-            k4 = f(run, x + h * k3, U[k + 1], w1)
-            x = x + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
-            X[k + 1] = x
+        Um = np.ascontiguousarray(0.5 * (U[1:] + U[:-1]))
+        Wk = np.zeros((nt, batch, 6)) if W is None else np.ascontiguousarray(W)
+        Wm = np.ascontiguousarray(0.5 * (Wk[1:] + Wk[:-1]))
+        kernel.rk4_into(X, np.ascontiguousarray(U), Um, Wk, Wm, h, run.table, run.slope,
+                        self._grid, self._h_grid, self._sigma, run.mass, run.inertia,
+                        run.inertia_inv, self.tau_f_s)
         return SimulationResult(time_s=t, states=X, controls=U,
                                 outputs=self.outputs(X, U, run.loading, W))
 
