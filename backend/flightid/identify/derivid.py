@@ -186,7 +186,7 @@ class StructureStep:
     step: int
     parameter: str
     action: str
-    """"eliminated" or "restored (keep)"."""
+    """"eliminated", "fixed at <value>" or "restored (keep)"."""
     reason: str
     j_ave_before: float
     j_ave_after: float
@@ -432,13 +432,17 @@ def determine_structure(structure: ModelStructure, responses: Iterable[Any],
                         min_coherence: float = cifer.MIN_COHERENCE,
                         bands: Mapping[tuple[str, str], tuple[float, float]] | None = None,
                         max_rise_relative: float = 0.05, max_rise_absolute: float = 2.0,
-                        max_steps: int = 50) -> PointModelResult:
+                        max_steps: int = 50,
+                        fix_instead: Mapping[str, float] | None = None) -> PointModelResult:
     """Iterative elimination of methods.md 8.6; the returned result carries the step ``log``.
 
     Each pass eliminates the free parameter with the largest I% above 10 %, or if none, the
     largest CR% above 20 %, and re-fits from the current values. If J_ave rises by more than
     ``max_rise_relative`` (relative) or ``max_rise_absolute``, the parameter is restored and
     marked "keep" (never a candidate again). Ends when no candidate is left.
+
+    ``fix_instead`` {name: value}: parameters physics needs (e.g. a vane's Pade delay) are fixed
+    at that value instead of eliminated when they fail a guideline, with the same J_ave test.
     """
     ps = parameters if parameters is not None else parameter_set(structure, start, config)
     fit = _prepare(structure, responses, n_omega, min_coherence, bands)
@@ -457,8 +461,11 @@ def determine_structure(structure: ModelStructure, responses: Iterable[Any],
             cand, reason = by_cr[0], f"CR% = {by_cr[0].cr_percent:.4g}"
         else:
             break
+        fixed_value = (fix_instead or {}).get(cand.name)
+        action = "eliminated" if fixed_value is None else f"fixed at {fixed_value:.6g}"
         trial_ps = ParameterSet(ps.names, {**ps.values, **result.values}, ps.status,
-                                ps.constraints).with_status(cand.name, "eliminated")
+                                ps.constraints).with_status(
+            cand.name, "eliminated" if fixed_value is None else "fixed", fixed_value)
         trial = _fit(fit, trial_ps, 1, 0.3, 4000)
         rise = trial.j_ave - result.j_ave
         if rise > max_rise_relative * result.j_ave or rise > max_rise_absolute:
@@ -466,7 +473,7 @@ def determine_structure(structure: ModelStructure, responses: Iterable[Any],
             log.append(StructureStep(step, cand.name, "restored (keep)", reason, result.j_ave,
                                      trial.j_ave))
         else:
-            log.append(StructureStep(step, cand.name, "eliminated", reason, result.j_ave,
+            log.append(StructureStep(step, cand.name, action, reason, result.j_ave,
                                      trial.j_ave))
             ps, result = trial_ps, trial
     return replace(result, log=tuple(log))

@@ -121,16 +121,21 @@ def linear_gradient(u_ftps: ArrayLike, y: ArrayLike) -> Gradient:
 
 
 def trim_gradients(airspeed_ftps: ArrayLike, alpha_deg: ArrayLike, theta_deg: ArrayLike,
-                   controls: Mapping[str, ArrayLike]) -> dict[str, Gradient]:
+                   controls: Mapping[str, ArrayLike],
+                   motion: Mapping[str, ArrayLike] | None = None) -> dict[str, Gradient]:
     """Fig. 15 gradients vs body-x velocity u = V cos(alpha) at the trim points.
 
     Keys ``"theta"`` (deg/(ft/s)), ``"w"`` ((ft/s)/(ft/s), w = V sin(alpha)) and one per control
-    in ``controls`` (its units per ft/s), e.g. ``de``, ``df`` (deg), ``dT`` (lbf).
+    in ``controls`` (its units per ft/s), e.g. ``de``, ``df`` (deg), ``dT`` (lbf). ``motion``
+    optionally holds segment means of the specific forces ``ax``, ``az`` (ft/s^2), the pitch rate
+    ``q`` (deg/s) and the pitch acceleration ``qdot`` (deg/s^2); their gradients switch
+    :func:`speed_derivative_constraints` to the specific-force form.
     """
     V, a = np.asarray(airspeed_ftps, dtype=float), np.asarray(alpha_deg, dtype=float) * DEG
     u, w = V * np.cos(a), V * np.sin(a)
     out = {"theta": linear_gradient(u, theta_deg), "w": linear_gradient(u, w)}
     out.update({k: linear_gradient(u, v) for k, v in controls.items()})
+    out.update({k: linear_gradient(u, v) for k, v in (motion or {}).items()})
     return out
 
 
@@ -146,14 +151,34 @@ def speed_derivative_constraints(gradients: Mapping[str, Gradient | float], trim
 
     ``gradients`` holds ``theta`` (deg/(ft/s)), ``w`` and one per input (missing inputs count
     as zero gradient, e.g. dT at fixed throttle).
+
+    Specific-force form, used when ``gradients`` also holds ``ax``, ``az``, ``q`` and ``qdot``
+    (:func:`trim_gradients` ``motion``): the Eq. 7 output equations give, at every segment mean,
+    ``ax = Xu u + Xw w + Xq q + X_d d``, ``az = Zu u + Zw w + Zq q + Z_d d`` and
+    ``qdot = Mu u + Mw w + Mq q + M_d d`` (perturbations; ax, az specific forces), so::
+
+        Xu = d(ax)/du - Xw dw/du - Xq dq/du - X_d dd/du    (and Z, M alike, qdot for M)
+
+    In stabilized flight ax = g sin(theta), az = -g cos(theta), q = qdot = 0 and this is Eq. 11
+    exactly; when a segment is not quite stabilized (a residual climb, a load factor away from
+    1 g, a slow pitch rate) the measured accelerations carry what the gravity terms of Eq. 11
+    miss, so the gradients stay right. Accelerations in ft/s^2, q in deg/s, qdot in deg/s^2.
     """
     th = reference_trim(trim).Theta0_rad
-    dth = _slope(gradients.get("theta", 0.0)) * DEG
-    g_term = {"X": G_FTPS2 * np.cos(th) * dth, "Z": G_FTPS2 * np.sin(th) * dth, "M": 0.0}
+    specific = all(k in gradients for k in ("ax", "az", "q", "qdot"))
+    if specific:
+        dq = _slope(gradients["q"]) * DEG
+        c0 = {"X": _slope(gradients["ax"]), "Z": _slope(gradients["az"]),
+              "M": _slope(gradients["qdot"]) * DEG}
+    else:
+        dth = _slope(gradients.get("theta", 0.0)) * DEG
+        c0 = {"X": G_FTPS2 * np.cos(th) * dth, "Z": G_FTPS2 * np.sin(th) * dth, "M": 0.0}
     out = []
     for name in which:
         a = name[0]
-        eq: dict[str, float] = {"c0": float(g_term[a]), a + "w": -_slope(gradients["w"])}
+        eq: dict[str, float] = {"c0": float(c0[a]), a + "w": -_slope(gradients["w"])}
+        if specific:
+            eq[a + "q"] = -dq
         for i in inputs:
             if i in gradients:
                 eq[derivative_name(a, i)] = -_slope(gradients[i])
@@ -174,4 +199,39 @@ def speed_derivatives(gradients: Mapping[str, Gradient | float], derivatives: Ma
             raise FlightIdError("lss_derivatives", f"Eq. 11 for {c['parameter']} needs "
                                 f"{missing}", field=missing[0])
         out[c["parameter"]] = c0 + sum(v * derivatives[k] for k, v in eq.items())
+    return out
+
+
+def specific_force_signals(time_s: ArrayLike, channels: Mapping[str, ArrayLike],
+                           mass_slug: float, alpha_scale: float = 1.0,
+                           ref_alt_ft: float | None = None) -> dict[str, NDArray[np.float64]]:
+    """Per-sample inputs of the specific-force form of Eq. 11, referred to one air density.
+
+    From record channels ``vtas`` (ft/s), ``alpha`` (deg, divided by ``alpha_scale``),
+    ``theta`` (deg), ``h`` (ft), ``ax``, ``az`` (ft/s^2), ``q`` (deg/s), the surfaces (deg) and
+    ``dT`` (lbf): ``airspeed``, ``alpha``, ``theta``, the controls, ``q``, ``qdot`` (deg/s^2, central
+    differences) and ``ax``, ``az`` with their aerodynamic parts divided by
+    ``sigma = rho(h)/rho(ref_alt_ft)`` (thrust ``dT/m`` kept as measured). Why: at fixed throttle
+    the aircraft climbs or descends between LSS points (+-800 ft on the synthetic campaign), and
+    the aerodynamic force scales with density at a given airspeed, which Eq. 7 has no term for;
+    unreferred, that density change correlates with speed and biased Zu by 20-30 %.
+    ``ref_alt_ft`` defaults to the mean altitude.
+    """
+    from flightid.physics.atmosphere import isa
+
+    t = np.asarray(time_s, dtype=float)
+    c = {k: np.asarray(v, dtype=float) for k, v in channels.items()}
+    need = [k for k in ("vtas", "alpha", "theta", "h", "ax", "az", "q") if k not in c]
+    if need:
+        raise FlightIdError("lss_signal", f"the specific-force LSS form needs channels {need}",
+                            channel=need[0])
+    h0 = float(np.mean(c["h"])) if ref_alt_ft is None else float(ref_alt_ft)
+    sigma = np.asarray(isa(c["h"]).density_slugft3) / float(isa(h0).density_slugft3)
+    thrust = c["dT"] / mass_slug if "dT" in c else 0.0
+    out = {"airspeed": c["vtas"], "alpha": c["alpha"] / alpha_scale, "theta": c["theta"],
+           "q": c["q"], "qdot": np.gradient(c["q"], t) / sigma,
+           "ax": (c["ax"] - thrust) / sigma + thrust, "az": c["az"] / sigma}
+    for k in ("de", "df", "dT"):
+        if k in c:
+            out[k] = c[k]
     return out

@@ -6,7 +6,9 @@ test point, the same checks over all its sweeps give the **sensor corrections** 
 identification uses: the rate-gyro lags (pitch, roll, yaw checks) are removed from the rate
 responses, the vane scale factors (alpha, beta checks) divide the vane responses, and the vane
 lags start the Pade sensor delays ``tau_alpha``/``tau_beta``. A check is used only when its cost is
-at most :data:`CHECK_J_MAX` and its bound is tight (CR of tau below 5 ms, CR of K below 2 %).
+at most :data:`CHECK_J_MAX` and its result is significant (thresholds below). Per record, to keep
+the stage fast, the checks its excitation informs (:data:`AXIS_CHECKS`) run on the first sweep of
+each excited input; the correlation report runs on every sweep.
 """
 
 from __future__ import annotations
@@ -24,6 +26,15 @@ from flightid.pipeline.common import (LAT_REFERENCES, LAT_SURFACES, LON_REFERENC
                                       Run, curve)
 
 CHECK_J_MAX: float = 50.0
+LAG_SIGNIFICANCE: float = 1.5
+"""A gyro lag is removed when it exceeds this many Cramer-Rao bounds (rate-gyro skews of 10-20
+ms sit near 2 bounds on 75-s sweeps)."""
+SCALE_SIGNIFICANCE: float = 3.0
+SCALE_J_MAX: float = 20.0
+"""A vane scale factor is applied only when it differs from 1 by more than 3 bounds and the check
+fits well: the alpha/beta checks compare the vane (air-relative) with inertial kinematics, so
+turbulence biases K by a few percent (on the synthetic campaign K_alpha = 0.97-0.99 for a true
+1.02); a wrong scale would bias every vane response."""
 RATE_CHECKS: Mapping[str, str] = {"pitch": "q", "roll": "p", "yaw": "r"}
 VANE_CHECKS: Mapping[str, str] = {"alpha": "alpha", "beta": "beta"}
 
@@ -72,12 +83,19 @@ def check_dict(c: Any) -> dict[str, Any]:
                                   "phase_deg": fit_c["phase_deg"]}}
 
 
-def run_checks(records: Sequence[Any], dt_s: float, trim: Mapping[str, float]
-               ) -> dict[str, Any]:
+AXIS_CHECKS: Mapping[str, tuple[str, ...]] = {
+    "pitch": ("pitch", "alpha"), "flaperon": ("pitch", "alpha"), "throttle": ("pitch", "alpha"),
+    "roll": ("roll", "yaw", "beta"), "yaw": ("roll", "yaw", "beta")}
+"""Checks run on a single record, by its axis (the ones its excitation makes informative)."""
+
+
+def run_checks(records: Sequence[Any], dt_s: float | None, trim: Mapping[str, float],
+               checks: Sequence[str] | None = None) -> dict[str, Any]:
     """Kinematic checks over ``records`` (Records or channel dicts) at a trim (U0, W0 ft/s,
-    theta_deg)."""
+    theta_deg); ``checks`` None runs every check the channels allow."""
     rep = kinematic_checks(list(records), dt_s, U0_ftps=trim["U0"],
-                           Theta0_deg=trim["theta_deg"], W0_ftps=trim["W0"])
+                           Theta0_deg=trim["theta_deg"], W0_ftps=trim["W0"],
+                           checks=None if checks is None else list(checks))
     return dict(getattr(rep, "checks", rep))
 
 
@@ -86,12 +104,12 @@ def corrections_from(checks: Mapping[str, Any]) -> SensorCorrections:
     lag, scale, vlag = {}, {}, {}
     for name, c in checks.items():
         ok = np.isfinite(c.cost) and c.cost <= CHECK_J_MAX
-        if name in RATE_CHECKS and ok and c.tau_cr_ms < 5.0:
+        if name in RATE_CHECKS and ok and abs(c.tau_ms) > LAG_SIGNIFICANCE * c.tau_cr_ms:
             lag[RATE_CHECKS[name]] = c.tau_ms / 1e3
         if name in VANE_CHECKS and ok:
-            if c.K_cr < 0.02 * abs(c.K):
+            if abs(c.K - 1.0) > SCALE_SIGNIFICANCE * c.K_cr and c.cost <= SCALE_J_MAX:
                 scale[VANE_CHECKS[name]] = c.K
-            if c.tau_cr_ms < 5.0 and c.tau_ms > 0:
+            if c.tau_ms > LAG_SIGNIFICANCE * c.tau_cr_ms:
                 vlag[VANE_CHECKS[name]] = c.tau_ms / 1e3
     return SensorCorrections(lag, scale, vlag)
 
@@ -162,14 +180,19 @@ def checks_stage(run: Run, test_points: Sequence[str], trims: Mapping[str, Mappi
         if not recs:
             continue
         dt = recs[0].dt_s
+        seen: set[str | None] = set()
         for n, r in zip(names, recs):
-            entry: dict[str, Any] = {"test_point": tp, "axis": run.entries[n].axis,
-                                     "excited_input": run.entries[n].excited_input}
-            try:
-                entry["consistency"] = {k: check_dict(c) for k, c in
-                                        run_checks([r], dt, trim).items()}
-            except FlightIdError as err:
-                entry["consistency_error"] = str(err)
+            run.check_cancel()
+            e = run.entries[n]
+            entry: dict[str, Any] = {"test_point": tp, "axis": e.axis,
+                                     "excited_input": e.excited_input}
+            if e.excited_input not in seen:
+                seen.add(e.excited_input)
+                try:
+                    entry["consistency"] = {k: check_dict(c) for k, c in run_checks(
+                        [r], dt, trim, AXIS_CHECKS.get(e.axis)).items()}
+                except FlightIdError as err:
+                    entry["consistency_error"] = str(err)
             axis = "longitudinal" if run.entries[n].axis in ("pitch", "flaperon", "throttle") \
                 else "lateral"
             surf, refs = axis_channels(axis)

@@ -4,12 +4,21 @@ For each axis the structure is Eq. 7 or Eq. 8 with the surfaces the sweeps moved
 :data:`flightid.pipeline.common.LON_OUTPUTS` / ``LAT_OUTPUTS`` the records hold (a duplicate
 sensor such as ``az2`` only when the manifest's ``[sensors]`` table gives its location). The
 responses are corrected for the sensor errors the consistency checks found
-(:class:`flightid.pipeline.checks.SensorCorrections`), each is fitted over its coherent band
-(gamma^2 >= 0.6, kept only if the band spans at least a factor :data:`MIN_BAND_RATIO`), and the
-start values are the a priori estimates of :func:`flightid.identify.structures.a_priori_start`.
+(:class:`flightid.pipeline.checks.SensorCorrections`). Fit band of a response (methods.md 7,
+"where the coherence is good"): from the first to the last stretch of at least
+:data:`MIN_RUN_POINTS` grid points with gamma^2 >= 0.6; inside it, points below 0.6 get zero
+weight (the coherence passed to the cost is set to 0 there), so a coherence dip near a lightly
+damped mode (the Dutch roll notch the yaw damper puts into the rudder) neither cuts the band
+short nor biases the fit. A response is kept only if its band spans at least a factor
+:data:`MIN_BAND_RATIO`. Start values are the a priori estimates of
+:func:`flightid.identify.structures.a_priori_start`. On the synthetic lateral sweeps the longest
+contiguous coherent band ended near 2 rad/s for most responses (below the Dutch roll), which left
+Yv and Lv 35-40 % off at TP3; the band rule above brings them within 5 %.
 
 Default parameter status (a manifest ``[[identification]]`` table overrides it):
 
+* sensor delays are physics the data may not resolve: a vane delay that fails a guideline is
+  fixed at its start value, never eliminated (``fix_instead`` of the structure determination);
 * longitudinal: Xu, Zu, Mu **constrained** by Eq. 11 from the LSS gradients (without LSS data:
   ``Zu = -2 g/U0`` fixed, Xu, Mu fixed at 0), input delays of measured surfaces fixed at 0, the
   vane's Pade delay ``tau_alpha`` free (start: the alpha-check lag), all other derivatives free;
@@ -38,7 +47,10 @@ from flightid.pipeline.common import LAT_OUTPUTS, LON_OUTPUTS, Run, curve
 from flightid.pipeline.responses import AxisResponses
 
 MIN_BAND_RATIO: float = 3.0
-"""A response is fitted only where its coherent band spans at least this frequency ratio."""
+"""A response is fitted only where its fit band spans at least this frequency ratio."""
+MIN_RUN_POINTS: int = 8
+"""A stretch of good coherence counts for the fit band when it holds this many grid points
+(about 12 % in frequency on the 300-point grid), so single noisy points do not stretch it."""
 SENSOR_DELAYS: Mapping[str, str] = {"longitudinal": "tau_alpha", "lateral": "tau_beta"}
 DEFAULT_VANE_LAG_S: float = 0.03
 
@@ -65,10 +77,30 @@ def default_outputs(axis: str, available: Sequence[str], sensors: Mapping[str, S
     return [o for o in (*base, *extra) if o in available]
 
 
+def fit_band(freq_radps: np.ndarray, coherence: np.ndarray,
+             min_coherence: float = cifer.MIN_COHERENCE, min_run: int = MIN_RUN_POINTS
+             ) -> tuple[float, float] | None:
+    """(lo, hi) rad/s from the first to the last run of >= ``min_run`` points with coherence
+    >= ``min_coherence``; None when there is no such run."""
+    ok = np.append(np.asarray(coherence) >= min_coherence, False)
+    runs, start = [], None
+    for i, flag in enumerate(ok):
+        if flag and start is None:
+            start = i
+        elif not flag and start is not None:
+            if i - start >= min_run:
+                runs.append((start, i - 1))
+            start = None
+    if not runs:
+        return None
+    return float(freq_radps[runs[0][0]]), float(freq_radps[runs[-1][1]])
+
+
 def prepared_responses(ar: AxisResponses, outputs: Sequence[str], corr: SensorCorrections,
                        min_coherence: float = cifer.MIN_COHERENCE
                        ) -> tuple[list[ResponseData], list[dict[str, Any]]]:
-    """Corrected responses with their fit bands, and the ones left out (with why)."""
+    """Corrected responses with their fit bands and masked coherence, and the ones left out
+    (with why)."""
     keep, dropped = [], []
     for (o, i), r in ar.responses.items():
         if o not in outputs:
@@ -79,13 +111,13 @@ def prepared_responses(ar: AxisResponses, outputs: Sequence[str], corr: SensorCo
         h = np.asarray(r.response) * corr.response_factor(o, w)
         ok = np.isfinite(h) & np.isfinite(w)
         w, h, g2 = w[ok], h[ok], g2[ok]
-        band = cifer.coherent_band(w, g2, min_coherence) if w.size > 2 else None
+        band = fit_band(w, g2, min_coherence) if w.size > 2 else None
         if band is None or band[1] / band[0] < MIN_BAND_RATIO:
             dropped.append({"name": name, "reason": "no coherent band" if band is None else
                             f"coherent band {band[0]:.2f}-{band[1]:.2f} rad/s is narrower than "
                             f"a factor {MIN_BAND_RATIO:g}"})
             continue
-        keep.append(ResponseData(o, i, w, h, g2, band))
+        keep.append(ResponseData(o, i, w, h, np.where(g2 >= min_coherence, g2, 0.0), band))
     return keep, dropped
 
 
@@ -163,7 +195,9 @@ def fit_axis(run: Run, ar: AxisResponses, loading_name: str, trim: Mapping[str, 
         if (name.startswith(SENSOR_DELAYS[ar.axis]) and ps.status[name] == "fixed"
                 and name not in cfg["fixed"] and "free" not in cfg):
             ps = ps.with_status(name, "free")
-    result = determine_structure(structure, data, ps, n_starts=3)
+    protect = {n: float(ps.values[n]) for n in structure.parameter_names
+               if n.startswith(SENSOR_DELAYS[ar.axis]) and ps.status[n] == "free"}
+    result = determine_structure(structure, data, ps, n_starts=3, fix_instead=protect)
     return result, data, dropped, cfg
 
 
@@ -205,7 +239,9 @@ def point_model_dict(run: Run, ar: AxisResponses, loading: str, trim: Mapping[st
         sel = (d.freq_radps >= lo / 1.5) & (d.freq_radps <= hi * 1.5)
         w = d.freq_radps[sel]
         fit = result.model.frequency_response(w, d.output, d.input)
-        dc = curve(w, d.response[sel], d.coherence[sel])
+        raw = ar.responses[(d.output, d.input)]  # unmasked coherence for display
+        g2 = np.interp(w, raw.freq_radps, np.nan_to_num(raw.coherence))
+        dc = curve(w, d.response[sel], g2)
         k = np.searchsorted(w, dc["freq_radps"])
         fc = curve(w, fit, max_points=w.size)
         responses.append({"name": name, "output": d.output, "input": d.input,

@@ -3,9 +3,11 @@
 All sweeps of one test point that excite an axis are one flowpath (their spectra are pooled, so
 every reference has power). The method is the correlation report's recommendation
 (:mod:`flightid.checks.correlation`): ``direct`` (SISO per surface), ``conditioned`` (MISO) or
-``jio`` (T_yu = T_yr T_ur^-1 with the pilot inceptors and injected excitations as references; the
-closed-loop default whenever references are available and there are no more surfaces than
-references, because conditioning on feedback surfaces is biased by process noise fed back).
+``jio`` (T_yu = T_yr T_ur^-1 with the pilot inceptors and injected excitations as references). On the
+synthetic campaign the longitudinal surfaces are moderately correlated (band-average coherence
+about 0.3) and conditioning gives the tighter estimates: with JIO at TP3 the alpha/de and az/de
+phases sat 2-6 deg above the truth between 1 and 4 rad/s (lower coherence, so larger random
+error), with conditioning within about 2 deg.
 For the dashboard (Figs. 12-13) the stage also keeps, for one response per axis, the single-window
 responses next to the composite and the direct (SISO) estimate next to the chosen one.
 """
@@ -44,15 +46,22 @@ class AxisResponses:
     spectra: tuple[Any, ...] = ()
 
 
-def choose_method(report: Any, surfaces: Sequence[str], references: Sequence[str]) -> tuple[str, str]:
-    """(method, reason). JIO when the references can invert T_ur; else the report's choice."""
-    if len(references) >= len(surfaces) >= 1:
-        why = report.reason if report is not None else "one surface"
-        return "jio", f"closed loop with {len(references)} references ({', '.join(references)}); {why}"
+def choose_method(report: Any, surfaces: Sequence[str], references: Sequence[str]
+                  ) -> tuple[str, str]:
+    """(method, reason): the correlation report's recommendation (direct, conditioned, jio);
+    one surface: JIO when references exist (closed loop), else direct. A ``jio``
+    recommendation that the references cannot support (fewer references than surfaces) falls
+    back to ``conditioned``."""
     if len(surfaces) == 1:
-        return "direct", "one surface, no references"
-    rec = report.recommendation if report is not None else "direct"
-    return ("conditioned" if rec == "jio" else rec), report.reason if report is not None else ""
+        return ("jio", "one surface, references available (closed loop)") if references else (
+            "direct", "one surface, no references")
+    if report is None:
+        return "conditioned", "no correlation report"
+    rec = report.recommendation
+    if rec == "jio" and len(references) < len(surfaces):
+        return "conditioned", (f"{report.reason}; only {len(references)} references for "
+                               f"{len(surfaces)} surfaces")
+    return rec, report.reason
 
 
 def axis_responses(run: Run, test_point: str, axis: str, outputs: Sequence[str],
