@@ -64,7 +64,20 @@ def _cached(name: str, build) -> Path:
                 raise
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
+    _prune(name.rsplit("-", 1)[0])
     return target
+
+
+def _prune(prefix: str, keep: int = 3, min_age_s: float = 1800.0) -> None:
+    """Drop all but the ``keep`` newest cached builds of ``prefix``; only builds untouched for
+    ``min_age_s``, so a concurrent run still reading an older build is left alone."""
+    import time
+
+    builds = sorted((p for p in CACHE.glob(f"{prefix}-*") if p.is_dir()),
+                    key=lambda p: p.stat().st_mtime, reverse=True)
+    for old in builds[keep:]:
+        if time.time() - old.stat().st_mtime > min_age_s:
+            shutil.rmtree(old, ignore_errors=True)
 
 
 def quick_campaign_dir() -> Path:
