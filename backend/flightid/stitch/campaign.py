@@ -33,8 +33,9 @@ Inputs and choices
       :func:`flightid.stitch.tables.build_tables` before the fits.
     * validation records: ``validation = true`` in the manifest. Each is flown with
       :func:`flightid.stitch.model.validate_record` (trim at its ``kias``/``alt_ft``/loading,
-      measured surfaces and thrust as perturbations, constant input biases and output shifts
-      estimated) against the outputs of its axis (:data:`VALIDATION_OUTPUTS_BY_AXIS`).
+      measured surfaces and thrust as perturbations, one shift per output and the bias of the
+      maneuver's own surface estimated, :data:`BIAS_INPUTS_BY_AXIS`) against the outputs of its
+      axis (:data:`VALIDATION_OUTPUTS_BY_AXIS`).
     * trends over the trim-table airspeed range (:func:`trend_airspeeds_kias`) and over the
       campaign's loadings (weights between the lightest and heaviest, on their fuel line).
 
@@ -78,6 +79,14 @@ VALIDATION_OUTPUTS_BY_AXIS: dict[str, tuple[str, ...]] = {
 }
 """Outputs compared in a validation record, by its axis (record units: deg, deg/s, ft/s^2)."""
 VALIDATION_INPUTS: tuple[str, ...] = ("de", "df", "da", "dh", "dr", "dT")
+BIAS_INPUTS_BY_AXIS: dict[str, tuple[str, ...]] = {
+    "pitch": ("de",), "flaperon": ("df",), "throttle": ("dT",), "roll": ("da",), "yaw": ("dr",),
+}
+"""Inputs whose constant bias is estimated in a validation record (with one shift per output,
+methods.md 9): the surface the maneuver moves. Why not every input: the surfaces the FCS moves
+together (da with dh, de with df) and the quiet ones have near-collinear or null bias
+sensitivities, and the least-squares solve then trades huge opposite biases for a few percent
+of JRMS (seen: 17,000 lbf of thrust and 50 deg of dh in a yaw doublet)."""
 FIG25_MAX_SAMPLES = 400
 """Time histories in ``validation`` are decimated to at most this many samples per record."""
 _TRIM_CHANNELS = {"de_deg": "de", "df_deg": "df", "da_deg": "da", "dh_deg": "dh",
@@ -358,7 +367,9 @@ def validate_campaign(model: StitchedModel, campaign: Campaign,
         if kias is None:
             vt = float(np.mean(rec["vtas"][:max(8, int(0.5 / rec.dt_s))]))
         res = validate_record(model, rec.time_s, inputs, {o: rec[o] for o in names}, loading,
-                              alt, vtas_ftps=vt, kias=kias)
+                              alt, vtas_ftps=vt, kias=kias,
+                              bias_inputs=[b for b in BIAS_INPUTS_BY_AXIS.get(entry.axis, ())
+                                           if b in inputs])
         step = max(1, int(math.ceil(rec.n_samples / FIG25_MAX_SAMPLES)))
         out[rec.name] = {
             "record": entry.file, "axis": entry.axis, "loading": loading.name,

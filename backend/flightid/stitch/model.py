@@ -9,8 +9,9 @@ Total aerodynamic + propulsive force and moment about the reference cg (paper Fi
 with the tables of :mod:`flightid.stitch.tables` looked up at the scheduling speed ``Vs``, the
 true airspeed through a first-order filter ``Vs' = (Vt - Vs)/tau_f`` (11.5, default 1 s; a state).
 The moment moves to the current cg, ``M_cg = M_ref + (r_ref - r_cg) x F``; the current mass and
-inertia drive :func:`flightid.physics.rigidbody.rigid_body_derivative` (nonlinear gravity and
-kinematics). ``sigma = rho(h)/rho_ref`` (11.3) from a 250-ft ISA table. Fixed-step RK4;
+inertia drive the rigid-body equations of :func:`flightid.physics.rigidbody.rigid_body_derivative`
+(nonlinear gravity and kinematics). Forces, derivative and the RK4 loop run compiled in
+:mod:`flightid.stitch.kernel` (one aircraft at 100 Hz: ~1000-5000x real time). ``sigma = rho(h)/rho_ref`` (11.3) from a 250-ft ISA table. Fixed-step RK4;
 inputs (de, df, da, dh, dr in deg, thrust dT in lbf) linear between samples; wind (body axes,
 ft/s and rad/s, e.g. :func:`flightid.physics.turbulence.dryden_gusts`) enters the aero terms only.
 Input delays (tables ``tau_*``) are applied as time shifts of the input histories, with the delays
@@ -261,11 +262,9 @@ class StitchedModel:
             if np.max(np.abs(r[0])) < 1e-10:
                 break
             J = ((r[1:7] - r[7:13]) / (2.0 * h[:, None])).T
-            try:
-                z = z - np.linalg.solve(J, r[0])
-            except np.linalg.LinAlgError:
-                raise FlightIdError("stitch.trim_failed", f"singular trim Jacobian at {v:.1f} "
-                                    "ft/s", field="vtas_ftps") from None
+            # least squares, not solve: a model without lateral control derivatives (an axis
+            # not identified) has zero da/dr columns; wings-level symmetric trim still exists
+            z = z - np.linalg.lstsq(J, r[0], rcond=1e-12)[0]
         x, u = states(z[None, :])
         res = float(np.max(np.abs(residual(z[None, :]))))
         if not res < 1e-6:

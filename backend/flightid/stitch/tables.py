@@ -352,8 +352,8 @@ def build_tables(point_models: Sequence[PointModel], reference: Loading,
                  trim_gradients: bool = True) -> StitchTables:
     """Baseline the point models and build the derivative and trim tables (module docstring).
 
-    ``point_models`` at one or more loadings; where two share a condition (true airspeed within
-    1 kt, whatever their test-point names) the one identified at the loading closest in weight
+    ``point_models`` at one or more loadings; where two share a condition (nominal KIAS within
+    1 kt and altitude within 500 ft, whatever their test-point names) the one identified at the loading closest in weight
     to ``reference`` is the anchor (the others stay available for
     the scaling checks). ``trim_shots``: plain dicts (``kias`` or ``vtas_ftps``, ``alt_ft``,
     :data:`TRIM_KEYS`, optional ``loading``: :class:`Loading`) measured at constant altitude.
@@ -362,9 +362,12 @@ def build_tables(point_models: Sequence[PointModel], reference: Loading,
         raise FlightIdError("stitch.no_point_models", "no point models to stitch",
                             field="point_models")
     h_ref = float(point_models[0].alt_ft if ref_alt_ft is None else ref_alt_ft)
-    chosen: dict[float, PointModel] = {}
+    chosen: dict[tuple[float, float], PointModel] = {}
     for pm in point_models:
-        key = round(pm.vtas_ftps / KT_TO_FTPS)  # one condition: within 1 kt true airspeed
+        # one condition: the same nominal indicated airspeed (1 kt) and altitude (500 ft); the
+        # measured true airspeeds of two loadings at one test point differ by a few ft/s
+        key = ((round(pm.alt_ft / 500.0), round(pm.kias)) if math.isfinite(pm.kias)
+               else (math.nan, round(pm.vtas_ftps / KT_TO_FTPS)))
         best = chosen.get(key)
         if best is None or (abs(pm.loading.weight_lb - reference.weight_lb)
                             < abs(best.loading.weight_lb - reference.weight_lb)):
