@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from flightid.errors import FlightIdError
 from flightid.flightsim.airframe import Airframe
 from flightid.io.campaign import load_campaign
 from flightid.stitch.campaign import StitchResult, export_all, stitch_campaign, truth_point_models
@@ -172,3 +173,16 @@ def test_export_reader_simulation_bit_identical(truth_stitch: StitchResult, tmp_
         same = np.array_equal(got.states, ref.states)
         print(f"{fmt}: {p.name}: simulation bit-identical: {same}")
         assert same, fmt
+
+
+def test_bad_arguments_name_the_field(campaign, quick_truth: dict, tmp_path: Path) -> None:
+    pms = truth_point_models(quick_truth)
+    for kwargs, field in (({"reference_loading": "medium"}, "reference_loading"),
+                          ({"campaign_dir": tmp_path}, "campaign_dir")):
+        with pytest.raises(FlightIdError) as e:
+            stitch_campaign(pms, campaign, **kwargs)
+        assert e.value.problem.field == field
+    bad = [dict(pms[0], loading="nope")]
+    with pytest.raises(FlightIdError) as e:
+        stitch_campaign(bad, campaign)
+    assert e.value.problem.field == "point_models[0].loading"
