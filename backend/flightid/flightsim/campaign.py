@@ -13,11 +13,46 @@ Contents (Section II.A of the paper; ``paper-reference.md``):
 ``quick=True`` keeps TP3, TP3L (two sweeps per input) and TP1 (one sweep per input), all their
 other maneuvers, three trim shots and the 330 KIAS validation doublets, with shorter sweeps.
 
+Sweeps: piloted (dlon, dlat, dped; ``maneuvers.piloted_sweep``, 0.3-16 rad/s) and automated
+injections (df_inj, dh_inj; ``maneuvers.automated_sweep``, 0.3-16 rad/s). Their amplitude is sized
+on the closed-loop linear model (``SWEEP_LIMITS``): the low-frequency amplitude keeps the attitude
+excursions within limits, and above it the amplitude grows with frequency (at most
+``SWEEP_GROWTH_MAX`` times) as far as the responses allow, the piloted ones then tapering as
+sqrt(3/omega) above 3 rad/s. Off-axis pilot corrections are band-limited noise from their own
+random stream. Record lengths: sweeps 90 s (75 s quick), doublets 20 s, trim shots 10 s.
+
 Outputs in ``out_dir``: ``campaign.toml`` (``flightid.io.campaign``), the records (one CSV each,
-or one HDF5 file), and ``truth.json``: per condition the trim and the exact Eq. 7/8 derivatives
-and modes of the airframe (``Airframe.linearize(trim).to_dict()``), the closed-loop eigenvalues,
-the FCS gains and schedule, the LSS stabilized trims, and the sensor truth (vane filter time
-constants, scale factors, accelerometer locations, biases, noise, time skews).
+or one HDF5 file ``records.h5``), and ``truth.json``::
+
+    seed, quick, alt_ft
+    fcs:        config (FcsConfig: frame_rate_hz, transport_delay_frames, tau_alpha_s, tau_beta_s,
+                actuator bandwidths/rate limits/position limits per surface de df da dh dr,
+                washout_tau_s, dh_share, ari_enabled), schedule (qbar_psf and each gain K_* at the
+                design points, interpolated linearly in qbar)
+    sensors:    SensorSpec (rate_hz, alpha_scale, beta_scale, noise, bias, skew_s per channel in
+                record units, accel_location_ft, accel2_location_ft) plus tau_alpha_s, tau_beta_s
+                (the Eq. 4 Pade time constants of the vane filters: the alpha/beta delay truth)
+    turbulence: DrydenSpec (sigma_u/v/w_ftps, L_u/v/w_ft, span_ft) or null
+    pilot:      PilotGains of the LSS/SHSS pilot loops
+    conditions: {condition id: {id, role (identification | validation | trim), alt_ft, kias,
+                loading,
+                trim: Trim.to_dict() (alpha_deg, theta_deg, de_deg, throttle_deg, thrust_lbf,
+                      u0_ftps, w0_ftps, vtas_ftps, mach, qbar_psf, residual_max, x0, controls0..),
+                longitudinal: Eq. 7 derivatives Xu Xw Xq Zu Zw Zq Mu Mw Mq Xde Xdf Xdt Zde Zdf
+                      Zdt Mde Mdf Mdt (u, w ft/s; q rad/s; theta rad; surfaces deg; dT lbf) and
+                      U0, W0 (ft/s), Theta0 (rad), g (ft/s^2),
+                lateral: Eq. 8 derivatives Yv Yp Yr Lv Lp Lr Nv Np Nr Yda Ydh Ydr Lda Ldh Ldr Nda
+                      Ndh Ndr (L, N primed) and U0, W0, Theta0, g, Vtot,
+                modes: [{name, eigenvalue_real, eigenvalue_imag, damping, frequency_radps}]
+                      (flightid.linear.modes names), gains: the scheduled FCS gains,
+                closed_loop_eigenvalues: [[re, im], ...] of control_laws.closed_loop}}
+    lss:        {test point: [{offset_kt, kias, vtas_ftps, theta_deg, alpha_deg, de_deg, df_deg,
+                gamma_deg, throttle_deg, dlon_in, t_start_s, t_end_s}, ...]} (fixed-throttle trims)
+    records:    {record name: {condition, maneuver, axis, excited_input, duration_s, amplitude
+                (input units, low-frequency value for sweeps), lss_windows_s / shss_windows_s ..}}
+
+Condition ids: TP1..TP5, TP3L (identification), V275, V330, V330L (validation), T180..T440
+(trim shots); every id has its own entry (T300 and TP3, for example, hold the same trim).
 """
 
 from __future__ import annotations
@@ -66,6 +101,10 @@ SWEEP_LIMITS: dict[str, dict[str, float]] = {
     "df_inj": {"alpha": 1.5, "df": 5.0},
     "dh_inj": {"phi": 12.0, "p": 20.0, "beta": 1.5, "dh": 4.0},
 }
+SWEEP_GROWTH_MAX: float = 4.0
+"""Largest factor by which a sweep's amplitude grows above its low-frequency value (where the
+attitude limits of ``SWEEP_LIMITS`` bind) as the frequency rises and the excursions shrink: the
+pilot opens up the stick, the injection generator follows its amplitude table."""
 DOUBLET_LIMITS: dict[str, dict[str, float]] = {
     "dlon": {"alpha": 2.0}, "dlat": {"p": 15.0}, "dped": {"beta": 2.0}}
 DOUBLET_WIDTH_S: dict[str, float] = {"dlon": 0.8, "dlat": 1.0, "dped": 1.0}
@@ -84,7 +123,7 @@ class CampaignOptions:
     doublet_s: float = 20.0
     trim_s: float = 10.0
     piloted_omega_radps: tuple[float, float] = (0.3, 16.0)
-    automated_omega_radps: tuple[float, float] = (0.4, 16.0)
+    automated_omega_radps: tuple[float, float] = (0.3, 16.0)
     turbulence: str | None = "light"
 
     @classmethod
@@ -158,15 +197,37 @@ def plan_campaign(quick: bool = False) -> list[PlannedRecord]:
     return plan
 
 
+def _amplitude_at(cl: ClosedLoop, ref: str, limits: dict[str, float], omega_radps: np.ndarray,
+                  envelope: np.ndarray) -> np.ndarray:
+    """Per frequency, the largest input amplitude whose responses (closed-loop model, times the
+    sweep's amplitude ``envelope`` at each of ``omega_radps``) stay within ``limits``."""
+    amp = np.full(np.shape(omega_radps), np.inf)
+    for out, lim in limits.items():
+        gain = np.abs(cl.frequency_response(omega_radps, out, ref)) * envelope
+        amp = np.minimum(amp, lim / np.maximum(gain, 1e-9))
+    return amp
+
+
 def _amplitude(cl: ClosedLoop, ref: str, limits: dict[str, float], omega_radps: np.ndarray,
                envelope: np.ndarray) -> float:
     """Largest input amplitude whose peak responses (closed-loop model, times the sweep's
     amplitude ``envelope`` over ``omega_radps``) stay within ``limits``."""
-    amp = np.inf
-    for out, lim in limits.items():
-        peak = float(np.max(np.abs(cl.frequency_response(omega_radps, out, ref)) * envelope))
-        amp = min(amp, lim / max(peak, 1e-9))
-    return float(amp)
+    return float(np.min(_amplitude_at(cl, ref, limits, omega_radps, envelope)))
+
+
+def _sweep_profile(cl: ClosedLoop, ref: str, limits: dict[str, float], omega_radps: np.ndarray,
+                     envelope: np.ndarray) -> tuple[float, np.ndarray]:
+    """Low-frequency amplitude and the relative amplitude profile of a sweep: at every frequency
+    the largest input the response limits allow, but no more than ``SWEEP_GROWTH_MAX`` times the
+    low-frequency input, and never less than it. The profile is
+    made non-decreasing up to its peak and non-increasing after (a pilot's smooth envelope)."""
+    amp = _amplitude_at(cl, ref, limits, omega_radps, envelope)
+    base = float(amp[0])
+    factor = np.clip(amp / base, 1.0, SWEEP_GROWTH_MAX)
+    k = int(np.argmax(factor))
+    factor[:k + 1] = np.minimum.accumulate(factor[:k + 1][::-1])[::-1]
+    factor[k:] = np.minimum.accumulate(factor[k:])
+    return base, factor
 
 
 def _schedule(airframe: Airframe, fcs: FcsConfig) -> GainSchedule:
@@ -247,12 +308,13 @@ def _maneuver(rec: PlannedRecord, cl: ClosedLoop, opts: CampaignOptions,
         lo, hi = opts.piloted_omega_radps if piloted else opts.automated_omega_radps
         w = np.geomspace(lo, hi, 60)
         env = np.minimum(1.0, np.sqrt(3.0 / w)) if piloted else np.ones_like(w)
-        amp = _amplitude(cl, inp, SWEEP_LIMITS[inp], w, env)
+        amp, factor = _sweep_profile(cl, inp, SWEEP_LIMITS[inp], w, env)
         if piloted:
             sig = mv.piloted_sweep(opts.sweep_s, amp, rng_sweep, omega_min_radps=lo,
-                                   omega_max_radps=hi)
+                                   omega_max_radps=hi, amplitude_profile=(w, factor))
         else:
-            sig = mv.automated_sweep(opts.sweep_s, amp, omega_min_radps=lo, omega_max_radps=hi)
+            sig = mv.automated_sweep(opts.sweep_s, amp, omega_min_radps=lo, omega_max_radps=hi,
+                                     amplitude_profile=(w, factor))
         t = mv.frame_time(opts.sweep_s)
     elif rec.maneuver == "doublet":
         width = DOUBLET_WIDTH_S[inp]

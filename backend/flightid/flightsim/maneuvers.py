@@ -94,13 +94,17 @@ def _ramp(t: NDArray[np.float64], t0: float, t1: float) -> NDArray[np.float64]:
 def piloted_sweep(duration_s: float, amplitude: float, rng: np.random.Generator, *,
                   omega_min_radps: float = 0.3, omega_max_radps: float = 16.0,
                   trim_s: float = 3.0, low_cycles: float = 2.0, taper_from_radps: float = 3.0,
+                  amplitude_profile: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
                   rate_hz: float = 64.0) -> NDArray[np.float64]:
     """A piloted frequency sweep (methods.md 12.2): ``trim_s`` of trim, ``low_cycles`` long
     cycles near ``omega_min_radps``, then a smooth (exponential in time) rise to
     ``omega_max_radps`` with pilot-like irregularity (+-15 % random frequency and +-15 % random
     amplitude variation), amplitude tapering as ``sqrt(taper_from/omega)`` above
     ``taper_from_radps``, a fade to trim and ``trim_s`` of trim at the end. ``amplitude`` is the
-    peak input at low frequency (record units)."""
+    peak input at low frequency (record units). ``amplitude_profile`` = (omega_radps, factor):
+    the amplitude is also multiplied by ``factor`` interpolated (in log omega) at the
+    instantaneous frequency, so a pilot can open up the stick where the attitude excursions
+    allow it (:func:`flightid.flightsim.campaign` sizes it from the closed-loop responses)."""
     t = frame_time(duration_s, rate_hz)
     dt = 1.0 / rate_hz
     t_low = low_cycles * 2.0 * np.pi / omega_min_radps
@@ -116,17 +120,25 @@ def piloted_sweep(duration_s: float, amplitude: float, rng: np.random.Generator,
     phase -= phase[np.searchsorted(t, trim_s)]
     envelope = amplitude * (1.0 + 0.15 * smooth_noise(t.size, rate_hz, 0.3, rng))
     envelope *= np.minimum(1.0, np.sqrt(taper_from_radps / omega))
+    if amplitude_profile is not None:
+        w_prof, factor = amplitude_profile
+        envelope *= np.interp(np.log(omega), np.log(np.asarray(w_prof)), np.asarray(factor))
     envelope *= (t >= trim_s) * (1.0 - _ramp(t, t_end - 1.0, t_end))
     return envelope * np.sin(np.maximum(phase, 0.0))
 
 
-def automated_sweep(duration_s: float, amplitude: float, *, omega_min_radps: float = 0.4,
+def automated_sweep(duration_s: float, amplitude: float, *, omega_min_radps: float = 0.3,
                     omega_max_radps: float = 16.0, trim_s: float = 3.0, dwell_cycles: float = 2.0,
-                    fade_s: float = 2.0, rate_hz: float = 64.0) -> NDArray[np.float64]:
+                    fade_s: float = 2.0,
+                    amplitude_profile: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
+                    rate_hz: float = 64.0) -> NDArray[np.float64]:
     """Computer-generated sweep of methods.md 12.1: trim, ``dwell_cycles`` periods at
     ``omega_min_radps``, the exponential sweep ``w = w_min + K(t) (w_max - w_min)``,
     ``K = C2 (exp(C1 t/T_rec) - 1)`` over the rest of the record, amplitude fade in/out of
-    ``fade_s`` and ``trim_s`` of trim at the end (deg)."""
+    ``fade_s`` and ``trim_s`` of trim at the end (deg). ``amplitude`` is the amplitude at
+    ``omega_min_radps``; ``amplitude_profile`` = (omega_radps, factor) optionally schedules it with
+    the instantaneous frequency (an amplitude table of the sweep generator, interpolated in
+    log omega; constant when ``None``)."""
     t = frame_time(duration_s, rate_hz)
     dt = 1.0 / rate_hz
     t_dwell = dwell_cycles * 2.0 * np.pi / omega_min_radps
@@ -141,6 +153,9 @@ def automated_sweep(duration_s: float, amplitude: float, *, omega_min_radps: flo
     phase -= phase[np.searchsorted(t, trim_s)]
     t_end = duration_s - trim_s
     env = amplitude * _ramp(t, trim_s, trim_s + fade_s) * (1.0 - _ramp(t, t_end - fade_s, t_end))
+    if amplitude_profile is not None:
+        w_prof, factor = amplitude_profile
+        env = env * np.interp(np.log(omega), np.log(np.asarray(w_prof)), np.asarray(factor))
     return env * np.sin(np.maximum(phase, 0.0))
 
 
