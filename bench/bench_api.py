@@ -1,38 +1,36 @@
-"""Latency of the read endpoints under 20 concurrent clients and job throughput, against a live
-``flightid serve`` (uvicorn, 127.0.0.1, temporary data directory).
+"""Latency of the dashboard's read endpoints under 20 concurrent clients, and job throughput,
+against a live ``flightid serve`` (uvicorn, 127.0.0.1, temporary data directory, 2 workers).
 
-Prints p50/p95 per endpoint (ms) and requests/s, then the throughput of ``validate`` jobs (a
-quick built-in kind) for 1 and 2 worker processes. Usage: python bench/bench_api.py [--clients 20]
-[--requests 40] [--jobs 60]
+1. upload the quick synthetic campaign (the test suite's cached copy; built when missing) and run
+   ``--pipeline-jobs`` pipeline jobs at once (different parameters, so none is reused): seconds
+   per job and jobs per hour;
+2. accept every point model and build the stitched model (one stitch job);
+3. every read endpoint the dashboard calls, on those real results: ``--clients`` threads with a
+   connection each, ``--requests`` GETs each: p50 / p95 latency (ms), requests/s, response size;
+4. queue overhead: ``--jobs`` ``validate`` jobs of a two-record campaign, 1 and 2 workers (jobs/s).
+
+Usage: python bench/bench_api.py [--clients 20] [--requests 20] [--pipeline-jobs 2] [--jobs 40]
 """
 
 from __future__ import annotations
 
 import argparse
-import io
 import os
-import socket
-import statistics
 import subprocess
 import sys
 import tempfile
 import threading
 import time
-import zipfile
+from datetime import datetime
 from pathlib import Path
 
 import httpx
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "tests" / "api"))
-from apihelpers import MANIFEST, csv_text  # noqa: E402  (the test suite's record and manifest writers)
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+sys.path[:0] = [str(ROOT / "tests"), str(ROOT / "tests" / "api")]
+from apihelpers import campaign_files, campaign_zip, free_port, zip_folder  # noqa: E402  (the API tests' helpers)
+from conftest import quick_campaign_dir  # noqa: E402  (tests/conftest.py: the cached quick campaign)
 
 
 def serve(data_dir: Path, workers: int) -> tuple[subprocess.Popen, str]:
@@ -52,63 +50,47 @@ def serve(data_dir: Path, workers: int) -> tuple[subprocess.Popen, str]:
 
 def stop(proc: subprocess.Popen) -> None:
     proc.terminate()
-    proc.wait(30)
+    proc.wait(60)
 
 
-def campaign_zip(n_records: int, n_samples: int) -> bytes:
-    names = [f"tp3_doublet_{i + 1}.csv" for i in range(n_records)]
-    manifest = MANIFEST + "".join(f'\n[[record]]\nfile = "{n}"\ntest_point = "TP3"\nmaneuver = "doublet"\n'
-                                  f'axis = "pitch"\nexcited_input = "de"\n' for n in names)
-    buf = io.BytesIO()
-    with zipfile.ZipFile(buf, "w") as zf:
-        zf.writestr("campaign.toml", manifest)
-        for n in names:
-            zf.writestr(n, csv_text(n_samples, name=n[:-4]))
-    return buf.getvalue()
+def wait_all(c: httpx.Client, ids: list[int], timeout_s: float = 3600) -> list[dict]:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        jobs = [c.get(f"/api/jobs/{i}").json() for i in ids]
+        if all(j["status"] in ("succeeded", "failed", "cancelled") for j in jobs):
+            return jobs
+        time.sleep(0.5)
+    raise SystemExit(f"jobs {ids} not done after {timeout_s} s")
 
 
-def seed_point_models(data_dir: Path, campaign_id: int, n: int) -> list[int]:
-    """Point models as a pipeline job would store them (through the same service function)."""
-    from flightid.db.session import make_engine, make_sessionmaker
-    from flightid.db.store import store_point_models
-    pm = lambda i, axis: {"test_point": f"TP{i}", "loading": "heavy", "axis": axis, "j_ave": 10.0 + i,  # noqa: E731
-                          "parameters": {f"M{k}": {"value": -1.0 * k, "cr_percent": 2.0, "insensitivity_percent": 0.5,
-                                                   "status": "free"} for k in range(12)},
-                          "costs": {"q/de": 9.0, "az/de": 12.0}, "modes": [{"name": "short period", "damping": 0.5,
-                                                                              "frequency_radps": 3.0}],
-                          "verification": {"jrms": {"r1": 1.0}},
-                          "responses": [{"name": "q/de", "freq_radps": list(np.geomspace(0.5, 50, 200)),
-                                         "mag_db": [0.0] * 200, "fit_mag_db": [0.1] * 200}]}
-    engine = make_engine(f"sqlite:///{data_dir / 'flightid.db'}")
-    with make_sessionmaker(engine)() as session:
-        rows = store_point_models(session, campaign_id, None,
-                                  {"point_models": [pm(i, a) for i in range(1, n // 2 + 1) for a in ("longitudinal", "lateral")]})
-        session.commit()
-        ids = [r.id for r in rows]
-    engine.dispose()
-    return ids
+def seconds(job: dict) -> float:
+    return (datetime.fromisoformat(job["finished_at"]) - datetime.fromisoformat(job["started_at"])).total_seconds()
 
 
-def hammer(base: str, paths: list[str], clients: int, requests: int) -> tuple[list[float], float, int]:
-    """``clients`` threads, each with its own connection, ``requests`` GETs each (cycling paths)."""
+def hammer(base: str, paths: list[str], clients: int, requests: int) -> tuple[list[float], float, int, int]:
+    """``clients`` threads, each with its own connection, ``requests`` GETs each (cycling paths):
+    latencies (s), wall time (s), errors, mean response size (bytes)."""
     latencies: list[float] = []
+    sizes: list[int] = []
     errors = [0]
     lock = threading.Lock()
     barrier = threading.Barrier(clients + 1)
 
     def client(k: int) -> None:
-        with httpx.Client(base_url=base, timeout=30) as c:
-            c.get(paths[0])  # connect and warm up
+        with httpx.Client(base_url=base, timeout=120) as c:
+            c.get("/api/health")  # connect
             barrier.wait()
-            mine = []
+            mine, size = [], []
             for i in range(requests):
                 t0 = time.perf_counter()
                 r = c.get(paths[(k + i) % len(paths)])
                 mine.append(time.perf_counter() - t0)
+                size.append(len(r.content))
                 if r.status_code != 200:
                     errors[0] += 1
             with lock:
                 latencies.extend(mine)
+                sizes.extend(size)
     threads = [threading.Thread(target=client, args=(k,)) for k in range(clients)]
     for t in threads:
         t.start()
@@ -116,74 +98,116 @@ def hammer(base: str, paths: list[str], clients: int, requests: int) -> tuple[li
     t0 = time.perf_counter()
     for t in threads:
         t.join()
-    return latencies, time.perf_counter() - t0, errors[0]
+    return latencies, time.perf_counter() - t0, errors[0], int(np.mean(sizes))
 
 
 def pct(values: list[float], q: float) -> float:
     return float(np.percentile(np.array(values) * 1000.0, q))
 
 
-def job_throughput(workers: int, n_jobs: int) -> tuple[float, float]:
+def prepare(c: httpx.Client, campaign_dir: Path, n_pipeline: int) -> dict:
+    """Upload, pipeline jobs, review, stitch; returns the ids the endpoints need."""
+    up = c.post("/api/campaigns/upload", files={"files": ("quick.zip", zip_folder(campaign_dir), "application/zip")})
+    assert up.status_code == 201, up.text
+    cid = up.json()["id"]
+    t0 = time.perf_counter()
+    ids = [c.post("/api/jobs", json={"kind": "pipeline", "campaign_id": cid, "params": {"bench_run": i}}).json()["id"]
+           for i in range(n_pipeline)]
+    jobs = wait_all(c, ids)
+    wall = time.perf_counter() - t0
+    assert all(j["status"] == "succeeded" for j in jobs), [j["error"] for j in jobs]
+    per_job = [seconds(j) for j in jobs]
+    print(f"pipeline jobs (quick campaign, {n_pipeline} at once, 2 workers, {os.cpu_count()} CPUs): "
+          f"{', '.join(f'{s:.1f}' for s in per_job)} s each, {wall:.1f} s wall -> {3600 * n_pipeline / wall:.0f} jobs/h "
+          f"(one job alone would take about {min(per_job):.0f} s or less)")
+    pm_ids = jobs[0]["result"]["point_model_ids"]
+    for i in c.get("/api/point-models", params={"campaign_id": cid, "latest": True}).json():
+        etag = c.get(f"/api/point-models/{i['id']}").headers["etag"]
+        c.post(f"/api/point-models/{i['id']}/review", json={"decision": "accept", "reviewer": "bench"},
+               headers={"If-Match": etag})
+    st = c.post("/api/stitched-models", json={"campaign_id": cid})
+    (sj,) = wait_all(c, [st.json()["id"]])
+    print(f"stitch job: {sj['status']} in {seconds(sj):.1f} s" + (f" ({sj['error']['detail']})" if sj["error"] else ""))
+    sm_id = sj["result"]["stitched_model_id"] if sj["status"] == "succeeded" else None
+    rec_ids = [r["id"] for r in c.get("/api/records", params={"campaign_id": cid}).json()]
+    latest = [p["id"] for p in c.get("/api/point-models", params={"campaign_id": cid, "latest": True}).json()]
+    return {"cid": cid, "pm_ids": latest or pm_ids, "sm_id": sm_id, "rec_ids": rec_ids}
+
+
+def endpoints(ids: dict) -> dict[str, list[str]]:
+    cid, pms = ids["cid"], ids["pm_ids"]
+    out = {
+        "campaign detail": [f"/api/campaigns/{cid}"],
+        "point-model list (latest)": [f"/api/point-models?campaign_id={cid}&latest=true"],
+        "point-model detail (review)": [f"/api/point-models/{i}" for i in pms],
+        "point-model audit trail": [f"/api/point-models/{i}/reviews" for i in pms],
+        "job list": [f"/api/jobs?campaign_id={cid}"],
+        "record channels (2000 pts)": [f"/api/records/{i}/channels?max_points=2000" for i in ids["rec_ids"][:12]],
+        "dashboard overview": [f"/api/dashboard/campaigns/{cid}/overview"],
+        "dashboard point-model plots": [f"/api/dashboard/point-models/{i}/plots" for i in pms],
+        "dashboard frequency responses": [f"/api/dashboard/campaigns/{cid}/frequency-responses"],
+        "dashboard checks": [f"/api/dashboard/campaigns/{cid}/checks"],
+        "dashboard trends": [f"/api/dashboard/campaigns/{cid}/trends"],
+        "dashboard stitched": [f"/api/dashboard/campaigns/{cid}/stitched"],
+    }
+    if ids["sm_id"] is not None:
+        out["stitched model"] = [f"/api/stitched-models/{ids['sm_id']}"]
+        out["stitched export json"] = [f"/api/stitched-models/{ids['sm_id']}/export?format=json"]
+    return out
+
+
+def queue_throughput(workers: int, n_jobs: int) -> float:
+    """Quick ``validate`` jobs on a two-record campaign: jobs/s of the queue itself."""
     with tempfile.TemporaryDirectory() as tmp:
         proc, base = serve(Path(tmp) / "data", workers)
         try:
-            c = httpx.Client(base_url=base, timeout=30)
-            cid = c.post("/api/campaigns/upload", files={"files": ("c.zip", campaign_zip(1, 500))}).json()["id"]
-            t0 = time.perf_counter()
-            ids = [c.post("/api/jobs", json={"kind": "validate", "campaign_id": cid,
-                                             "params": {"nonce": i}}).json()["id"] for i in range(n_jobs)]
-            t_post = time.perf_counter() - t0
-            while True:
-                jobs = c.get("/api/jobs", params={"limit": 1000}).json()
-                done = [j for j in jobs if j["id"] in set(ids) and j["status"] in ("succeeded", "failed", "cancelled")]
-                if len(done) == n_jobs:
-                    break
-                time.sleep(0.05)
-            elapsed = time.perf_counter() - t0
-            assert all(j["status"] == "succeeded" for j in done), [j["error"] for j in done if j["error"]]
-            c.close()
+            with httpx.Client(base_url=base, timeout=120) as c:
+                cid = c.post("/api/campaigns/upload", files={"files": ("q.zip", campaign_zip(campaign_files()))}).json()["id"]
+                t0 = time.perf_counter()
+                ids = [c.post("/api/jobs", json={"kind": "validate", "campaign_id": cid, "params": {"nonce": i}}).json()["id"]
+                       for i in range(n_jobs)]
+                jobs = wait_all(c, ids)
+                elapsed = time.perf_counter() - t0
+                assert all(j["status"] == "succeeded" for j in jobs), [j["error"] for j in jobs if j["error"]]
         finally:
             stop(proc)
-    return n_jobs / elapsed, t_post / n_jobs
+    return n_jobs / elapsed
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--clients", type=int, default=20)
-    ap.add_argument("--requests", type=int, default=40, help="per client and endpoint")
-    ap.add_argument("--jobs", type=int, default=60)
+    ap.add_argument("--requests", type=int, default=20, help="per client and endpoint")
+    ap.add_argument("--pipeline-jobs", type=int, default=2)
+    ap.add_argument("--jobs", type=int, default=40, help="validate jobs for the queue figure")
     args = ap.parse_args()
-    print(f"flightid API bench: {args.clients} concurrent clients, {args.requests} requests each, "
-          f"{os.cpu_count()} CPUs")
+    campaign_dir = quick_campaign_dir()
+    print(f"flightid API bench: quick campaign {campaign_dir.name}, {os.cpu_count()} CPUs")
     with tempfile.TemporaryDirectory() as tmp:
-        data_dir = Path(tmp) / "data"
-        proc, base = serve(data_dir, workers=0)
+        proc, base = serve(Path(tmp) / "data", workers=2)
         try:
-            up = httpx.post(f"{base}/api/campaigns/upload", files={"files": ("c.zip", campaign_zip(6, 10_000))}, timeout=120)
-            assert up.status_code == 201, up.text
-            cid = up.json()["id"]
-            pm_ids = seed_point_models(data_dir, cid, 10)
-            rec_ids = [r["id"] for r in httpx.get(f"{base}/api/records", params={"campaign_id": cid}).json()]
-            endpoints = {
-                "campaign overview": [f"/api/campaigns/{cid}"],
-                "point-model list": [f"/api/point-models?campaign_id={cid}"],
-                "point-model get": [f"/api/point-models/{i}" for i in pm_ids],
-                "record channels (10k -> 2000 pts, 3 ch)": [f"/api/records/{i}/channels?names=de,q,az&max_points=2000"
-                                                            for i in rec_ids],
-            }
-            print(f"{'endpoint':<42}{'p50 ms':>9}{'p95 ms':>9}{'req/s':>9}{'errors':>8}")
-            for name, paths in endpoints.items():
-                lat, wall, errors = hammer(base, paths, args.clients, args.requests)
-                print(f"{name:<42}{pct(lat, 50):>9.1f}{pct(lat, 95):>9.1f}{len(lat) / wall:>9.0f}{errors:>8}")
+            with httpx.Client(base_url=base, timeout=120) as c:
+                ids = prepare(c, campaign_dir, args.pipeline_jobs)
+                eps = endpoints(ids)
+                for name, paths in list(eps.items()):
+                    status = c.get(paths[0]).status_code
+                    if status != 200:
+                        print(f"  (skipped {name}: {paths[0]} -> {status})")
+                        del eps[name]
+            print(f"\nread endpoints, {args.clients} concurrent clients x {args.requests} requests:")
+            print(f"{'endpoint':<34}{'p50 ms':>9}{'p95 ms':>9}{'req/s':>8}{'errors':>8}{'kB':>9}")
+            for name, paths in eps.items():
+                lat, wall, errors, size = hammer(base, paths, args.clients, args.requests)
+                print(f"{name:<34}{pct(lat, 50):>9.1f}{pct(lat, 95):>9.1f}{len(lat) / wall:>8.0f}{errors:>8}"
+                      f"{size / 1000:>9.1f}")
         finally:
             stop(proc)
-    print(f"\njob throughput, {args.jobs} validate jobs on a 1-record campaign (POST all, poll until done):")
+    print(f"\nqueue overhead: {args.jobs} validate jobs on a two-record campaign (POST all, poll until done):")
     base_rate = None
     for workers in (1, 2):
-        rate, post_s = job_throughput(workers, args.jobs)
+        rate = queue_throughput(workers, args.jobs)
         base_rate = base_rate or rate
-        print(f"  workers={workers}: {rate:6.1f} jobs/s  (POST {post_s * 1000:.1f} ms/job; ratio to 1 worker "
-              f"{rate / base_rate:.2f})")
+        print(f"  workers={workers}: {rate:6.1f} jobs/s (ratio to 1 worker {rate / base_rate:.2f})")
 
 
 if __name__ == "__main__":

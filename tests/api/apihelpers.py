@@ -182,3 +182,17 @@ def wait_job(client, location: str, timeout_s: float = 600.0) -> tuple[dict, lis
             return job, seen
         time.sleep(0.2)
     raise AssertionError(f"job at {location} not final after {timeout_s} s: {seen[-3:]}")
+
+
+def engine_fingerprint() -> str:
+    """sha256 of the engine's sources (the package minus api, db, jobs, cli). The end-to-end tests
+    compare the service with an offline run only when both ran the same engine: in a checkout
+    where other work edits the engine during the session the comparison is skipped, not failed."""
+    import hashlib
+    package = Path(__file__).resolve().parents[2] / "backend" / "flightid"
+    h = hashlib.sha256()
+    for path in sorted(package.rglob("*.py")):
+        rel = path.relative_to(package)
+        if rel.parts[0] not in ("api", "db", "jobs", "cli"):
+            h.update(rel.as_posix().encode() + path.read_bytes())
+    return h.hexdigest()[:16]

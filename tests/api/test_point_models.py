@@ -3,8 +3,6 @@ trail, versioning; stitched models from accepted point models only; export gate.
 
 from __future__ import annotations
 
-import importlib.util
-
 import pytest
 
 from apihelpers import assert_problem, upload_campaign
@@ -48,7 +46,9 @@ def test_list_get_etag_and_detail(service, campaign):
     assert r.headers["etag"] == pm["etag"] and pm["etag"].startswith('"')
     assert pm["parameters"]["Mde"]["value"] == -9.8 and pm["costs"]["q/de"] == 10.2 and pm["j_ave"] == 12.5
     assert pm["modes"][0]["name"] == "short period" and pm["verification"]["jrms"]["tp3_doublet_1"] == 1.1
-    assert pm["responses"][0]["fit_mag_db"] == [0.1, -2.9]
+    assert pm["responses"][0]["fit_mag_db"] == [0.1, -2.9] and pm["data"] is None
+    full = service.client.get(f"/api/point-models/{ids[0]}", params={"include": ["data"]}).json()
+    assert full["data"]["costs"] == {"q/de": 10.2, "az/de": 14.8}
     tp = service.client.get(f"/api/campaigns/{campaign['id']}").json()["test_points"][0]
     assert tp["point_models"]["longitudinal"] == {"id": ids[0], "version": 1, "status": "provisional"}
 
@@ -108,9 +108,10 @@ def test_stitch_needs_accepted_point_models(service, campaign):
     assert r.json()["params"]["point_model_ids"] == [ids[0]]  # only the accepted one
     service.drain()
     job = service.client.get(r.headers["location"]).json()
-    if importlib.util.find_spec("flightid.pipeline") is None:
-        assert job["status"] == "failed" and job["error"]["code"] == "not_available"
     print(job["status"], job["error"])
+    # these hand-made models have no trim: the pipeline refuses them and the job says why
+    assert job["status"] == "failed" and job["error"]["code"] == "stitch_failed"
+    assert "bad_point_model" in job["error"]["detail"]
 
 
 def test_stitched_read_and_export_with_provenance(service, campaign):
@@ -123,9 +124,11 @@ def test_stitched_read_and_export_with_provenance(service, campaign):
     got = service.client.get(f"/api/stitched-models/{sm_id}").json()
     assert got["tables"] == {"Mq": [[0.0, -1.2]]} and got["validation"] == {"r1": 1.3}
     assert [s["id"] for s in service.client.get("/api/stitched-models", params={"campaign_id": campaign["id"]}).json()] == [sm_id]
-    # stored without a stitch job (no library export to convert): 501 problem
+    assert got["approvals"][0]["id"] == ids[0] and got["exports"] == {}
+    assert service.client.get(f"/api/stitched-models/{sm_id}", params={"include": ["validation"]}).json()["tables"] is None
+    # stored without a stitch job: there is no export file to send
     assert_problem(service.client.get(f"/api/stitched-models/{sm_id}/export", params={"format": "json"}),
-                   501, "not_available")
+                   404, "no_export")
     assert_problem(service.client.get(f"/api/stitched-models/{sm_id}/export", params={"format": "xls"}), 422, "invalid_request")
 
 

@@ -116,12 +116,27 @@ class PointModelOut(Out):
 
 
 class PointModelDetail(PointModelOut):
-    parameters: dict[str, Any]
-    costs: dict[str, Any]
-    modes: list[Any]
-    verification: dict[str, Any]
-    responses: list[Any] | dict[str, Any] | None = Field(None, description="frequency responses with model fits, when the result carries them")
-    data: dict[str, Any] = Field(description="the point model as the pipeline returned it")
+    """What the reviewer decides on (results.json ``point_models`` entry, schema in
+    :mod:`flightid.pipeline`); the verification time histories and the whole stored dict only
+    on request (``include``), as they are the bulk of it."""
+
+    alt_ft: float | None = None
+    kias: float | None = None
+    mach: float | None = None
+    trim: dict[str, Any] = Field(default_factory=dict, description="the trim of the point (units in the keys)")
+    structure: Any = None
+    parameters: dict[str, Any] = Field(description="name -> {value, status, cr_percent, insensitivity_percent, ...}")
+    costs: dict[str, Any] = Field(description='response -> J, e.g. {"q/de": 12.3}')
+    bands: dict[str, Any] = Field(default_factory=dict, description="response -> [lo, hi] fit band (rad/s)")
+    j_total: float | None = None
+    modes: list[Any] = Field(description="[{name, damping, frequency_radps, eigenvalue [re, im], ...}]")
+    flags: dict[str, Any] = Field(default_factory=dict, description="guideline checks: j_ave_ok, high_cr, ...")
+    structure_log: list[Any] = Field(default_factory=list, description="structure determination steps")
+    verification: dict[str, Any] = Field(description="jrms {record: J} and details; time_histories with include")
+    responses: list[Any] | dict[str, Any] | None = Field(
+        None, description="frequency responses with their model fits (freq_radps, mag_db, phase_deg, coherence, "
+        "fit_mag_db, fit_phase_deg, band_radps, cost)")
+    data: dict[str, Any] | None = Field(None, description="the stored dict as the pipeline returned it (include=data)")
 
 
 class ReviewIn(BaseModel):
@@ -173,11 +188,27 @@ class StitchCreate(BaseModel):
 
 
 class StitchedOut(Out):
+    """A stitched model as its stitch job stored it (:meth:`flightid.stitch.campaign.StitchResult.to_dict`,
+    units in the keys) with the review provenance from the database and the export links."""
+
     id: int
     campaign_id: int
     job_id: int | None
     point_model_ids: list[int]
     created_at: datetime
-    tables: dict[str, Any] | list[Any] | None = None
-    validation: dict[str, Any] | None = None
-    trends: dict[str, Any] | list[Any] | None = None
+    reference_loading: str | None = None
+    ref_alt_ft: float | None = None
+    tau_f_s: float | None = None
+    anchors: list[Any] | None = None
+    tables: dict[str, Any] | list[Any] | None = Field(None, description="derivative and trim tables over airspeed")
+    validation: dict[str, Any] | None = Field(None, description="per validation record: JRMS and time histories")
+    trends: dict[str, Any] | list[Any] | None = Field(None, description="frequency-response, eigenvalue and "
+                                                      "nondimensional trends over airspeed and loading")
+    anchor_check: Any = None
+    trim_check: Any = None
+    trim_fits: Any = None
+    inertia_ratio: Any = None
+    provenance: dict[str, Any] | None = Field(None, description="as written into the exports by the library")
+    approvals: list[dict[str, Any]] = Field(default_factory=list, description="point models used, who accepted "
+                                            "them and when (from the review audit trail)")
+    exports: dict[str, str] = Field(default_factory=dict, description="format -> download URL")

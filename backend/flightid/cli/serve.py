@@ -11,7 +11,7 @@ from flightid.cli import command
 @command
 def _register_serve(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("serve", help="run the REST service (FastAPI) and its job workers",
-                       description="Serve the REST API under /api (OpenAPI at /docs) with N job worker "
+                       description="Serve the dashboard at /, the REST API under /api (OpenAPI at /docs) with N job worker "
                        "processes. Settings also come from FLIGHTID_* environment variables "
                        "(FLIGHTID_DATA_DIR, FLIGHTID_DATABASE_URL, FLIGHTID_WORKERS, ...).")
     p.add_argument("--host", default=None, help="interface to listen on (default 127.0.0.1)")
@@ -30,7 +30,8 @@ def cmd_serve(args: argparse.Namespace) -> int:
     given = {"host": args.host, "port": args.port, "data_dir": args.data_dir, "workers": args.workers}
     settings = Settings(**{k: v for k, v in given.items() if v is not None})
     app = create_app(settings)
-    print(f"flightid serve: http://{settings.host}:{settings.port}/docs  data {settings.data_dir.resolve()}  "
+    url = f"http://{settings.host}:{settings.port}"
+    print(f"flightid serve: dashboard {url}/  API {url}/docs  data {settings.data_dir.resolve()}  "
           f"workers {settings.workers}", file=sys.stderr, flush=True)
     uvicorn.run(app, host=settings.host, port=settings.port, log_level="warning")
     return 0

@@ -125,10 +125,15 @@ def _approved(session: Session, pm: models.PointModel) -> dict[str, Any]:
     return pm.data | {"point_model_id": pm.id, "version": pm.version, "source": source}
 
 
-def find_export(out_dir: Path, stitched: dict[str, Any]) -> Path | None:
-    """The stitched model's JSON export: ``stitched.exports.json`` (relative to ``out_dir``)."""
-    rel = (stitched.get("exports") or {}).get("json")
-    return out_dir / rel if rel and (out_dir / rel).is_file() else None
+def export_files(out_dir: Path, stitched: dict[str, Any]) -> dict[str, str]:
+    """The stitched model's exports written by the pipeline (``stitched.exports``: json, hdf5,
+    csv, relative to ``out_dir``) as paths relative to the job's work folder."""
+    found = {}
+    for fmt, rel in (stitched.get("exports") or {}).items():
+        path = Path(rel) if Path(rel).is_absolute() else out_dir / rel
+        if path.exists():
+            found[fmt] = path.relative_to(out_dir.parent).as_posix()
+    return found
 
 
 def run_stitch(ctx: JobContext) -> dict[str, Any]:
@@ -146,15 +151,14 @@ def run_stitch(ctx: JobContext) -> dict[str, Any]:
     ctx.check_cancel()
     if not results.get("stitched"):
         raise FlightIdError("stitch_failed", f"no stitched model: {results.get('stitch_error') or 'no reason given'}")
-    export = find_export(out_dir, results["stitched"])
     return {"stitched": results["stitched"], "point_model_ids": ids,
-            "export_file": str(export.relative_to(ctx.work_dir)) if export else None}
+            "exports": export_files(out_dir, results["stitched"])}
 
 
 def persist_stitch(session: Session, job: models.Job, result: dict[str, Any]) -> dict[str, Any]:
     row = store_stitched(session, job.campaign_id, job.id, result["stitched"], result["point_model_ids"])
     return {"stitched_model_id": row.id, "point_model_ids": result["point_model_ids"],
-            "export_file": result.get("export_file")}
+            "exports": result.get("exports") or {}}
 
 
 def stage_executor(target: str) -> Callable[[JobContext], dict[str, Any]]:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
-from fastapi import APIRouter, Header, Response
+from fastapi import APIRouter, Header, Query, Response
 
 from flightid.api.deps import ReadDb, WriteDb
 from flightid.api.schemas import PointModelDetail, PointModelOut, ReviewIn, ReviewOut, ReviewResult
@@ -22,11 +22,14 @@ def list_point_models(db: ReadDb, campaign_id: int | None = None, test_point: st
 
 
 @router.get("/{pm_id}", response_model=PointModelDetail)
-def get_point_model(pm_id: int, db: ReadDb, response: Response) -> PointModelDetail:
-    """Parameters, costs, modes, verification (and fitted responses when present); ETag header."""
+def get_point_model(pm_id: int, db: ReadDb, response: Response,
+                    include: Annotated[list[Literal["time_histories", "data"]], Query(
+                        description="also the verification time histories and/or the whole stored dict")] = []) -> PointModelDetail:  # noqa: B006
+    """Parameter table, costs, modes, flags, verification (JRMS), the frequency responses with
+    their model fits; the ``ETag`` header to send back with a review decision."""
     pm = svc.get_point_model(db, pm_id)
     response.headers["ETag"] = pm.etag
-    return svc.point_model_detail(pm)
+    return svc.point_model_detail(pm, set(include))
 
 
 @router.post("/{pm_id}/review", response_model=ReviewResult)

@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Annotated, Literal
 
-from fastapi import APIRouter, Request, Response
+from fastapi import APIRouter, Query, Request, Response
 
 from flightid.api.deps import IdempotencyKey, ReadDb, State, WriteDb
 from flightid.api.schemas import JobOut, StitchCreate, StitchedOut
@@ -23,18 +23,22 @@ def build_stitched(body: StitchCreate, request: Request, state: State, db: Write
 
 @router.get("", response_model=list[StitchedOut])
 def list_stitched(db: ReadDb, campaign_id: int | None = None) -> list[StitchedOut]:
+    """The stitched models (without their bulky parts: GET one for those)."""
     return svc.list_stitched(db, campaign_id)
 
 
 @router.get("/{sm_id}", response_model=StitchedOut)
-def get_stitched(sm_id: int, db: ReadDb) -> StitchedOut:
-    """Tables, validation (JRMS per record) and trends."""
-    return svc.stitched_out(svc.get_stitched(db, sm_id))
+def get_stitched(sm_id: int, db: ReadDb,
+                 include: Annotated[list[Literal[svc.STITCHED_PARTS]] | None, Query(  # type: ignore[valid-type]
+                     description="only these bulky parts (default: all)")] = None) -> StitchedOut:
+    """Tables, validation (JRMS per validation record), trends, checks, provenance, who accepted
+    the point models it is built from, export links."""
+    return svc.stitched_out(db, svc.get_stitched(db, sm_id), set(include) if include is not None else None)
 
 
 @router.get("/{sm_id}/export")
 def export_stitched(sm_id: int, state: State, db: ReadDb, format: Literal["csv", "json", "hdf5"] = "json") -> Response:
-    """The model file with its provenance (csv = a zip of one CSV per table); 501 until the
-    library's exporter exists."""
+    """The model file with its provenance as the stitch job's pipeline wrote it (csv = a zip of
+    ``derivatives.csv`` and ``trim.csv``)."""
     content, media_type, name = svc.export(state, db, sm_id, format)
     return Response(content, media_type=media_type, headers={"Content-Disposition": f'attachment; filename="{name}"'})

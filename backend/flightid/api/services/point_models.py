@@ -20,11 +20,24 @@ def point_model_out(pm: models.PointModel) -> PointModelOut:
                          j_ave=float(j_ave) if isinstance(j_ave, (int, float)) else None, created_at=pm.created_at)
 
 
-def point_model_detail(pm: models.PointModel) -> PointModelDetail:
+def point_model_detail(pm: models.PointModel, include: set[str] | frozenset[str] = frozenset()) -> PointModelDetail:
+    """The review view of a stored point model; ``include`` may add ``time_histories`` (the
+    verification's measured and model time histories) and ``data`` (the whole stored dict)."""
     d = pm.data
-    return PointModelDetail(**point_model_out(pm).model_dump(), parameters=d.get("parameters", {}),
-                            costs=d.get("costs", {}), modes=d.get("modes", []), verification=d.get("verification", {}),
-                            responses=d.get("responses"), data=d)
+    verification = dict(d.get("verification") or {})
+    if "time_histories" not in include:
+        verification.pop("time_histories", None)
+
+    def num(key: str) -> float | None:
+        v = d.get(key)
+        return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else None
+
+    return PointModelDetail(**point_model_out(pm).model_dump(), alt_ft=num("alt_ft"), kias=num("kias"), mach=num("mach"),
+                            trim=d.get("trim") or {}, structure=d.get("structure"), parameters=d.get("parameters", {}),
+                            costs=d.get("costs", {}), bands=d.get("bands") or {}, j_total=num("j_total"),
+                            modes=d.get("modes", []), flags=d.get("flags") or {},
+                            structure_log=d.get("structure_log") or [], verification=verification,
+                            responses=d.get("responses"), data=d if "data" in include else None)
 
 
 def get_point_model(session: Session, pm_id: int, *, for_update: bool = False) -> models.PointModel:

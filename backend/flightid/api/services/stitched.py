@@ -1,17 +1,16 @@
-"""Stitched models: built by a ``stitch`` job from accepted point models only; read; export
-with provenance through ``flightid.stitch.export``.
+"""Stitched models: built by a ``stitch`` job from accepted point models only; read; export.
 
-The stitch job keeps the library's JSON export of the model; an export request reads it back
-(``load_stitched``) and writes the asked format (``export_stitched``) with the campaign's input
-file hashes. The export's provenance names the accepted point models, their reviewers and
-approval times (handed to the pipeline as ``source``), the software version and the inputs.
-:func:`provenance` gives the same facts from the database for the API."""
+The stitch job runs the one pipeline (``run_pipeline(only_approved=...)``), which writes the
+exports itself (``flightid.stitch.export``: JSON, HDF5, a CSV folder); an export request sends
+that file as it is (the CSV folder zipped), so the service's export is the offline pipeline's
+export for the same inputs. Its provenance names the accepted point models, their reviewers and
+approval times (handed to the pipeline as ``source``), the software version and the input file
+hashes. :func:`provenance` gives the same facts from the database for the API."""
 
 from __future__ import annotations
 
 import io
 import zipfile
-from pathlib import Path
 from typing import Any
 
 from sqlalchemy import select
@@ -22,9 +21,7 @@ from flightid.api.deps import AppState
 from flightid.api.problems import ApiError
 from flightid.api.schemas import JobCreate, JobOut, StitchedOut
 from flightid.api.services.jobs import create_job
-from flightid.api.services.uploads import scratch
 from flightid.db import models
-from flightid.jobs.executors import library
 
 EXPORT_MEDIA = {"json": "application/json", "csv": "application/zip", "hdf5": "application/x-hdf5"}
 
@@ -49,10 +46,21 @@ def build(state: AppState, session: Session, campaign_id: int) -> tuple[int, Job
     return create_job(state, session, JobCreate(kind="stitch", campaign_id=campaign_id, params=params))
 
 
-def stitched_out(row: models.StitchedModel) -> StitchedOut:
+STITCHED_PARTS = ("tables", "validation", "trends", "anchor_check", "trim_check", "trim_fits", "inertia_ratio",
+                  "provenance")
+
+
+def stitched_out(session: Session, row: models.StitchedModel, parts: set[str] | None = None) -> StitchedOut:
+    """The stored stitched model; ``parts`` limits the bulky fields (all of them when None)."""
     d = row.data or {}
+    job = session.get(models.Job, row.job_id) if row.job_id else None
+    formats = ((job.result or {}).get("exports") or {}) if job else {}
     return StitchedOut(id=row.id, campaign_id=row.campaign_id, job_id=row.job_id, point_model_ids=row.point_model_ids,
-                       created_at=row.created_at, tables=d.get("tables"), validation=d.get("validation"), trends=d.get("trends"))
+                       created_at=row.created_at, reference_loading=d.get("reference_loading"),
+                       ref_alt_ft=d.get("ref_alt_ft"), tau_f_s=d.get("tau_f_s"), anchors=d.get("anchors"),
+                       **{k: d.get(k) for k in STITCHED_PARTS if parts is None or k in parts},
+                       approvals=provenance(session, row)["point_models"],
+                       exports={f: f"/api/stitched-models/{row.id}/export?format={f}" for f in formats})
 
 
 def get_stitched(session: Session, sm_id: int) -> models.StitchedModel:
@@ -66,7 +74,7 @@ def list_stitched(session: Session, campaign_id: int | None) -> list[StitchedOut
     q = select(models.StitchedModel).order_by(models.StitchedModel.id)
     if campaign_id is not None:
         q = q.where(models.StitchedModel.campaign_id == campaign_id)
-    return [stitched_out(r) for r in session.scalars(q)]
+    return [stitched_out(session, r, set()) for r in session.scalars(q)]
 
 
 def provenance(session: Session, row: models.StitchedModel) -> dict[str, Any]:
@@ -89,27 +97,19 @@ def provenance(session: Session, row: models.StitchedModel) -> dict[str, Any]:
 
 
 def export(state: AppState, session: Session, sm_id: int, fmt: str) -> tuple[bytes, str, str]:
-    """The export file made by the library from the stitch job's own export, re-written in
-    ``fmt`` with the campaign's input file hashes: (content, media type, file name)."""
+    """The stitch job's export in ``fmt``: (content, media type, file name)."""
     row = get_stitched(session, sm_id)
-    load_stitched = library("flightid.stitch.export:load_stitched")  # FlightIdError not_available -> 501
-    export_stitched = library("flightid.stitch.export:export_stitched")
     job = session.get(models.Job, row.job_id) if row.job_id else None
-    rel = (job.result or {}).get("export_file") if job else None
-    if not rel:
-        raise ApiError(501, "not_available", f"stitched model {sm_id} has no library export in this version")
-    model = load_stitched(state.store.job_dir(job.id) / rel)
-    campaign = session.get(models.Campaign, row.campaign_id)
+    rel = ((job.result or {}).get("exports") or {}).get(fmt) if job else None
+    path = state.store.job_dir(job.id) / rel if rel else None
+    if path is None or not path.exists():
+        raise ApiError(404, "no_export", f"stitched model {sm_id} has no {fmt} export (not built by a stitch job, "
+                       "or its files were removed)")
     name = f"stitched_{row.id}." + {"csv": "zip", "json": "json", "hdf5": "h5"}[fmt]
-    with scratch(state.store) as tmp:
-        target = tmp / ("stitched_csv" if fmt == "csv" else name)
-        written = Path(export_stitched(model, target, fmt, input_hashes=dict(campaign.files or {}) if campaign else {}))
-        if fmt == "csv":
-            buf = io.BytesIO()
-            with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as zf:
-                for path in sorted(written.iterdir()):
-                    zf.write(path, path.name)
-            content = buf.getvalue()
-        else:
-            content = written.read_bytes()
-    return content, EXPORT_MEDIA[fmt], name
+    if fmt != "csv":
+        return path.read_bytes(), EXPORT_MEDIA[fmt], name
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as zf:
+        for file in sorted(path.iterdir()):
+            zf.write(file, file.name)
+    return buf.getvalue(), EXPORT_MEDIA[fmt], name
