@@ -458,7 +458,7 @@ class StitchResult:
 
     def to_dict(self) -> dict[str, Any]:
         prov = json_ready(self.model.tables.provenance)
-        return _finite({
+        return json_ready({
             "reference_loading": self.model.tables.reference.name,
             "ref_alt_ft": self.model.tables.ref_alt_ft, "tau_f_s": self.model.tau_f_s,
             "anchors": list(self.model.tables.anchor_names),
@@ -467,21 +467,6 @@ class StitchResult:
             "trim_check": self.trim_check, "validation": self.validation,
             "trends": self.trends, "provenance": prov, "input_hashes": self.input_hashes,
         })
-
-
-def _finite(obj: Any) -> Any:
-    """JSON-strict copy: NaN/inf -> None, numpy scalars -> Python."""
-    if isinstance(obj, Mapping):
-        return {str(k): _finite(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_finite(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _finite(obj.tolist())
-    if isinstance(obj, np.generic):
-        obj = obj.item()
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    return obj
 
 
 def _file_hashes(campaign: Campaign, entries: Sequence[RecordEntry]) -> dict[str, str]:

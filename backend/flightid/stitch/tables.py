@@ -406,6 +406,12 @@ def build_tables(point_models: Sequence[PointModel], reference: Loading,
         "reference_loading": reference.name, "ref_alt_ft": h_ref,
         "anchors": [{"test_point": a.test_point, "vtas_ftps": a.vtas_ftps,
                      "source": json_ready(a.source)} for a in anchors],
+        "point_models": [{"test_point": pm.test_point, "loading": pm.loading.name,
+                          "alt_ft": pm.alt_ft,
+                          "kias": pm.kias if math.isfinite(pm.kias) else None,
+                          "role": ("anchor" if any(pm is c for c in chosen.values())
+                                   else "not stitched (same condition, other loading)"),
+                          "source": json_ready(pm.source)} for pm in point_models],
         "trim_fits": {k: f.to_dict() for k, f in fits.items()},
         "trim_data": {"lss_points": len(anchors) * len(lss_offsets_kt),
                       "trim_shots": len(trim_shots)},
@@ -418,15 +424,18 @@ def build_tables(point_models: Sequence[PointModel], reference: Loading,
 
 
 def json_ready(obj: Any) -> Any:
-    """JSON-ready copy (dicts, lists, str, float, int, bool, None; others as str)."""
+    """JSON-ready copy (dicts, lists, str, float, int, bool, None; NaN/inf as None; others as
+    str)."""
     if isinstance(obj, Mapping):
         return {str(k): json_ready(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
         return [json_ready(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return json_ready(obj.tolist())
+    if isinstance(obj, np.generic):
+        obj = obj.item()
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None  # JSON has no NaN
     if isinstance(obj, (str, bool, int)) or obj is None:
         return obj
-    if isinstance(obj, float):
-        return obj
-    if isinstance(obj, np.generic):
-        return obj.item()
     return str(obj)

@@ -14,7 +14,8 @@ from flightid.conventions import DEG
 from flightid.errors import FlightIdError
 from flightid.io.records import Record
 from flightid.stitch.baseline import PointModel
-from flightid.stitch.campaign import _finite, inertia_ratios, steady_point
+from flightid.stitch.campaign import inertia_ratios, steady_point
+from flightid.stitch.tables import json_ready
 
 
 def _record(gamma_deg: float, alpha_deg: float, n: int = 641) -> Record:
@@ -57,7 +58,9 @@ def test_inertia_ratio_groups_by_condition_not_name() -> None:
     assert inertia_ratios([_pm("TP3", HEAVY, -0.5)]) == []
 
 
-def test_finite_makes_json_strict() -> None:
-    d = _finite({"a": [1.0, math.nan, -math.inf], "b": np.float64(2.5), "c": np.arange(2)})
+def test_json_ready_is_json_strict() -> None:
+    d = json_ready({"a": [1.0, math.nan, -math.inf], "b": np.float64(2.5), "c": np.arange(2),
+                    "d": None, "e": (True, "x")})
     assert json.loads(json.dumps(d, allow_nan=False)) == {"a": [1.0, None, None], "b": 2.5,
-                                                          "c": [0, 1]}
+                                                          "c": [0, 1], "d": None,
+                                                          "e": [True, "x"]}
