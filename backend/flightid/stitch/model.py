@@ -34,6 +34,7 @@ from flightid.conventions import DEG, G_FTPS2
 from flightid.errors import FlightIdError
 from flightid.physics.atmosphere import isa, kias_to_vtas, vtas_to_kias
 from flightid.physics.rigidbody import RB_STATE_NAMES
+from flightid.physics.turbulence import DrydenSpec, dryden_gusts
 from flightid.stitch import kernel
 from flightid.stitch.baseline import (CONTROLS, LAT_DERIVATIVES, LON_DERIVATIVES, TRIM_KEYS,
                                       cg_position_ft, transfer_matrix)
@@ -330,7 +331,8 @@ class StitchedModel:
     # --- simulation ---------------------------------------------------------------------------
     def simulate(self, time_s: ArrayLike, initial: StitchedTrim,
                  inputs: Mapping[str, ArrayLike] | None = None, perturbation: bool = False,
-                 wind_body: ArrayLike | None = None, x0: ArrayLike | None = None
+                 wind_body: ArrayLike | None = None, x0: ArrayLike | None = None,
+                 turbulence: DrydenSpec | None = None, seed: int | None = None
                  ) -> SimulationResult:
         """Fixed-step RK4 from ``initial`` (its loading) over the uniform ``time_s`` (s).
 
@@ -338,7 +340,9 @@ class StitchedModel:
         values, or perturbations from the trim with ``perturbation=True``; missing inputs hold
         their trim value. ``wind_body``: (n_t, 6) or (n_t, n_batch, 6) body-axis wind u, v, w
         (ft/s), p, q, r (rad/s), or (.., 3) velocities only. ``x0``: (n_batch, 13) initial states
-        (default the trim state). A batch shares one loading.
+        (default the trim state). A batch shares one loading. ``turbulence``: Dryden gusts
+        (:func:`flightid.physics.turbulence.dryden_gusts` at the trim airspeed, one independent
+        history per batch member from ``seed``) added to ``wind_body``.
         """
         t = np.asarray(time_s, dtype=float)
         if t.ndim != 1 or t.size < 2 or not np.all(np.isfinite(t)):
@@ -381,6 +385,11 @@ class StitchedModel:
                                     f"(n_t, n_batch, 3|6) with n_t = {nt}", field="wind_body")
             W = np.zeros((nt, batch, 6))
             W[:, :, :w.shape[-1]] = w
+        if turbulence is not None:
+            rng = np.random.default_rng(seed)
+            W = np.zeros((nt, batch, 6)) if W is None else W
+            for b in range(batch):
+                W[:, b] += dryden_gusts(turbulence, initial.vtas_ftps, h, nt, rng)
         X = np.empty((nt, batch, 13))
         X[0] = initial.x0 if x0 is None else np.atleast_2d(np.asarray(x0, dtype=float))
         run = self._run(initial.loading)

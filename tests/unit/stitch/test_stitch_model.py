@@ -217,3 +217,21 @@ def test_bad_input_raises(model: StitchedModel) -> None:
         model.trim(kias=300.0, alt_ft=90000.0)
     with pytest.raises(FlightIdError):
         model.linearize(trim, schedule="slow")
+
+
+def test_dryden_turbulence_option(model: StitchedModel) -> None:
+    """Dryden gusts (moderate, MIL-F-8785C at 20,000 ft) move alpha by about sigma_w / V."""
+    from flightid.physics.turbulence import mil8785c_spec
+
+    spec = mil8785c_spec(ALT_FT, "moderate")
+    trim = model.trim(kias=300.0)
+    t = np.arange(0.0, 60.0, 0.01)
+    a = model.simulate(t, trim, turbulence=spec, seed=3, x0=np.tile(trim.x0, (2, 1)))
+    b = model.simulate(t, trim, turbulence=spec, seed=3, x0=np.tile(trim.x0, (2, 1)))
+    np.testing.assert_array_equal(a.states, b.states)  # reproducible from the seed
+    alpha = a.outputs["alpha"]
+    sig = np.std(alpha - alpha.mean(axis=0), axis=0)
+    expect = spec.sigma_w_ftps / trim.vtas_ftps / DEG
+    print(f"\nalpha std {sig} deg; sigma_w/V = {expect:.3f} deg")
+    assert np.all(sig > 0.3 * expect) and np.all(sig < 3.0 * expect)
+    assert not np.allclose(alpha[:, 0], alpha[:, 1])  # independent histories per member
