@@ -109,8 +109,9 @@ def point_models_from_results(results: Mapping[str, Any],
     {value, ...}}, trim: {alt_ft, kias, vtas_ftps, alpha_deg, ...}}`` plus optional provenance
     (``model_id``, ``reviewer``, ``approved_at`` or a ``source`` dict). The two axes of one
     (test point, loading) are merged; an axis that is missing leaves its derivatives at 0.
-    Parameters named ``tau_*`` become delays; other names outside Eqs. 7/8 (fixed gravity
-    entries) are ignored.
+    Parameters ``tau_<control>`` (``tau_de`` ...) become input delays; sensor delays
+    (``tau_alpha``, ``tau_beta``: the instrumentation, not the airframe) and other names outside
+    Eqs. 7/8 (fixed gravity entries) are ignored.
     """
     entries = results.get("point_models") if isinstance(results, Mapping) else None
     if not isinstance(entries, list) or not entries:
@@ -137,7 +138,8 @@ def point_models_from_results(results: Mapping[str, Any],
         g["trim"].update(trim)
         names = LON_DERIVATIVES if axis == "longitudinal" else LAT_DERIVATIVES
         g[axis].update({k: v for k, v in params.items() if k in names})
-        g["delays"].update({k: v for k, v in params.items() if k.startswith("tau_")})
+        g["delays"].update({k: v for k, v in params.items()
+                            if k.startswith("tau_") and k[4:] in CONTROLS})
         src = dict(e.get("source") or {})
         src.update({k: e[k] for k in ("model_id", "reviewer", "approved_at") if k in e})
         g["source"][axis] = src
