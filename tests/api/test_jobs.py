@@ -3,7 +3,6 @@ failures with reasons, worker-death recovery, and a real worker process."""
 
 from __future__ import annotations
 
-import importlib
 import threading
 import time
 
@@ -13,6 +12,7 @@ from fastapi.testclient import TestClient
 from apihelpers import EXTRA, assert_problem, campaign_files, upload_campaign
 from flightid.api.app import create_app
 from flightid.api.settings import Settings
+from flightid.errors import FlightIdError
 from flightid.jobs import queue
 
 
@@ -117,17 +117,16 @@ def test_bad_job_requests_and_failures_with_reasons(service):
     assert_problem(service.client.get(f"/api/jobs/{job['id']}/result"), 409, "no_result")
 
 
-def test_stage_kinds_missing_from_the_library_fail_not_available(service):
-    import importlib.util
-    campaign = upload_campaign(service.client)
-    job = post_job(service.client, kind="lss", campaign_id=campaign["id"]).json()
-    service.drain()
-    done = service.client.get(f"/api/jobs/{job['id']}").json()
-    pipeline = importlib.util.find_spec("flightid.pipeline")
-    if pipeline is not None and hasattr(importlib.import_module("flightid.pipeline"), "run_lss"):
-        pytest.skip("flightid.pipeline.run_lss exists now: covered by the pipeline tests")
-    assert done["status"] == "failed" and done["error"]["code"] == "not_available"
-    assert "not available in this version" in done["error"]["detail"]
+def test_stage_kinds_call_the_pipeline_stage_functions(service):
+    """Each single-stage kind is a call of ``flightid.pipeline.run_<kind>`` (listed by /api/health);
+    a library function missing in a version fails the job ``not_available``, never a made-up result."""
+    from flightid.jobs.executors import library
+    kinds = service.client.get("/api/health").json()["job_kinds"]
+    for kind in ("frequency_responses", "identify", "verify", "lss", "validate_stitched"):
+        assert kind in kinds and callable(library(f"flightid.pipeline:run_{kind}"))
+    with pytest.raises(FlightIdError) as err:
+        library("flightid.pipeline:run_nothing")
+    assert err.value.code == "not_available" and "not available in this version" in str(err.value)
 
 
 def test_claim_is_atomic_under_concurrent_workers(service):

@@ -144,8 +144,14 @@ def run_pipeline_job(app: Any, campaign_id: int) -> Any:
     else:
         say(f"running pipeline job {job.id} (progress below; the dashboard shows it too) ...")
         t0 = time.perf_counter()
-        with ProgressPrinter(state.factory, job.id):
-            ran = run_queued(app, job.id)
+        try:
+            with ProgressPrinter(state.factory, job.id):
+                ran = run_queued(app, job.id)
+        except KeyboardInterrupt:
+            # give the attempt back: the next `flightid demo` (or the served worker) runs it again
+            from flightid.jobs import queue
+            queue.recover(state.factory, workers=["inline"], penalty=False)
+            raise
         if not ran:
             say(f"job {job.id} was not queued any more (another process runs it?)")
         say(f"  pipeline job {job.id} done in {time.perf_counter() - t0:.0f} s")
