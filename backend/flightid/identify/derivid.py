@@ -433,7 +433,8 @@ def determine_structure(structure: ModelStructure, responses: Iterable[Any],
                         bands: Mapping[tuple[str, str], tuple[float, float]] | None = None,
                         max_rise_relative: float = 0.05, max_rise_absolute: float = 2.0,
                         max_steps: int = 50,
-                        fix_instead: Mapping[str, float] | None = None) -> PointModelResult:
+                        fix_instead: Mapping[str, float] | None = None,
+                        keep: Iterable[str] = ()) -> PointModelResult:
     """Iterative elimination of methods.md 8.6; the returned result carries the step ``log``.
 
     Each pass eliminates the free parameter with the largest I% above 10 %, or if none, the
@@ -443,11 +444,12 @@ def determine_structure(structure: ModelStructure, responses: Iterable[Any],
 
     ``fix_instead`` {name: value}: parameters physics needs (e.g. a vane's Pade delay) are fixed
     at that value instead of eliminated when they fail a guideline, with the same J_ave test.
+    ``keep``: parameters never offered for elimination (e.g. those a constraint equation needs).
     """
     ps = parameters if parameters is not None else parameter_set(structure, start, config)
     fit = _prepare(structure, responses, n_omega, min_coherence, bands)
     result = _fit(fit, ps, n_starts, 0.3, 4000)
-    keep: set[str] = set()
+    keep = set(keep)
     log: list[StructureStep] = []
     for step in range(1, max_steps + 1):
         cands = [p for p in result.parameters if p.status == "free" and p.name not in keep]

@@ -7,8 +7,8 @@ identification uses: the rate-gyro lags (pitch, roll, yaw checks) are removed fr
 responses, the vane scale factors (alpha, beta checks) divide the vane responses, and the vane
 lags start the Pade sensor delays ``tau_alpha``/``tau_beta``. A check is used only when its cost is
 at most :data:`CHECK_J_MAX` and its result is significant (thresholds below). Per record, to keep
-the stage fast, the checks its excitation informs (:data:`AXIS_CHECKS`) run on the first sweep of
-each excited input; the correlation report runs on every sweep.
+the stage fast, only the first sweep of each excited input gets its own report: the checks its
+excitation informs (:data:`AXIS_CHECKS`) and the surface correlation.
 """
 
 from __future__ import annotations
@@ -29,6 +29,8 @@ CHECK_J_MAX: float = 50.0
 LAG_SIGNIFICANCE: float = 1.5
 """A gyro lag is removed when it exceeds this many Cramer-Rao bounds (rate-gyro skews of 10-20
 ms sit near 2 bounds on 75-s sweeps)."""
+PER_RECORD_N_FREQ: int = 150
+"""Frequency points of the per-record correlation reports (display only; half the default)."""
 SCALE_SIGNIFICANCE: float = 3.0
 SCALE_J_MAX: float = 20.0
 """A vane scale factor is applied only when it differs from 1 by more than 3 bounds and the check
@@ -139,9 +141,10 @@ def axis_channels(axis: str) -> tuple[tuple[str, ...], tuple[str, ...]]:
 
 
 def correlation(records: Sequence[Any], dt_s: float, surfaces: Sequence[str],
-                references: Sequence[str]) -> Any:
+                references: Sequence[str], n_freq: int | None = None) -> Any:
+    kw = {} if n_freq is None else {"n_freq": n_freq}
     return input_correlation(list(records), dt_s, list(surfaces),
-                             references=list(references) or None)
+                             references=list(references) or None, **kw)
 
 
 def correlation_dict(rep: Any) -> dict[str, Any]:
@@ -186,21 +189,21 @@ def checks_stage(run: Run, test_points: Sequence[str], trims: Mapping[str, Mappi
             e = run.entries[n]
             entry: dict[str, Any] = {"test_point": tp, "axis": e.axis,
                                      "excited_input": e.excited_input}
-            if e.excited_input not in seen:
-                seen.add(e.excited_input)
-                try:
-                    entry["consistency"] = {k: check_dict(c) for k, c in run_checks(
-                        [r], dt, trim, AXIS_CHECKS.get(e.axis)).items()}
-                except FlightIdError as err:
-                    entry["consistency_error"] = str(err)
-            axis = "longitudinal" if run.entries[n].axis in ("pitch", "flaperon", "throttle") \
-                else "lateral"
+            if e.excited_input in seen:
+                continue  # repeats of an input add little to the per-record view; time matters
+            seen.add(e.excited_input)
+            try:
+                entry["consistency"] = {k: check_dict(c) for k, c in run_checks(
+                    [r], dt, trim, AXIS_CHECKS.get(e.axis)).items()}
+            except FlightIdError as err:
+                entry["consistency_error"] = str(err)
+            axis = "longitudinal" if e.axis in ("pitch", "flaperon", "throttle") else "lateral"
             surf, refs = axis_channels(axis)
             surf = surfaces_present([r], surf)
             if len(surf) >= 2:
                 try:
-                    entry["correlation"] = correlation_dict(
-                        correlation([r], dt, surf, references_present([r], refs)))
+                    entry["correlation"] = correlation_dict(correlation(
+                        [r], dt, surf, references_present([r], refs), n_freq=PER_RECORD_N_FREQ))
                 except FlightIdError as err:
                     entry["correlation_error"] = str(err)
             per_record[n] = entry

@@ -197,7 +197,10 @@ def fit_axis(run: Run, ar: AxisResponses, loading_name: str, trim: Mapping[str, 
             ps = ps.with_status(name, "free")
     protect = {n: float(ps.values[n]) for n in structure.parameter_names
                if n.startswith(SENSOR_DELAYS[ar.axis]) and ps.status[n] == "free"}
-    result = determine_structure(structure, data, ps, n_starts=3, fix_instead=protect)
+    # the static-stability derivative enters the Mu constraint (Eq. 11): eliminating it would
+    # move Mu by Mw dw/du (23 % of Mu at TP1 of the synthetic campaign)
+    keep = [n for n in ("Mw",) if any(n in c.coefficients for c in ps.constraints.values())]
+    result = determine_structure(structure, data, ps, n_starts=3, fix_instead=protect, keep=keep)
     return result, data, dropped, cfg
 
 

@@ -48,20 +48,24 @@ class AxisResponses:
 
 def choose_method(report: Any, surfaces: Sequence[str], references: Sequence[str]
                   ) -> tuple[str, str]:
-    """(method, reason): the correlation report's recommendation (direct, conditioned, jio);
-    one surface: JIO when references exist (closed loop), else direct. A ``jio``
-    recommendation that the references cannot support (fewer references than surfaces) falls
-    back to ``conditioned``."""
+    """(method, reason). One surface: JIO when references exist (closed loop), else direct.
+    Several: JIO when the correlation report recommends it and there are enough references,
+    else ``conditioned``, also where the report would accept ``direct``: the point models fit
+    every surface's response together, and a SISO estimate credits one surface with what the
+    others did (with the report's direct limit of 0.1 band-average coherence, the synthetic
+    lateral surfaces sit right at the limit, 0.08-0.14, depending on the seed)."""
     if len(surfaces) == 1:
         return ("jio", "one surface, references available (closed loop)") if references else (
             "direct", "one surface, no references")
     if report is None:
         return "conditioned", "no correlation report"
     rec = report.recommendation
-    if rec == "jio" and len(references) < len(surfaces):
+    if rec == "jio" and len(references) >= len(surfaces):
+        return "jio", report.reason
+    if rec == "jio":
         return "conditioned", (f"{report.reason}; only {len(references)} references for "
                                f"{len(surfaces)} surfaces")
-    return rec, report.reason
+    return "conditioned", f"{report.reason} (report: {rec}; several surfaces: conditioned)"
 
 
 def axis_responses(run: Run, test_point: str, axis: str, outputs: Sequence[str],

@@ -48,10 +48,11 @@ def stitch_stage(run: Run, results: dict[str, Any],
         res = stitch_campaign(pms, run.campaign, reference_loading=ref,
                               progress=lambda msg: run.log(msg) if run.log else None)
         paths = export_all(res, run.out_dir, run.input_hashes())
-    except FlightIdError as err:
+    except Exception as err:  # noqa: BLE001 - the point models stand without a stitched model
+        msg = str(err) if isinstance(err, FlightIdError) else f"{type(err).__name__}: {err}"
         results["stitched"] = None
-        results["stitch_error"] = str(err)
-        run.note(f"stitch failed: {err}")
+        results["stitch_error"] = msg
+        run.note(f"stitch failed: {msg}")
         return
     st = res.to_dict()
     st["exports"] = {k: str(p.relative_to(run.out_dir)) for k, p in paths.items()}

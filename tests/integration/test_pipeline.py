@@ -1,0 +1,153 @@
+"""The offline campaign pipeline (issue 6): results.json schema, exports, failure isolation,
+stitching from approved point models only, and the ``flightid pipeline`` command."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+from flightid.cli import main
+from flightid.pipeline import SCHEMA_VERSION, run_identify, summary
+
+PM_KEYS = ("id", "test_point", "loading", "axis", "trim", "parameters", "costs", "j_ave",
+           "modes", "verification", "responses", "flags", "structure_log", "correlation")
+
+
+def _strict(path: Path) -> dict:
+    def bad(c: str) -> None:
+        raise ValueError(f"non-strict JSON constant {c}")
+    return json.loads(path.read_text(encoding="utf-8"), parse_constant=bad)
+
+
+def test_results_schema(quick_pipeline: Path, quick_results: dict) -> None:
+    r = _strict(quick_pipeline / "results.json")
+    assert r["schema_version"] == SCHEMA_VERSION == quick_results["schema_version"]
+    size_mb = (quick_pipeline / "results.json").stat().st_size / 1e6
+    print(f"\nresults.json {size_mb:.2f} MB, timings {r['timings_s']}")
+    assert size_mb < 10.0
+    assert not r["cancelled"] and not r["failures"], r["failures"]
+    for key in ("campaign", "validation", "checks", "lss", "frequency_responses", "point_models",
+                "stitched", "timings_s"):
+        assert key in r, key
+    assert {tp["id"] for tp in r["campaign"]["test_points"]} == {"TP1", "TP3", "TP3L"}
+    assert all({"alt_ft", "kias", "mach", "loading"} <= set(tp) for tp in r["campaign"]["test_points"])
+    ids = sorted(pm["id"] for pm in r["point_models"])
+    assert ids == sorted(f"{tp}/{ld}/{ax}" for tp, ld in (("TP1", "heavy"), ("TP3", "heavy"),
+                                                          ("TP3L", "light"))
+                         for ax in ("longitudinal", "lateral"))
+    for pm in r["point_models"]:
+        assert all(k in pm for k in PM_KEYS), [k for k in PM_KEYS if k not in pm]
+        for name, p in pm["parameters"].items():
+            assert {"value", "cr_percent", "insensitivity_percent", "status"} <= set(p), name
+            assert p["status"] in ("free", "fixed", "eliminated", "constrained")
+        assert pm["costs"] and all(isinstance(j, float) for j in pm["costs"].values())
+        assert math.isclose(pm["j_ave"], sum(pm["costs"].values()) / len(pm["costs"]),
+                            rel_tol=1e-9)
+        assert pm["modes"] and all({"name", "damping", "frequency_radps", "eigenvalue"} <= set(m)
+                                   for m in pm["modes"])
+        assert pm["verification"]["jrms"]
+        for rec, hist in pm["verification"]["time_histories"].items():
+            assert len(hist["time_s"]) <= 1000
+            assert set(hist["model"]) <= set(hist["measured"])
+        names = {x["name"] for x in pm["responses"]}
+        assert names == set(pm["costs"])
+        for x in pm["responses"]:
+            n = len(x["freq_radps"])
+            assert n >= 10 and all(len(x[k]) == n for k in ("mag_db", "phase_deg", "coherence",
+                                                              "fit_mag_db", "fit_phase_deg"))
+            lo, hi = x["band_radps"]
+            assert 0 < lo < hi
+    assert r["point_models"][0]["axis"] in ("longitudinal", "lateral")
+    for tp, lss in r["lss"].items():
+        assert len(lss["points"]) >= 2 and {"w", "de", "theta"} <= set(lss["gradients"])
+        assert {c["parameter"] for c in lss["constraints"]} == {"Xu", "Zu", "Mu"}
+    for tp, axes in r["frequency_responses"].items():
+        for axis, fr in axes.items():
+            assert fr["method"] in ("direct", "conditioned", "jio")
+            fig = fr["figures"]
+            assert len(fig["windows"]) >= 2 and "composite_direct" in fig and "composite" in fig
+    rec = next(iter(r["checks"]["records"].values()))
+    assert "consistency" in rec and "correlation" in rec
+    c = next(iter(rec["consistency"].values()))
+    assert {"K", "tau_ms", "cost", "data", "fit"} <= set(c)
+    assert {"recommendation", "coherence", "autospectrum_db"} <= set(rec["correlation"])
+
+
+def test_stitched_and_exports(quick_pipeline: Path, quick_results: dict) -> None:
+    st = quick_results["stitched"]
+    assert st is not None, quick_results.get("stitch_error")
+    assert st["tables"] and st["trends"]
+    val = st["validation"]
+    assert {"v330_doublet_pitch", "v330l_doublet_roll"} <= set(val)
+    print("\nstitched validation JRMS", {k: round(v["jrms"], 3) for k, v in val.items()})
+    for k, rel in st["exports"].items():
+        assert (quick_pipeline / rel).exists(), (k, rel)
+    from flightid.stitch import load_stitched
+    model = load_stitched(quick_pipeline / st["exports"]["json"])
+    assert tuple(model.tables.anchor_names) == tuple(st["anchors"])
+
+
+def test_summary_names_every_point_model(quick_results: dict) -> None:
+    text = summary(quick_results)
+    print("\n" + text)
+    for pm in quick_results["point_models"]:
+        assert f"{pm['test_point']}/{pm['loading']}/{pm['axis']}" in text
+
+
+def test_one_failing_point_model_does_not_stop_the_others(quick_campaign: Path, tmp_path: Path,
+                                                           monkeypatch: pytest.MonkeyPatch) -> None:
+    """A point model whose fit raises is reported in ``failures``; the other axis goes on."""
+    from flightid.pipeline import identification, stages
+
+    real = identification.fit_axis
+
+    def flaky(run, ar, *a, **k):  # noqa: ANN001
+        if ar.axis == "lateral":
+            raise RuntimeError("injected failure")
+        return real(run, ar, *a, **k)
+
+    monkeypatch.setattr(stages, "fit_axis", flaky)
+    out = run_identify(quick_campaign, tmp_path, test_points=["TP3"])
+    assert [pm["id"] for pm in out["point_models"]] == ["TP3/heavy/longitudinal"]
+    assert [(f["id"], f["stage"]) for f in out["failures"]] == [("TP3/heavy/lateral", "identify")]
+    assert "injected failure" in out["failures"][0]["error"]
+
+
+def test_only_approved_through_the_command_line(quick_campaign: Path, quick_results: dict,
+                                                 tmp_path: Path, capsys: pytest.CaptureFixture
+                                                 ) -> None:
+    """``--only-approved``: the stitched model is built from exactly those point models, their
+    provenance reaches the export; one progress line per stage on stderr; summary on stdout."""
+    approved = []
+    for i, pm in enumerate(p for p in quick_results["point_models"] if p["loading"] == "heavy"):
+        approved.append({**pm, "point_model_id": 100 + i, "version": 2,
+                         "source": {"model_id": 100 + i, "version": 2, "reviewer": "a.tester",
+                                    "approved_at": "2026-12-16T06:00:00+00:00"}})
+    path = tmp_path / "approved.json"
+    path.write_text(json.dumps(approved))
+    out = tmp_path / "out"
+    code = main(["pipeline", str(quick_campaign), "--out", str(out), "--only-approved", str(path)])
+    cap = capsys.readouterr()
+    assert code == 0, cap.err
+    for stage in ("validate", "load", "stitch", "write", "done"):
+        assert f"% {stage}" in cap.err, stage
+    assert "identify" not in cap.err
+    assert "stitched: anchors TP1, TP3" in cap.out
+    r = _strict(out / "results.json")
+    assert [p["point_model_id"] for p in r["point_models"]] == [p["point_model_id"]
+                                                                 for p in approved]
+    assert r["stitched"]["point_models"] == [p["point_model_id"] for p in approved]
+    assert r["stitched"]["anchors"] == ["TP1", "TP3"]
+    export = (out / r["stitched"]["exports"]["json"]).read_text()
+    assert "a.tester" in export and "2026-12-16T06:00:00+00:00" in export
+
+
+def test_bad_manifest_is_a_clear_error(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    bad = tmp_path / "campaign.toml"
+    bad.write_text("[aircraft\nname = 1\n")
+    assert main(["pipeline", str(bad), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "campaign.toml" in err and not (tmp_path / "o" / "results.json").exists()
