@@ -1,16 +1,21 @@
 """Batch closed-loop simulation of the synthetic flight test.
 
 Many records at once: the leading batch dimension holds every record (its own trim, loading,
-gains, inputs, turbulence and noise), so each Runge-Kutta stage is one call of the airframe's
-vectorized ``state_derivative`` per loading. Time stepping:
+gains, inputs, turbulence and noise), so each Runge-Kutta stage is one call of the vectorized
+``state_derivative`` of one airframe for the whole batch (``Airframe.stacked`` when loadings
+differ). Time stepping:
 
 * the FCS (``flightsim/control_laws.py``) runs at its frame rate (64 Hz): it reads the vane
   readings (Pade-filtered, scaled, biased, noisy), rate gyros and attitudes (truth plus the FCS
   sensors' own noise) at the frame instant and sends commands that act after the transport delay;
-* between frames, ``substeps`` fixed RK4 steps (128 Hz for 2) integrate the airframe (14 states),
-  the first-order rate- and position-limited actuators (5) and the two vane filters; commands,
-  throttle and the Dryden gusts (``physics/turbulence.py``, sampled at the internal rate) are held
-  over each step;
+* between frames, ``substeps`` fixed RK4 steps (default 1: 64 Hz) integrate the airframe (14
+  states), the first-order rate- and position-limited actuators (5) and the two vane filters;
+  commands, throttle and the Dryden gusts (``physics/turbulence.py``, sampled at the internal
+  rate) are held over each step. One step per frame is accurate enough: against 4 substeps
+  (256 Hz), quiet-sensor, calm-air records differ by at most 2e-3 deg/s in p and 2.4e-4 deg in
+  beta (SHSS pedal steps), 2e-4 ft/s^2 in az and 5e-5 deg/s in q (sweeps, doublets), 80 to
+  1000 times below the sensor noise (``tests/unit/flightsim/test_campaign_parts.py``); more
+  substeps multiply the cost for nothing the data can show;
 * the states are stored at the frame instants and the sensors (``flightsim/sensors.py``) turn them
   into the 64 Hz record channels afterwards (sample and hold).
 
@@ -88,7 +93,7 @@ def _air_angles_deg(x: NDArray[np.float64], wind: NDArray[np.float64]
 
 
 def simulate_batch(cases: Sequence[SimCase], fcs: FcsConfig = FcsConfig(),
-                   sensors: SensorSpec = SensorSpec(), substeps: int = 2,
+                   sensors: SensorSpec = SensorSpec(), substeps: int = 1,
                    pilot: PilotGains = PilotGains()) -> list[SimResult]:
     """Simulate every case together (see the module docstring); returns one result per case,
     each cut to its own maneuver length."""

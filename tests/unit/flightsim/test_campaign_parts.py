@@ -71,6 +71,23 @@ def test_generation_is_deterministic_for_a_seed() -> None:
     assert again[0].maneuver.inputs.keys() == cases[0].maneuver.inputs.keys()
 
 
+def test_one_rk4_step_per_frame_is_accurate() -> None:
+    """The default integration (one RK4 step per 64 Hz frame) against four steps per frame, calm
+    air and noise-free sensors (sweep, LSS, SHSS, doublets, 5 s each): differences far below the
+    sensor noise (0.1 deg, 0.15 deg/s, 0.007 g, 0.05 deg)."""
+    cases = [dataclasses.replace(c, turbulence=None) for c in tiny(0, 5.0)[0]]
+    quiet = SensorSpec().quiet()
+    one, four = simulate_batch(cases, sensors=quiet), simulate_batch(cases, sensors=quiet,
+                                                                      substeps=4)
+    worst = {ch: max(float(np.max(np.abs(a.channels[ch] - b.channels[ch])))
+                     for a, b in zip(one, four)) for ch in ("alpha", "beta", "q", "p", "az", "de")}
+    print("largest difference, 1 vs 4 RK4 steps per frame:",
+          {k: f"{v:.1e}" for k, v in worst.items()})
+    noise = SensorSpec().noise
+    for ch, value in worst.items():  # at least 20 times below each channel's noise
+        assert value < noise[ch] / 20.0, (ch, value, noise[ch])
+
+
 # --- discrete FCS --------------------------------------------------------------------------------
 GAINS = FcsGains(K_alpha=0.5, K_q=0.3, K_theta=0.07, K_lon=0.7, K_p=0.05, K_phi=0.3, K_lat=60.0,
                  K_beta=1.2, K_r=0.9, K_ped=3.7, K_ari=0.4)
