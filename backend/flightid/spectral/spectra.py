@@ -76,7 +76,7 @@ class SpectralMatrix:
     """Spectral matrix of all channels for ONE window length (methods.md 2.9).
 
     ``G[f, i, j]`` = one-sided cross-spectral density per Hz of channel i (conjugated) with channel
-    j at ``freq_radps[f]``, so G_xy = G[:, x, y] and H1 = G_xy / G_xx. ``K`` is the total number of
+    j at ``freq_radps[f]`` (only where ``valid``, unless computed with ``compute_invalid``), so G_xy = G[:, x, y] and H1 = G_xy / G_xx. ``K`` is the total number of
     segments averaged; ``K_eq`` the Welch equivalent number of independent averages, the n_d used
     in the random error. ``valid``: 4 pi / T_win <= w <= band max and below Nyquist (2.3).
     """
@@ -161,12 +161,15 @@ def spectral_matrices(
     freq_radps: ArrayLike | None = None,
     window: str | tuple = WINDOW,
     overlap: float = OVERLAP,
+    compute_invalid: bool = False,
 ) -> list[SpectralMatrix]:
     """Spectral matrices of all ``channels`` for each window length in ``windows_s`` (s).
 
     ``records``: the records of one flowpath, each a ``Record``, a dict of 1-D channel arrays (then
     ``channels`` names them and fixes the order) or a 2-D array (samples, channels). They are averaged together
-    (2.8). ``freq_radps`` overrides the log grid of ``band_radps``/``n_freq``.
+    (2.8). ``freq_radps`` overrides the log grid of ``band_radps``/``n_freq``. G is computed only
+    where the window is valid (``SpectralMatrix.valid``) and holds the identity elsewhere, unless
+    ``compute_invalid``.
     """
     if not dt_s > 0:
         raise FlightIdError("bad_dt", f"sample time must be positive, got {dt_s}", field="dt_s")
@@ -206,12 +209,16 @@ def spectral_matrices(
                 f"window {t_win} s is longer than every record ({max(m.shape[0] for m in mats) * dt_s:.1f} s)",
             )
         seg = np.concatenate(segs, axis=0)  # (K, L, n_ch)
-        phase = np.outer(w_grid, np.arange(L) * dt_s)
-        flat = seg.transpose(1, 0, 2).reshape(L, K * n_ch)
-        X = dt_s * ((np.cos(phase) @ flat) - 1j * (np.sin(phase) @ flat))  # (n_f, K*n_ch)
-        X = X.reshape(w_grid.size, K, n_ch)
-        G = np.conj(X.transpose(0, 2, 1)) @ X * (2.0 / (U * L * dt_s * K))
         valid = (w_grid >= 4.0 * np.pi / (L * dt_s)) & (w_grid <= hi) & (w_grid < np.pi / dt_s)
+        # the DFT-matrix product is the whole cost: only where the window is valid, unless asked
+        todo = np.ones(w_grid.size, bool) if compute_invalid else valid
+        G = np.broadcast_to(np.eye(n_ch, dtype=complex), (w_grid.size, n_ch, n_ch)).copy()
+        if todo.any():
+            phase = np.outer(w_grid[todo], np.arange(L) * dt_s)
+            flat = seg.transpose(1, 0, 2).reshape(L, K * n_ch)
+            X = dt_s * ((np.cos(phase) @ flat) - 1j * (np.sin(phase) @ flat))  # (n_f, K*n_ch)
+            X = X.reshape(-1, K, n_ch)
+            G[todo] = np.conj(X.transpose(0, 2, 1)) @ X * (2.0 / (U * L * dt_s * K))
         out.append(SpectralMatrix(w_grid, L * dt_s, G, names, K, K_eq, valid))
     return out
 

@@ -38,7 +38,7 @@ def test_matches_scipy_csd_and_coherence_at_fft_bins() -> None:
     bins = slice(1, L // 2)  # interior bins: scipy does not double DC and Nyquist
     w = 2 * np.pi * f[bins]
     spec = spectral_matrices([np.stack([x, y], 1)], 1 / FS, [L / FS], channels=["x", "y"],
-                             freq_radps=w)[0]
+                             freq_radps=w, compute_invalid=True)[0]
     gxy, gxx = spec.G[:, 0, 1], spec.G[:, 0, 0].real
     r = siso_response(spec, "x", "y", valid_only=False)
     err_xy = np.max(np.abs(gxy - pxy[bins])) / np.max(np.abs(pxy[bins]))

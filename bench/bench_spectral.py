@@ -1,0 +1,150 @@
+"""Time to compute every frequency response of one test point, and a straightforward baseline.
+
+The quick campaign's TP3: all 10 sweep records (75 s at 64 Hz), longitudinal references
+(dlon, df_inj), surfaces (de, df) and outputs q, alpha, az, ax, theta, udot, wdot; lateral
+references (dlat, dped, dh_inj), surfaces (da, dh, dr) and outputs p, r, ay, beta, phi, vdot.
+One "test point" = for both axes: the spectral matrices of all channels for the 5 windows on the
+300-point log grid (flightid.spectral.flowpath_spectra), the composite JIO responses with their
+window-wise responses (keep_windows) and the composite direct responses (the dashboard's
+overlays): 2 x 7 + 3 x 6 = 32 JIO pairs, as many direct, 5 windows each.
+
+Baseline: the same spectral matrices by per-window, per-record, per-channel-pair
+``scipy.signal.csd`` loops (same symmetric Hann window, 80 % overlap, detrend='constant', one-sided
+density), interpolated from each window's FFT bins onto the same log grid, then the same
+conditioning / composite / JIO code. The ratio compares the spectral step, where the time goes.
+
+Growth with record length: the records are tiled 0.5x, 1x, 2x, 4x (a record joint every 75 s
+inside a tiled record, irrelevant for timing).
+
+Times: best of ``repeats`` wall-clock (perf_counter) and the process CPU time of that run. The
+machine has 2 cores shared by other jobs, so the CPU time is the steadier figure; one BLAS thread
+(OPENBLAS_NUM_THREADS=1, set here unless given) is faster than two on a loaded machine.
+
+Run: /work/main/.venv/bin/python bench/bench_spectral.py [repeats]
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from pathlib import Path
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import numpy as np
+from scipy import signal
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+
+from flightid.io.records import read_records  # noqa: E402
+from flightid.spectral import flowpath_spectra, responses_from_spectra  # noqa: E402
+from flightid.spectral.composite import window_lengths  # noqa: E402
+from flightid.spectral.spectra import SpectralMatrix, log_grid, welch_equivalent_averages, window_samples  # noqa: E402
+
+AXES = {
+    "longitudinal": (("de", "df"), ("q", "alpha", "az", "ax", "theta", "udot", "wdot"),
+                     ("dlon", "df_inj"), ("dlon", "df_inj")),
+    "lateral": (("da", "dh", "dr"), ("p", "r", "ay", "beta", "phi", "vdot"),
+                ("dlat", "dped", "dh_inj"), ("dlat", "dped", "dh_inj")),
+}
+BAND = (0.3, 20.0)
+
+
+def one_point(records_by_axis: dict, spectra_fn) -> int:
+    """All responses of one test point; returns the number of composite responses."""
+    n = 0
+    for axis, (inputs, outputs, refs, _) in AXES.items():
+        recs = records_by_axis[axis]
+        spectra = spectra_fn(recs, list(inputs + outputs + refs))
+        jio = responses_from_spectra(spectra, inputs, outputs, references=refs, method="jio",
+                                     keep_windows=True)
+        direct = responses_from_spectra(spectra, inputs, outputs, method="direct")
+        n += len(jio) + len(direct)
+    return n
+
+
+def ours(recs: list[dict], names: list[str]) -> list[SpectralMatrix]:
+    return flowpath_spectra(recs, DT, names, band_radps=BAND)
+
+
+def baseline(recs: list[dict], names: list[str]) -> list[SpectralMatrix]:
+    """Per-window scipy.signal.csd loops over records and channel pairs, interpolated to the grid."""
+    grid = log_grid(BAND)
+    lengths = [len(r[names[0]]) * DT for r in recs]
+    out = []
+    for t_win in window_lengths(lengths, BAND):
+        L = int(round(t_win / DT))
+        step = max(1, int(round(0.2 * L)))
+        win = window_samples("hann", L)
+        G = np.zeros((grid.size, len(names), len(names)), complex)
+        K, K_eq = 0, 0.0
+        for r in recs:
+            k_i = (len(r[names[0]]) - L) // step + 1
+            for i, a in enumerate(names):
+                for j in range(i, len(names)):
+                    f, p = signal.csd(r[a], r[names[j]], fs=1.0 / DT, window=win, nperseg=L,
+                                      noverlap=L - step, detrend="constant")
+                    w = 2 * np.pi * f
+                    g = np.interp(grid, w, p.real) + 1j * np.interp(grid, w, p.imag)
+                    G[:, i, j] += k_i * g
+            K += k_i
+            K_eq += welch_equivalent_averages(win, step, k_i)
+        G /= K
+        iu = np.triu_indices(len(names), 1)
+        G[:, iu[1], iu[0]] = np.conj(G[:, iu[0], iu[1]])
+        valid = (grid >= 4 * np.pi / (L * DT)) & (grid <= BAND[1])
+        out.append(SpectralMatrix(grid, L * DT, G, tuple(names), K, K_eq, valid))
+    return out
+
+
+def timed(fn, repeats: int) -> tuple[float, float, int]:
+    """(best wall s, CPU s of that run, fn's result)."""
+    best, cpu, n = np.inf, np.inf, 0
+    for _ in range(repeats):
+        t0, c0 = time.perf_counter(), time.process_time()
+        n = fn()
+        t, c = time.perf_counter() - t0, time.process_time() - c0
+        if t < best:
+            best, cpu = t, c
+    return best, cpu, n
+
+
+def main(repeats: int = 3) -> None:
+    global DT
+    from conftest import quick_campaign_dir
+
+    d = quick_campaign_dir()
+    records = [r for f in sorted(d.glob("tp3_sweep_*.csv")) for r in read_records(f)]
+    DT = records[0].dt_s
+    by_axis = {ax: [dict(r.channels) for r in records if r.metadata["excited_input"] in ex]
+               for ax, (_, _, _, ex) in AXES.items()}
+    print(f"TP3: {len(records)} sweep records of {records[0].duration_s:.0f} s at "
+          f"{records[0].sample_rate_hz:.0f} Hz; {BAND[0]}-{BAND[1]} rad/s, 300-point grid, 5 windows")
+    print(f"BLAS threads {os.environ['OPENBLAS_NUM_THREADS']}; times: wall (cpu) s, best of {repeats}")
+    print(" record length   ours            baseline csd        ratio wall (cpu)   responses")
+    for factor in (0.5, 1.0, 2.0, 4.0):
+        def scaled(recs: list[dict]) -> list[dict]:
+            if factor < 1:
+                return [{k: v[: int(len(v) * factor)] for k, v in r.items()} for r in recs]
+            return [{k: np.tile(v, int(factor)) for k, v in r.items()} for r in recs]
+
+        data = {ax: scaled(recs) for ax, recs in by_axis.items()}
+        t_ours, c_ours, n = timed(lambda: one_point(data, ours), repeats)
+        t_base, c_base, _ = timed(lambda: one_point(data, baseline), 1 if factor > 1 else repeats)
+        print(f" {75 * factor:8.1f} s     {t_ours:6.3f} ({c_ours:5.3f})   {t_base:7.2f} ({c_base:6.2f})"
+              f"     {t_base / t_ours:5.1f}x ({c_base / c_ours:5.1f}x)    {n}")
+    # the two spectral paths agree at the grid points where the FFT bins fall (sanity)
+    recs = by_axis["longitudinal"]
+    a, b = ours(recs, ["de", "q"]), baseline(recs, ["de", "q"])
+    h_a = a[-1].G[:, 0, 1] / a[-1].G[:, 0, 0]
+    h_b = b[-1].G[:, 0, 1] / b[-1].G[:, 0, 0]
+    m = a[-1].valid
+    print(f"longest window: median |q/de (ours) / q/de (csd, interpolated) - 1| = "
+          f"{np.median(np.abs(h_a[m] / h_b[m] - 1)):.3f}")
+
+
+DT = 1.0 / 64.0
+
+if __name__ == "__main__":
+    main(int(sys.argv[1]) if len(sys.argv) > 1 else 3)
