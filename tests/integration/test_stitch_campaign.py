@@ -94,13 +94,13 @@ def _fig21_errors(res: StitchResult, light, kias: float) -> dict[str, tuple[floa
             for k in got}
 
 
-FIG21_IDENTIFIED_XFAIL = pytest.mark.xfail(strict=True, reason=(
+FIG21_IDENTIFIED_XFAIL = pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
     "identification accuracy, not stitching: with the pipeline's identified point models "
-    "(quick campaign, 05:53 UTC) the stitched light-loading responses miss the truth by "
-    "r/dr 1.6 dB 11.7 deg, p/dh 2.0 dB 19.2 deg, r/da 3.5 dB 11.9 deg (q/de 0.4 dB 1.4 deg, "
-    "p/da 1.0 dB 7.1 deg pass); the TP3L model identified at the light loading itself misses "
-    "the truth by r/da 5.0 dB 17.9 deg, p/dh 1.5 dB 14.3 deg. From the exact point models the "
-    "same stitch is within 0.36 dB and 3.1 deg (the 'truth' case)."))
+    "(quick campaign, 06:03 UTC) the stitched light-loading responses miss the truth by "
+    "w/df 2.9 dB 8.9 deg, r/dr 1.7 dB 12.4 deg, r/da 3.3 dB 13.2 deg (q/de 0.3 dB 1.1 deg, "
+    "p/da 1.1 dB 6.7 deg, p/dh 0.8 dB 8.1 deg pass); they follow the identified TP3 model "
+    "(Nr -0.578 vs truth -0.490, Xdf -1.18 vs 0.0015). From the exact point models the same "
+    "stitch is within 0.36 dB and 3.1 deg (the 'truth' case)."))
 
 
 @pytest.mark.parametrize("label", [pytest.param("identified", marks=FIG21_IDENTIFIED_XFAIL),
