@@ -25,10 +25,14 @@ Inputs and choices
       pipeline identified with the LSS gradients as constraints
       (:func:`flightid.stitch.tables.repurpose_lss`). ``use_measured_lss=True`` adds one
       measured point per stabilized LSS window (records with maneuver ``lss`` and
-      ``lss_windows_s`` in the manifest), each moved from its own flight-path angle to level
-      flight with the anchor derivatives. Off by default: on the quick synthetic campaign the
-      windows are not steady enough (fixed throttle, near-neutral phugoid, turbulence) and
-      moved the 330-KIAS trim alpha 0.69 deg away from the truth (0.04 deg without them).
+      ``lss_windows_s`` in the manifest): alpha from attitude and flight path, the force
+      balance from the mean accelerometer readings (the windows are not steady: fixed
+      throttle, near-neutral phugoid), moved to level flight with the anchor derivatives.
+      Off by default. Quick synthetic campaign, 330 KIAS alpha error against the truth: exact
+      point models -0.04 deg with or without the windows (balance from gravity at the
+      attitude instead of the accelerometers: 0.69 deg); the pipeline's point models carry
+      vane-based trim alphas (+0.2-0.3 deg) which the windows contradict, bending the fit by up
+      to 0.45 deg at 250 KIAS (0.07 deg without).
     * every trim point is moved to level flight at the reference loading and altitude by
       :func:`flightid.stitch.tables.build_tables` before the fits.
     * validation records: ``validation = true`` in the manifest. Each is flown with
@@ -153,6 +157,9 @@ def steady_point(record: Record, t0_s: float | None = None, t1_s: float | None =
         out[key] = float(np.mean(record[ch][sel])) if ch in record else 0.0
     if "alpha" in record:
         out["alpha_vane_deg"] = float(np.mean(record["alpha"][sel]))
+    for ch in ("ax", "ay", "az"):
+        if ch in record:
+            out[f"{ch}_ftps2"] = float(np.mean(record[ch][sel]))
     return out
 
 
@@ -167,9 +174,14 @@ class TrimDatum:
     values: Mapping[str, float]
 
     def shot(self) -> dict[str, Any]:
-        """The dict :func:`build_tables` takes as a trim shot."""
-        return {**{k: self.values[k] for k in (*TRIM_KEYS, "vtas_ftps", "alt_ft")},
-                "loading": self.loading}
+        """The dict :func:`build_tables` takes as a trim shot. LSS windows (not steady: fixed
+        throttle, the speed still settling) carry their mean specific force, so the force
+        balance comes from the accelerometers rather than from gravity at the attitude."""
+        out = {**{k: self.values[k] for k in (*TRIM_KEYS, "vtas_ftps", "alt_ft")},
+               "loading": self.loading}
+        if self.source == "lss" and all(f"{c}_ftps2" in self.values for c in ("ax", "ay", "az")):
+            out["specific_force_ftps2"] = [self.values[f"{c}_ftps2"] for c in ("ax", "ay", "az")]
+        return out
 
     def to_dict(self) -> dict[str, Any]:
         return {"source": self.source, "record": self.record, "loading": self.loading.name,

@@ -333,6 +333,10 @@ def _trim_shot_at_reference(shot: Mapping[str, Any], tables_vtas: NDArray[np.flo
         th = t["theta_deg"] * DEG
         w = loading.mass_slug * G_FTPS2
         F0 = np.array([w * math.sin(th), 0.0, -w * math.cos(th), 0.0, 0.0, 0.0])
+        if shot.get("specific_force_ftps2") is not None:
+            # a point that is not steady (an LSS window): the accelerometers measure the
+            # aero + thrust force per mass directly, whatever the speed and path are doing
+            F0[:3] = loading.mass_slug * np.asarray(shot["specific_force_ftps2"], dtype=float)
         # derivatives are about the reference cg; the shot's balance holds about its own cg
         F0 = transfer_matrix(cg_position_ft(loading) - cg_position_ft(reference)) @ F0
         sigma = _density(alt) / _density(ref_alt_ft)
