@@ -8,12 +8,13 @@ run this code.
 Stages, in order (progress callback ``progress(fraction, stage)`` once per stage)
     1. ``validate``      :func:`flightid.io.campaign.validate_campaign`; any problem stops the run
     2. ``load``          every record of the manifest
-    3. ``checks``        kinematic consistency (per sweep record and pooled per test point; the
-                         pooled checks give the sensor corrections, :mod:`.checks`) and surface
-                         cross-correlation per record and per (test point, axis)
+    3. ``checks``        kinematic consistency and surface cross-correlation per sweep record
+                         (first sweep of each input); combined per test point they give the
+                         sensor corrections (:mod:`.checks`)
     4. ``lss``           stabilized segments, trim gradients, Eq. 11 constraints (:mod:`.lss`)
-    5. ``frequency_responses``  pooled sweeps per (test point, axis); JIO with the pilot and
-                         injection references (:mod:`.responses`)
+    5. ``frequency_responses``  pooled sweeps per (test point, axis); conditioned, or JIO with
+                         the pilot and injection references when the surfaces are correlated
+                         above the guideline (:mod:`.responses`)
     6. ``identify``      point models with structure determination (:mod:`.identification`);
                          a failure is recorded in ``failures`` and the others go on
     7. ``verify``        VERIFY on the doublets of each point model (:mod:`.verification`)
@@ -36,14 +37,16 @@ results.json, ``schema_version`` 1 (units in key names or as stated; arrays are 
         {K, K_cr, tau_ms, tau_cr_ms, cost, band_radps, data {freq_radps, mag_db, phase_deg,
         coherence}, fit {freq_radps, mag_db, phase_deg}}}, correlation {surfaces, freq_radps,
         coherence {"a/b": [...]}, autospectrum_db {a: [...]}, average_coherence, primary,
-        autospectrum_ratio_db, max_average_coherence, recommendation, reliable, reason}}};
-        ``test_points`` {tp: {consistency (pooled, as above), corrections {lag_s, scale,
-        vane_lag_s}, correlation {axis: report}, records}}
+        autospectrum_ratio_db, max_average_coherence, recommendation, reliable, reason}}} for
+        the first sweep of each excited input; ``test_points`` {tp: {consistency {check: {K,
+        K_cr, tau_ms, tau_cr_ms, cost (worst), records}} (the record checks combined),
+        corrections {lag_s, scale, vane_lag_s}, records}}
     ``lss`` {tp: {record, segments_from, segments_s, points [{vtas_ftps, u_ftps, w_ftps,
         alpha_deg, theta_deg, de_deg, df_deg, dT_lbf}], gradients {theta|w|de|df|dT: {slope,
         slope_stderr, intercept, units}}, constraints [{parameter, equation {c0, name: coef}}],
         thrust, speed_derivatives {Xu, Zu, Mu} (from the identified models)}}
-    ``frequency_responses`` {tp: {axis: {method, reason, surfaces, references, outputs, records,
+    ``frequency_responses`` {tp: {axis: {method, reason, max_average_coherence (surfaces,
+        pooled sweeps), surfaces, references, outputs, records,
         responses {"q/de": curve}, figures {pair, windows [{window_s, ...curve}],
         composite_direct, chosen_method, composite}}}}
     ``point_models`` [{id "TP3/heavy/longitudinal", test_point, loading, axis, alt_ft, kias,

@@ -2,8 +2,8 @@
 
 Per sweep record, the checks of :mod:`flightid.checks.consistency` (K, tau, J with the data and
 fit curves) and the surface cross-correlation report of :mod:`flightid.checks.correlation`. Per
-test point, the same checks over all its sweeps give the **sensor corrections** the
-identification uses: the rate-gyro lags (pitch, roll, yaw checks) are removed from the rate
+test point, the record checks combined (inverse-variance weighted, :func:`combine_checks`) give
+the **sensor corrections** the identification uses: the rate-gyro lags (pitch, roll, yaw checks) are removed from the rate
 responses, the vane scale factors (alpha, beta checks) divide the vane responses, and the vane
 lags start the Pade sensor delays ``tau_alpha``/``tau_beta``. A check is used only when its cost is
 at most :data:`CHECK_J_MAX` and its result is significant (thresholds below). Per record, to keep
@@ -164,17 +164,57 @@ def correlation_dict(rep: Any) -> dict[str, Any]:
             "reason": rep.reason}
 
 
-def checks_stage(run: Run, test_points: Sequence[str], trims: Mapping[str, Mapping[str, float]]
-                 ) -> tuple[dict[str, Any], dict[str, SensorCorrections], dict[str, Any]]:
-    """Per-record consistency and correlation, per-test-point pooled checks and corrections.
+@dataclass(frozen=True)
+class CombinedCheck:
+    """One check over several records: inverse-variance weighted K and tau (ms) and their
+    bounds, the worst cost, and which records went in."""
 
-    Returns (the ``checks`` section of results.json, corrections by test point, pooled
-    correlation reports by (test point, axis) for the frequency-response stage).
+    check: str
+    K: float
+    K_cr: float
+    tau_ms: float
+    tau_cr_ms: float
+    cost: float
+    records: tuple[str, ...]
+
+
+def combine_checks(per_record: Sequence[Mapping[str, tuple[str, Any]]]
+                   ) -> dict[str, CombinedCheck]:
+    """Weighted means (weights 1/CR^2) of each check over the records that ran it (the
+    per-record checks of one test point), instead of a second pass over the pooled records."""
+    groups: dict[str, list[tuple[str, Any]]] = {}
+    for res in per_record:
+        for k, (name, c) in res.items():
+            if np.isfinite(c.cost) and c.K_cr > 0 and c.tau_cr_ms > 0:
+                groups.setdefault(k, []).append((name, c))
+    out = {}
+    for k, items in groups.items():
+        wk = np.array([1.0 / c.K_cr**2 for _, c in items])
+        wt = np.array([1.0 / c.tau_cr_ms**2 for _, c in items])
+        out[k] = CombinedCheck(
+            k, float(np.sum(wk * [c.K for _, c in items]) / wk.sum()), float(wk.sum() ** -0.5),
+            float(np.sum(wt * [c.tau_ms for _, c in items]) / wt.sum()),
+            float(wt.sum() ** -0.5), float(max(c.cost for _, c in items)),
+            tuple(n for n, _ in items))
+    return out
+
+
+def combined_dict(c: CombinedCheck) -> dict[str, Any]:
+    return {"check": c.check, "K": c.K, "K_cr": c.K_cr, "tau_ms": c.tau_ms,
+            "tau_cr_ms": c.tau_cr_ms, "cost": c.cost, "records": list(c.records),
+            "scale_error_percent": 100.0 * (c.K - 1.0)}
+
+
+def checks_stage(run: Run, test_points: Sequence[str], trims: Mapping[str, Mapping[str, float]]
+                 ) -> tuple[dict[str, Any], dict[str, SensorCorrections]]:
+    """Per-record consistency and correlation; per test point the weighted combination of the
+    record checks and the sensor corrections it implies.
+
+    Returns (the ``checks`` section of results.json, corrections by test point).
     """
     per_record: dict[str, Any] = {}
     pooled: dict[str, Any] = {}
     corrections: dict[str, SensorCorrections] = {}
-    reports: dict[str, Any] = {}
     for tp in test_points:
         run.check_cancel()
         trim = trims[tp]
@@ -193,8 +233,9 @@ def checks_stage(run: Run, test_points: Sequence[str], trims: Mapping[str, Mappi
                 continue  # repeats of an input add little to the per-record view; time matters
             seen.add(e.excited_input)
             try:
-                entry["consistency"] = {k: check_dict(c) for k, c in run_checks(
-                    [r], dt, trim, AXIS_CHECKS.get(e.axis)).items()}
+                res = run_checks([r], dt, trim, AXIS_CHECKS.get(e.axis))
+                entry["consistency"] = {k: check_dict(c) for k, c in res.items()}
+                entry["_results"] = {k: (n, c) for k, c in res.items()}
             except FlightIdError as err:
                 entry["consistency_error"] = str(err)
             axis = "longitudinal" if e.axis in ("pitch", "flaperon", "throttle") else "lateral"
@@ -207,31 +248,12 @@ def checks_stage(run: Run, test_points: Sequence[str], trims: Mapping[str, Mappi
                 except FlightIdError as err:
                     entry["correlation_error"] = str(err)
             per_record[n] = entry
-        try:
-            checks = run_checks(recs, dt, trim)
-        except FlightIdError as err:
-            run.note(f"{tp}: pooled consistency checks failed: {err}")
-            checks = {}
-        corr = corrections_from(checks)
+        combined = combine_checks([per_record[n].get("_results", {}) for n in per_record
+                                   if per_record[n]["test_point"] == tp])
+        corr = corrections_from(combined)
         corrections[tp] = corr
-        by_axis: dict[str, Any] = {}
-        for axis in ("longitudinal", "lateral"):
-            from flightid.pipeline.common import SWEEP_AXES
-            sel = [run.records[n] for n in names if run.entries[n].axis in SWEEP_AXES[axis]]
-            surf, refs = axis_channels(axis)
-            surf = surfaces_present(sel, surf)
-            if len(sel) == 0 or len(surf) < 1:
-                continue
-            refs_p = references_present(sel, refs)
-            if len(surf) >= 2:
-                rep = correlation(sel, dt, surf, refs_p)
-                reports[f"{tp}/{axis}"] = rep
-                by_axis[axis] = correlation_dict(rep)
-            else:
-                by_axis[axis] = {"surfaces": surf, "recommendation": "direct",
-                                 "reason": "one surface", "reliable": True}
-                reports[f"{tp}/{axis}"] = None
-        pooled[tp] = {"consistency": {k: check_dict(c) for k, c in checks.items()},
-                      "corrections": corr.to_dict(), "correlation": by_axis,
-                      "records": names}
-    return {"records": per_record, "test_points": pooled}, corrections, reports
+        pooled[tp] = {"consistency": {k: combined_dict(c) for k, c in combined.items()},
+                      "corrections": corr.to_dict(), "records": names}
+    for entry in per_record.values():
+        entry.pop("_results", None)
+    return {"records": per_record, "test_points": pooled}, corrections

@@ -23,6 +23,8 @@ import numpy as np
 from flightid.pipeline.checks import axis_channels, references_present, surfaces_present
 from flightid.pipeline.common import SWEEP_AXES, Run, curve
 from flightid.spectral import flowpath_spectra, responses_from_spectra
+from flightid.spectral.composite import pair_coherences
+from flightid.spectral.conditioning import recommend_method
 from flightid.spectral.response import FrequencyResponse
 
 BAND_RADPS: tuple[float, float] = (0.3, 20.0)
@@ -44,32 +46,32 @@ class AxisResponses:
     responses: dict[tuple[str, str], FrequencyResponse]
     records: tuple[str, ...]
     spectra: tuple[Any, ...] = ()
+    max_average_coherence: float = 0.0
+    """Largest band-average composite coherence between the surfaces (pooled sweeps)."""
 
 
-def choose_method(report: Any, surfaces: Sequence[str], references: Sequence[str]
-                  ) -> tuple[str, str]:
+def choose_method(recommendation: str | None, reason: str, surfaces: Sequence[str],
+                  references: Sequence[str]) -> tuple[str, str]:
     """(method, reason). One surface: JIO when references exist (closed loop), else direct.
-    Several: JIO when the correlation report recommends it and there are enough references,
-    else ``conditioned``, also where the report would accept ``direct``: the point models fit
-    every surface's response together, and a SISO estimate credits one surface with what the
-    others did (with the report's direct limit of 0.1 band-average coherence, the synthetic
-    lateral surfaces sit right at the limit, 0.08-0.14, depending on the seed)."""
+    Several: JIO when the correlation rule (:func:`flightid.spectral.conditioning.
+    recommend_method`) says so and there are enough references, else ``conditioned``, also
+    where the rule would accept ``direct``: the point models fit every surface's response
+    together, and a SISO estimate credits one surface with what the others did (against the
+    rule's direct limit of 0.1 band-average coherence the synthetic lateral surfaces sit at
+    0.08-0.14, depending on the seed)."""
     if len(surfaces) == 1:
         return ("jio", "one surface, references available (closed loop)") if references else (
             "direct", "one surface, no references")
-    if report is None:
-        return "conditioned", "no correlation report"
-    rec = report.recommendation
-    if rec == "jio" and len(references) >= len(surfaces):
-        return "jio", report.reason
-    if rec == "jio":
-        return "conditioned", (f"{report.reason}; only {len(references)} references for "
+    if recommendation == "jio" and len(references) >= len(surfaces):
+        return "jio", reason
+    if recommendation == "jio":
+        return "conditioned", (f"{reason}; only {len(references)} references for "
                                f"{len(surfaces)} surfaces")
-    return "conditioned", f"{report.reason} (report: {rec}; several surfaces: conditioned)"
+    return "conditioned", f"{reason} (rule: {recommendation}; several surfaces: conditioned)"
 
 
-def axis_responses(run: Run, test_point: str, axis: str, outputs: Sequence[str],
-                   report: Any) -> AxisResponses | None:
+def axis_responses(run: Run, test_point: str, axis: str, outputs: Sequence[str]
+                   ) -> AxisResponses | None:
     """Composite responses of ``outputs`` to the axis surfaces (None without sweeps)."""
     names = [n for n in run.select(test_point=test_point, maneuver="sweep")
              if run.entries[n].axis in SWEEP_AXES[axis]]
@@ -82,13 +84,20 @@ def axis_responses(run: Run, test_point: str, axis: str, outputs: Sequence[str],
     outs = [o for o in outputs if all(o in r.channels for r in recs)]
     if not surf or not outs:
         return None
-    method, reason = choose_method(report, surf, refs)
     spectra = flowpath_spectra(recs, None, list(dict.fromkeys(surf + outs + refs)),
                                band_radps=BAND_RADPS)
+    top = 0.0
+    if len(surf) > 1:
+        _, coh, _ = pair_coherences(spectra, surf)
+        top = max(float(np.mean(v)) for v in coh.values())
+        rec, _, why = recommend_method(top, bool(refs))
+    else:
+        rec, why = None, "one surface"
+    method, reason = choose_method(rec, why, surf, refs)
     fr = responses_from_spectra(spectra, surf, outs, references=refs if method == "jio" else (),
                                 method=method)
     return AxisResponses(test_point, axis, tuple(surf), tuple(refs), tuple(outs), method, reason,
-                         fr, tuple(names), tuple(spectra))
+                         fr, tuple(names), tuple(spectra), top)
 
 
 def figure_data(run: Run, ar: AxisResponses) -> dict[str, Any]:
@@ -113,7 +122,8 @@ def responses_dict(run: Run, ar: AxisResponses) -> dict[str, Any]:
         fig = figure_data(run, ar)
     except Exception as err:  # the figure is a by-product; never let it stop the pipeline
         fig = {"error": str(err)}
-    return {"method": ar.method, "reason": ar.reason, "surfaces": list(ar.surfaces),
+    return {"method": ar.method, "reason": ar.reason,
+            "max_average_coherence": ar.max_average_coherence, "surfaces": list(ar.surfaces),
             "references": list(ar.references), "outputs": list(ar.outputs),
             "records": list(ar.records),
             "responses": {f"{o}/{i}": curve(r.freq_radps, r.response, r.coherence)

@@ -141,7 +141,7 @@ def run_until(run: Run, results: dict[str, Any], last: str, params: Mapping[str,
         with run.stage("checks", FRACTION["checks"]):
             # trims first with the raw vane; corrected below once the checks know the scale
             raw = {tp: trim_dict(m, run.campaign.test_points[tp].kias) for tp, m in st.means.items()}
-            checks, st.corrections, st.reports = checks_stage(run, tps, raw)
+            checks, st.corrections = checks_stage(run, tps, raw)
             results["checks"] = checks
         st.trims = {tp: trim_dict(m, run.campaign.test_points[tp].kias,
                                   st.corrections.get(tp, SensorCorrections()).scale.get("alpha", 1.0))
@@ -171,7 +171,7 @@ def run_until(run: Run, results: dict[str, Any], last: str, params: Mapping[str,
                     outs = (LON_OUTPUTS if axis == "longitudinal" else LAT_OUTPUTS) + tuple(
                         extra) + (("theta",) if axis == "longitudinal" else ("phi",))
                     try:
-                        ar = axis_responses(run, tp, axis, outs, st.reports.get(f"{tp}/{axis}"))
+                        ar = axis_responses(run, tp, axis, outs)
                     except FlightIdError as err:
                         loading = run.campaign.test_points[tp].loading
                         _failure(results, run, f"{tp}/{loading}/{axis}", tp, loading, axis,
