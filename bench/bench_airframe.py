@@ -46,6 +46,19 @@ def main() -> None:
         t = best_of(lambda: af["heavy"].state_derivative(x, u, wind), number=20)
         print(f"state_derivative, batch {n:5d}: {t * 1e6:9.1f} us per call, "
               f"{n / t:12.0f} state evaluations per second")
+    # the campaign's batch: 113 records, both loadings stacked into one airframe
+    n = 113
+    stacked = Airframe.stacked([af["heavy"]] * 90 + [af["light"]] * (n - 90))
+    x = tr.x0 + rng.normal(size=(n, 14)) * 0.01
+    u = np.broadcast_to(tr.controls0, (n, 6))
+    wind = rng.normal(size=(n, 3))
+    rates = rng.normal(size=(n, 3)) * 1e-3
+    t_st = best_of(lambda: stacked.state_derivative(x, u, wind, rates), number=20)
+    t_two = best_of(lambda: (af["heavy"].state_derivative(x[:90], u[:90], wind[:90], rates[:90]),
+                             af["light"].state_derivative(x[90:], u[90:], wind[90:], rates[90:])),
+                    number=20)
+    print(f"campaign batch of {n} (heavy + light): stacked {t_st * 1e6:7.1f} us per call, "
+          f"two calls by loading {t_two * 1e6:7.1f} us (ratio {t_two / t_st:.2f})")
 
 
 if __name__ == "__main__":
