@@ -23,7 +23,7 @@ NUM, DEN = [16.0], [1.0, 4.0, 16.0]
 def _record(name: str, seed: int) -> Record:
     """A pitch-sweep-like record: de swept, q = 16/(s^2+4s+16) de plus noise (deg, deg/s)."""
     de = sweep(90.0, seed=seed, dwell_periods=1)
-    q = simulate(signal.TransferFunction(NUM, DEN), de) + 0.05 * np.random.default_rng(seed).standard_normal(de.size)
+    q = simulate(signal.TransferFunction(NUM, DEN), de) + 0.05 * np.random.default_rng(100 + seed).standard_normal(de.size)
     t = np.arange(de.size) * DT_S
     return Record.create(name, t, {"de": de, "q": q}, {"de": "deg", "q": "deg/s"},
                          {"maneuver": "sweep", "axis": "pitch", "excited_input": "de"})

@@ -96,7 +96,7 @@ def _n_samples(record: object, first: str) -> int:
     if isinstance(ch, Mapping):
         if first not in ch:
             raise FlightIdError("missing_channel",
-                                f"{getattr(record, 'name', 'record')} has no channel {first!r}",
+                                f"record {getattr(record, 'name', '')!r} has no channel {first!r}",
                                 channel=first)
         return len(np.asarray(ch[first]))
     return int(np.asarray(ch).shape[0])

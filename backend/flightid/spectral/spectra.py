@@ -175,7 +175,8 @@ def spectral_matrices(
         raise FlightIdError("bad_dt", f"sample time must be positive, got {dt_s}", field="dt_s")
     if not 0.0 <= overlap < 1.0:
         raise FlightIdError("bad_overlap", f"overlap must be in [0, 1), got {overlap}", field="overlap")
-    mats = [_as_matrix(r, channels, record_name(r, i)) for i, r in enumerate(records)]
+    mats = [_as_matrix(r, channels, f"record {getattr(r, 'name', None)!r}" if hasattr(r, "name")
+                       else f"record #{i + 1}") for i, r in enumerate(records)]
     if not mats:
         raise FlightIdError("no_records", "no records given")
     n_ch = mats[0].shape[1]
