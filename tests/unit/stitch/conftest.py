@@ -12,8 +12,8 @@ from flightid.stitch.baseline import PointModel
 from flightid.stitch.model import StitchedModel
 from flightid.stitch.tables import build_tables
 
-ALT_FT = 20000.0
-ANCHOR_KIAS = (200.0, 250.0, 300.0, 360.0, 420.0)
+from stitchtruth import ALT_FT, ANCHOR_KIAS
+
 
 
 @pytest.fixture(scope="session")

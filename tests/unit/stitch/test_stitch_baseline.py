@@ -15,7 +15,7 @@ from flightid.stitch.baseline import (LAT_DERIVATIVES, LON_DERIVATIVES, PointMod
                                       move_moment_reference, point_models_from_results,
                                       to_force_form)
 
-from conftest import ALT_FT
+from stitchtruth import ALT_FT
 
 LOADING_FREE = ("Xu", "Zw", "Mq", "Zde", "Mde", "Zdf", "Mdf", "Yv", "Lv", "Nv", "Lp", "Nr", "Lda",
                 "Nda", "Ldr", "Ndr", "Ydr", "Ldh", "Xdt")

@@ -15,7 +15,7 @@ from flightid.stitch.baseline import PointModel
 from flightid.stitch.model import StitchedModel, validate_record
 from flightid.stitch.trends import DEFAULT_PAIRS, bode
 
-from conftest import ALT_FT, ANCHOR_KIAS
+from stitchtruth import ALT_FT, ANCHOR_KIAS
 
 CHECKED = ("Xu", "Zu", "Mu", "Xw", "Zw", "Mw", "Mq", "Xde", "Zde", "Mde", "Zdf", "Mdf", "Xdt",
            "Yv", "Yp", "Yr", "Lv", "Nv", "Lp", "Lr", "Np", "Nr", "Yda", "Ydh", "Ydr", "Lda", "Ldh",

@@ -14,7 +14,7 @@ from flightid.stitch.model import StitchedModel
 from flightid.stitch.tables import (DERIVATIVE_NAMES, StitchTables, build_tables, repurpose_lss,
                                     unit_of)
 
-from conftest import ALT_FT
+from stitchtruth import ALT_FT
 
 
 def test_repurposed_lss_matches_truth_trims(heavy_points: list[PointModel],

@@ -15,7 +15,7 @@ from flightid.stitch.trends import (bode, derivative_tables, eigenvalues_over_ai
                                     frequency_responses_over_loading, nondimensional_over_mach,
                                     state_space)
 
-from conftest import ALT_FT
+from stitchtruth import ALT_FT
 
 W = np.logspace(np.log10(0.5), 1.0, 30)
 
