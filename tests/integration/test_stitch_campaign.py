@@ -186,3 +186,18 @@ def test_bad_arguments_name_the_field(campaign, quick_truth: dict, tmp_path: Pat
     with pytest.raises(FlightIdError) as e:
         stitch_campaign(bad, campaign)
     assert e.value.problem.field == "point_models[0].loading"
+
+
+def test_scaling_check_fig21_against_the_light_point_model(stitched) -> None:
+    """``scaling_check``: the heavy-referenced stitched model at TP3L's condition and loading
+    against the TP3L point model (the paper's own Fig. 21 comparison). With exact point models
+    both are the truth, so the scaling alone is measured (asserted); with identified ones the
+    two identifications differ too (printed)."""
+    label, res = stitched
+    (c,) = res.scaling_check
+    print(f"\n{label}: stitched at {c['test_point']} ({c['loading']}) vs that point model:")
+    for k, v in c["responses"].items():
+        print(f"  {k:6} {v['max_db']:7.3f} dB {v['max_deg']:7.3f} deg")
+    assert c["test_point"] == "TP3L" and c["loading"] == "light"
+    if label == "truth":
+        assert all(v["max_db"] < 2.0 and v["max_deg"] < 10.0 for v in c["responses"].values())

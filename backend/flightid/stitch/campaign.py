@@ -6,7 +6,8 @@ The one entry point the offline pipeline (:mod:`flightid.pipeline`) calls::
     res = stitch_campaign(results["point_models"], load_campaign("campaign.toml"), root)
     res.model                       # StitchedModel (reference loading, reference altitude)
     res.to_dict()                   # JSON-strict: tables, trim_fits, inertia_ratio, validation,
-                                    # trends, anchor_check, trim_check, provenance
+                                    # trends, anchor_check, scaling_check (Fig. 21), trim_check,
+                                    # provenance
     export_all(res, out_dir)        # {"json": .../stitched.json, "hdf5": .../stitched.h5,
                                     #  "csv": .../stitched_csv/}
 
@@ -260,6 +261,39 @@ def anchor_check(model: StitchedModel, point_models: Sequence[PointModel],
     return out
 
 
+def scaling_check(model: StitchedModel, point_models: Sequence[PointModel],
+                  freq_radps: NDArray[np.float64] | None = None) -> list[dict[str, Any]]:
+    """The paper's Fig. 21 check for every point model that is not an anchor (a condition
+    identified at another loading): the stitched model retrimmed and linearized at that
+    model's condition and loading against the model itself, as frequency responses
+    (:data:`flightid.stitch.trends.DEFAULT_PAIRS`, max |error| over 0.5-10 rad/s, dB and deg)
+    and as relative derivative errors."""
+    w = np.logspace(np.log10(0.5), 1.0, 40) if freq_radps is None else freq_radps
+    chosen = set(model.tables.anchor_names)
+    out = []
+    for pm in point_models:
+        if pm.test_point in chosen:
+            continue
+        lin = model.linearize(model.trim(pm.vtas_ftps, alt_ft=pm.alt_ft, loading=pm.loading))
+        kin_lon = {k: lin.longitudinal[k] for k in ("U0", "W0", "Theta0", "g")}
+        kin_lat = {**kin_lon, "Vtot": lin.lateral["Vtot"]}
+        delays = {k[4:]: v for k, v in pm.delays.items()}
+        got = T.bode(lin.longitudinal, lin.lateral, T.DEFAULT_PAIRS, w, lin.delays)
+        want = T.bode({**pm.longitudinal, **kin_lon}, {**pm.lateral, **kin_lat},
+                      T.DEFAULT_PAIRS, w, delays)
+        resp = {}
+        for key in got:
+            dm = np.abs(got[key][0] - want[key][0])
+            dp = np.abs((got[key][1] - want[key][1] + 180.0) % 360.0 - 180.0)
+            resp[key] = {"max_db": float(np.max(dm)) if np.all(np.isfinite(dm)) else None,
+                         "max_deg": float(np.max(dp)) if np.all(np.isfinite(dp)) else None}
+        rel = {n: abs(lin.longitudinal.get(n, lin.lateral.get(n, 0.0)) / v - 1.0)
+               for n, v in {**pm.longitudinal, **pm.lateral}.items() if abs(v) > 1e-6}
+        out.append({"test_point": pm.test_point, "loading": pm.loading.name,
+                    "kias": pm.kias, "responses": resp, "rel_error": rel})
+    return out
+
+
 def inertia_ratios(point_models: Sequence[PointModel]) -> list[dict[str, Any]]:
     """Eq. 12 for every condition (altitude, KIAS) identified at two loadings."""
     groups: dict[tuple[float, float], list[PointModel]] = {}
@@ -463,6 +497,7 @@ class StitchResult:
     tables: dict[str, Any]
     inertia_ratio: list[dict[str, Any]]
     anchor_check: list[dict[str, Any]]
+    scaling_check: list[dict[str, Any]]
     trim_check: list[dict[str, Any]]
     validation: dict[str, Any]
     trends: dict[str, Any]
@@ -476,6 +511,7 @@ class StitchResult:
             "anchors": list(self.model.tables.anchor_names),
             "tables": self.tables, "trim_fits": prov.get("trim_fits", {}),
             "inertia_ratio": self.inertia_ratio, "anchor_check": self.anchor_check,
+            "scaling_check": self.scaling_check,
             "trim_check": self.trim_check, "validation": self.validation,
             "trends": self.trends, "provenance": prov, "input_hashes": self.input_hashes,
         })
@@ -551,6 +587,7 @@ def stitch_campaign(point_models: Sequence[Mapping[str, Any]], campaign: Campaig
             if e.maneuver in ("trim", "lss") or str(e.extra.get("validation")).lower() == "true"]
     return StitchResult(model=model, point_models=tuple(pms), trim_data=tuple(data),
                         tables=figs, inertia_ratio=inertia_ratios(pms), anchor_check=checks,
+                        scaling_check=scaling_check(model, pms),
                         trim_check=trim_check, validation=validation, trends=trends,
                         input_hashes=_file_hashes(campaign, used))
 
@@ -589,6 +626,7 @@ def truth_point_models(truth: Mapping[str, Any]) -> list[dict[str, Any]]:
 
 
 __all__ = ["StitchResult", "TrimDatum", "VALIDATION_OUTPUTS_BY_AXIS", "anchor_check",
+           "scaling_check",
            "campaign_trends", "campaign_trim_data", "export_all", "inertia_ratios",
            "stitch_campaign", "steady_point", "table_figures", "truth_point_models",
            "validate_campaign"]
