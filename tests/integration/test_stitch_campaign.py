@@ -197,7 +197,8 @@ def test_scaling_check_fig21_against_the_light_point_model(stitched) -> None:
     (c,) = res.scaling_check
     print(f"\n{label}: stitched at {c['test_point']} ({c['loading']}) vs that point model:")
     for k, v in c["responses"].items():
-        print(f"  {k:6} {v['max_db']:7.3f} dB {v['max_deg']:7.3f} deg")
+        print(f"  {k:6} {v['max_db'] if v['max_db'] is None else round(v['max_db'], 3)} dB "
+              f"{v['max_deg'] if v['max_deg'] is None else round(v['max_deg'], 3)} deg")
     assert c["test_point"] == "TP3L" and c["loading"] == "light"
     if label == "truth":
         assert all(v["max_db"] < 2.0 and v["max_deg"] < 10.0 for v in c["responses"].values())
