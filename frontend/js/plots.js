@@ -23,6 +23,7 @@ const BASE = {
   margin: { l: 72, r: 16, t: 36, b: 48 },
   legend: { orientation: 'h', x: 0, y: 1.02, yanchor: 'bottom' },
   hovermode: 'closest',
+  showlegend: true,  // also for one trace: the legend says what it is
   paper_bgcolor: '#fff',
   plot_bgcolor: '#fff',
 };
@@ -32,7 +33,7 @@ export function config(filename) {
     displaylogo: false,
     responsive: true,
     toImageButtonOptions: { format: 'png', filename: filename || 'flightid-plot', scale: 2 },
-    modeBarButtonsToRemove: ['lasso2d', 'select2d'],
+    modeBarButtonsToRemove: ['lasso2d', 'select2d', 'sendChartToCloud'],  // offline tool: no cloud upload
   };
 }
 
@@ -79,14 +80,14 @@ export function bandShape(band) {
 // Frequency response (magnitude dB, phase deg, coherence) stacked on a log frequency axis.
 // curves: [{name, kind, freq_radps, mag_db, phase_deg, coherence?}]; kinds data/model/stitched/
 // direct have fixed styles, others (windows) take the palette.
-export function bodeFigure(curves, { band, title, coherence = true } = {}) {
+export function bodeFigure(curves, { band, title, coherence = true, height } = {}) {
   const panels = [{ title: 'Magnitude (dB)' }, { title: 'Phase (deg)' }];
   if (coherence) panels.push({ title: 'Coherence (-)', range: [0, 1.05] });
-  const layout = stackedLayout(panels, { title: 'Frequency (rad/s)', type: 'log' });
+  const layout = stackedLayout(panels, { title: 'Frequency (rad/s)', type: 'log' }, { height: height || (coherence ? 470 : 360) });
   layout.shapes = bandShape(band);
   if (title) layout.title = { text: title, font: { size: 13 }, x: 0.01, y: 0.995 };
-  layout.legend = { orientation: 'v', x: 1.01, y: 1 };
-  layout.margin = { l: 72, r: 150, t: title ? 40 : 20, b: 48 };
+  layout.legend = { orientation: 'h', x: 0, y: -0.14, yanchor: 'top' };
+  layout.margin = { l: 64, r: 12, t: title ? 34 : 14, b: 80 };
   const data = [];
   let other = 1;
   curves.forEach(c => {

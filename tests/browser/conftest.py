@@ -5,6 +5,10 @@ holds the processed quick campaign (``liveserver.py``).
 Without chromium the tests skip with the reason, except under ``CI=true`` where they fail.
 Every page collects console errors and uncaught exceptions; a test ends by asserting none
 appeared (``page.errors``). Screenshots go to ``tests/artifacts/screenshots/``.
+
+The modules share the one service and run in file order: ``test_1_views`` (reads), then
+``test_2_workflows`` (uploads, reviews), then ``test_3_export`` (accepts every point model and
+builds the stitched model).
 """
 
 from __future__ import annotations
@@ -81,7 +85,14 @@ class Page:
 
     def open(self, hash_route: str, view: str | None = None, timeout_ms: float = 30_000) -> None:
         """Go to ``/#...`` and wait until the router marks the view rendered."""
-        self.page.goto(f"{self.base_url}/{hash_route}")
+        url = f"{self.base_url}/{hash_route}"
+        if self.page.url.startswith(self.base_url):
+            # a hash change is a same-document navigation: clear the mark so the wait sees the new view
+            self.page.evaluate("() => { delete document.body.dataset.ready; }")
+        if self.page.url == url:
+            self.page.reload()
+        else:
+            self.page.goto(url)
         self.wait_view(view, timeout_ms)
 
     def wait_view(self, view: str | None = None, timeout_ms: float = 30_000) -> None:
@@ -99,7 +110,7 @@ class Page:
                              .filter(t => /^[xy]\\d*title$/.test(t.getAttribute('class')))
                              .map(t => t.textContent),
                           legend: [...el.querySelectorAll('.legendtext')].map(t => t.textContent),
-                          modebar_image: !!el.querySelector('.modebar-btn[data-title="Download plot as a png"]') }; }""",
+                          modebar_image: !!el.querySelector('.modebar-btn[data-title="Download plot as a PNG"]') }; }""",
             plot_id)
 
     def screenshot(self, name: str) -> Path:
@@ -109,9 +120,16 @@ class Page:
         return path
 
 
+@pytest.fixture(scope="session")
+def context(browser: object, live: LiveService) -> Iterator[object]:
+    """One browser context for the session: its HTTP cache keeps Plotly.js (4.8 MB) compiled."""
+    ctx = browser.new_context(viewport=VIEWPORT, accept_downloads=True)
+    yield ctx
+    ctx.close()
+
+
 @pytest.fixture
-def page(browser: object, live: LiveService) -> Iterator[Page]:
-    context = browser.new_context(viewport=VIEWPORT, accept_downloads=True)
+def page(context: object, live: LiveService) -> Iterator[Page]:
     p = Page(context.new_page(), live.base_url)
     yield p
-    context.close()
+    p.page.close()

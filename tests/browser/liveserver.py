@@ -143,3 +143,17 @@ def load_processed_campaign(live: LiveService, campaign_toml: Path) -> None:
 def find_chromium() -> str | None:
     import os
     return os.environ.get("CHROMIUM_PATH") or shutil.which("chromium") or shutil.which("chromium-browser")
+
+
+def cached_quick_pipeline() -> Path:
+    """The ``quick_pipeline`` fixture's folder outside pytest (bench scripts): the same cache
+    key and builder as ``tests/conftest.py``, so a run of either fills the cache for both."""
+    import conftest  # tests/conftest.py, on sys.path before tests/browser
+    from flightid import pipeline
+
+    campaign = conftest.quick_campaign_dir()
+    engine = [p for p in conftest.PACKAGE.rglob("*.py")
+              if p.relative_to(conftest.PACKAGE).parts[0] not in conftest.ENGINE_EXCLUDED]
+    key = conftest._hash_sources(engine, campaign.name)
+    return conftest._cached(f"quick-pipeline-{key}",
+                            lambda d: pipeline.run_pipeline(campaign / "campaign.toml", d))

@@ -56,7 +56,7 @@ export async function render(root, { campaignId, pointModelId }, { navigate }) {
   const paramTable = table([
     { label: 'Parameter', cell: p => h('code', {}, p.name) },
     { label: 'Value', cell: p => fmt(p.value, 4), num: true },
-    { label: 'Unit', cell: p => p.unit || '—' },
+    
     { label: 'CR bound (%)', cell: p => fmt(p.cr_percent, 3), num: true, cls: p => (p.cr_percent > g.cr_percent ? 'flag-bad' : null) },
     { label: 'Insensitivity (%)', cell: p => fmt(p.insensitivity_percent, 3), num: true, cls: p => (p.insensitivity_percent > g.insensitivity_percent ? 'flag-bad' : null) },
     { label: 'Status', cell: p => p.status || '—' },
@@ -107,7 +107,7 @@ export async function render(root, { campaignId, pointModelId }, { navigate }) {
           h('p', { class: 'muted' }, `Loading ${pm.loading} · J_ave ${fmt(pm.j_ave, 4)} · ${params.filter(p => p.flags?.length).length} parameter(s) beyond the guidelines`),
           h('div', { class: 'toolbar' }, h('label', {}, 'Reviewer', reviewer)), note, h('div', { class: 'toolbar' }, accept, reject), msg),
         h('div', { class: 'grid2' }, h('div', {}, paramTable), h('div', {}, costTable, modeTable, verTable)),
-        h('h2', {}, 'Frequency responses: flight data vs identified model (fit band shaded)'), fitBoxes,
+        h('h2', {}, 'Frequency responses: flight data vs identified model (fit band shaded)'), h('div', { class: 'grid2' }, fitBoxes),
         h('h2', {}, 'Time-domain verification'), verBoxes.length ? verBoxes : h('p', { class: 'muted' }, 'No verification time histories stored.'),
         h('h2', {}, 'History'), history, audit)));
 

@@ -65,3 +65,16 @@ def frequency_responses(campaign_id: int, db: ReadDb, test_point: str | None = N
                         axis: str | None = None) -> dict[str, Any]:
     """Windows vs composite, direct vs JIO, and data vs model fits of one test point and axis."""
     return svc.frequency_responses(db, campaign_id, test_point, axis)
+
+
+@router.get("/campaigns/{campaign_id}/trends")
+def trends(campaign_id: int, db: ReadDb, derivatives: str | None = None) -> dict[str, Any]:
+    """Derivatives, eigenvalues and responses over airspeed; Cm_alpha and Cm_u over Mach."""
+    names = [d.strip() for d in derivatives.split(",") if d.strip()] if derivatives else None
+    return svc.trends(db, campaign_id, names)
+
+
+@router.get("/campaigns/{campaign_id}/stitched")
+def stitched(campaign_id: int, db: ReadDb) -> dict[str, Any]:
+    """Trim tables, loading extrapolation, validation doublets and the export state."""
+    return svc.stitched_view(db, campaign_id)

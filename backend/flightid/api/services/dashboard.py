@@ -327,7 +327,7 @@ def frequency_responses(session: Session, campaign_id: int, test_point: str | No
     entry = (frs.get(tp) or {}).get(ax) or {} if tp and ax else {}
     fig = entry.get("figures") or {}
     method = entry.get("method")
-    windows = [bode(f"window {w.get('window_s'):g} s", "window", w) for w in fig.get("windows", [])]
+    windows = [bode(f"window {w.get('window_s'):.3g} s", "window", w) for w in fig.get("windows", [])]
     composite_name = f"composite ({fig.get('chosen_method') or method})"
     windows_vs = [c for c in windows + [bode(composite_name, "data", fig.get("composite"))] if c]
     direct_vs = [c for c in (bode("composite, direct (SISO)", "direct", fig.get("composite_direct")),
@@ -350,3 +350,135 @@ def frequency_responses(session: Session, campaign_id: int, test_point: str | No
             "figure_pair": fig.get("pair"), "figure_error": fig.get("error"),
             "windows_vs_composite": windows_vs, "direct_vs_chosen": direct_vs, "responses": responses,
             "point_model": {"id": pm.id, "status": pm.status, "version": pm.version} if pm is not None else None}
+
+
+# --- stitched model: source, trends, tables, validation ------------------------------------------
+
+DEFAULT_DERIVATIVES = ("Zw", "Mw", "Mq", "Mde", "Lp", "Nr", "Yv", "Lv", "Nv", "Lda", "Ndr")
+"""Derivatives the trends view shows until the engineer picks others (Figs. 22-23)."""
+
+
+def stitched_source(session: Session, campaign_id: int) -> tuple[dict[str, Any], dict[str, Any] | None]:
+    """The stitched model to show: the newest one built from accepted point models (a
+    ``stitch`` job), else the pipeline's provisional one (built from every point model before
+    review). Returns (source description, stitched dict or None)."""
+    row = session.scalar(select(models.StitchedModel).where(models.StitchedModel.campaign_id == campaign_id)
+                         .order_by(models.StitchedModel.id.desc()).limit(1))
+    if row is not None:
+        return ({"kind": "approved", "stitched_model_id": row.id, "job_id": row.job_id,
+                 "point_model_ids": row.point_model_ids,
+                 "note": f"stitched model {row.id}, built from {len(row.point_model_ids)} accepted point models"},
+                row.data)
+    job, res = campaign_results(session, campaign_id)
+    return ({"kind": "provisional", "stitched_model_id": None, "job_id": job.id, "point_model_ids": [],
+             "note": "provisional: the pipeline's stitched model, built from every point model before review",
+             "error": res.get("stitch_error")}, res.get("stitched"))
+
+
+def _pairs(arrays: dict[str, Any], labels: list[str], freq: list[float], phases: dict[str, Any]) -> list[dict[str, Any]]:
+    return [{"pair": pair, "curves": [{"name": lab, "kind": "trend", "freq_radps": freq, "mag_db": mags[i],
+                                       "phase_deg": (phases.get(pair) or [[]] * len(labels))[i]}
+                                      for i, lab in enumerate(labels)]}
+            for pair, mags in arrays.items()]
+
+
+def trends(session: Session, campaign_id: int, derivatives: list[str] | None) -> dict[str, Any]:
+    """Figs. 22-23 (derivatives over airspeed: stitched curve, anchors, the point models with
+    their Cramér-Rao bounds as error bars), 26-28 (responses over airspeed), 29-30 (eigenvalues
+    over airspeed) and 31 (Cm_alpha, Cm_u over Mach)."""
+    source, st = stitched_source(session, campaign_id)
+    if not st:
+        raise ApiError(404, "no_stitched_model", f"campaign {campaign_id} has no stitched model: "
+                       f"{source.get('error') or 'the pipeline did not build one'}")
+    tab, tr = st.get("tables") or {}, st.get("trends") or {}
+    ref = tab.get("reference_loading")
+    all_names = list((tab.get("derivatives") or {}).keys())
+    shown = [d for d in (derivatives or DEFAULT_DERIVATIVES) if d in all_names]
+    pms = session.scalars(select(models.PointModel).where(models.PointModel.campaign_id == campaign_id)
+                          .order_by(models.PointModel.version)).all()
+    newest = {(p.test_point, p.loading, p.axis): p for p in pms}
+    panels = []
+    for name in shown:
+        d = tab["derivatives"][name]
+        pts = [(p.data.get("kias"), p.data["parameters"][name], p.test_point, p.status)
+               for p in newest.values() if p.loading == ref and name in (p.data.get("parameters") or {})]
+        pts = [(k, v, tp, s) for k, v, tp, s in pts if k is not None and v.get("value") is not None
+               and v.get("status") != "eliminated"]
+        panels.append({"name": name, "unit": d.get("unit"),
+                       "curve": {"kias": tab.get("kias"), "values": d.get("curve")},
+                       "anchors": {"kias": tab.get("anchor_kias"), "values": d.get("anchors"),
+                                   "names": tab.get("anchor_names")},
+                       "point_models": {"kias": [k for k, *_ in pts], "values": [v["value"] for _, v, *_ in pts],
+                                        "cr": [v.get("cr") or 0.0 for _, v, *_ in pts],
+                                        "test_points": [tp for _, _, tp, _ in pts], "status": [s for *_, s in pts]}})
+    eig = tr.get("eigenvalues_over_airspeed") or {}
+    eigen = {axis: [{"kias": k, "label": f"{k:g} KIAS", "re": [z[0] for z in row], "im": [z[1] for z in row]}
+                    for k, row in zip(eig.get("kias", []), eig.get(axis, []))]
+             for axis in ("longitudinal", "lateral")}
+    roa = tr.get("responses_over_airspeed") or {}
+    labels = [f"{k:g} KIAS" for k in tr.get("kias", [])] or list(roa.get("labels", []))
+    labels = labels if len(labels) == len(roa.get("labels", [])) else list(roa.get("labels", []))
+    nd = tr.get("nondimensional_over_mach") or {}
+    return {"source": source, "reference_loading": ref, "ref_alt_ft": tab.get("ref_alt_ft"),
+            "interpolation": tab.get("interpolation"), "derivative_names": all_names, "derivatives": panels,
+            "eigenvalues": eigen,
+            "responses_over_airspeed": _pairs(roa.get("magnitude_db") or {}, labels, roa.get("freq_radps") or [],
+                                              roa.get("phase_deg") or {}),
+            "nondimensional": {k: nd.get(k, []) for k in ("kias", "mach", "Cm_alpha", "Cm_u", "Cm_q", "Cm_de")}}
+
+
+def _review_counts(session: Session, campaign_id: int) -> dict[str, int]:
+    pms = session.scalars(select(models.PointModel).where(models.PointModel.campaign_id == campaign_id)
+                          .order_by(models.PointModel.version)).all()
+    newest = {(p.test_point, p.loading, p.axis): p for p in pms}
+    c = Counter(p.status for p in newest.values())
+    return {"total": len(newest), **{s: c.get(s, 0) for s in ("accepted", "provisional", "rejected")}}
+
+
+def stitched_view(session: Session, campaign_id: int) -> dict[str, Any]:
+    """Trim tables over airspeed with the trim data (Fig. 24), responses over loading
+    (Figs. 32-33), validation doublets (Fig. 25), and whether export is possible (only a
+    stitched model built from accepted point models is exported)."""
+    source, st = stitched_source(session, campaign_id)
+    counts = _review_counts(session, campaign_id)
+    accepted = accepted_point_models(session, campaign_id)
+    if source["kind"] == "approved":
+        export = {"enabled": True, "reason": None, "stitched_model_id": source["stitched_model_id"]}
+    elif not accepted:
+        export = {"enabled": False, "stitched_model_id": None,
+                  "reason": f"no point model is accepted yet ({counts['provisional']} provisional, "
+                            f"{counts['rejected']} rejected of {counts['total']}): review them first"}
+    else:
+        export = {"enabled": False, "stitched_model_id": None,
+                  "reason": f"{counts['accepted']} of {counts['total']} point models are accepted but no stitched "
+                            "model has been built from them yet: build it"}
+    export["formats"] = ["csv", "json", "hdf5"]
+    st = st or {}
+    tab = st.get("tables") or {}
+    trim_pts = tab.get("trim_points") or []
+    level = tab.get("level_reference") or []
+    trim_panels = []
+    for key, t in (tab.get("trim") or {}).items():
+        pts = [p for p in trim_pts if p.get(key) is not None]
+        lev = [p for p in level if p.get(key) is not None]
+        trim_panels.append({"name": key, "unit": t.get("unit"), "curve": {"kias": tab.get("kias"), "values": t.get("curve")},
+                            "points": {"kias": [p["kias"] for p in pts], "values": [p[key] for p in pts],
+                                       "labels": [f"{p.get('record')} ({p.get('source')}, {p.get('loading')})" for p in pts]},
+                            "level_reference": {"kias": [p["kias"] for p in lev], "values": [p[key] for p in lev]}})
+    rol = (st.get("trends") or {}).get("responses_over_loading") or {}
+    weights = rol.get("weights_lb") or []
+    wlabels = [f"{w:.0f} lb" for w in weights] if len(weights) == len(rol.get("labels", [])) else list(rol.get("labels", []))
+    loading = {"kias": rol.get("kias"), "light": rol.get("light"), "heavy": rol.get("heavy"),
+               "pairs": _pairs(rol.get("magnitude_db") or {}, wlabels, rol.get("freq_radps") or [], rol.get("phase_deg") or {})}
+    validation = []
+    for name, v in (st.get("validation") or {}).items():
+        units = v.get("units") or {}
+        outs = [{"channel": o, "unit": units.get(o) or "-", "measured": v["measured"][o], "model": v["simulated"][o]}
+                for o in (v.get("simulated") or {}) if o in (v.get("measured") or {})]
+        validation.append({"record": name, "axis": v.get("axis"), "loading": v.get("loading"), "kias": v.get("kias"),
+                           "alt_ft": v.get("alt_ft"), "jrms": v.get("jrms"), "time_s": v.get("time_s", []), "outputs": outs})
+    return {"source": source, "review_counts": counts, "accepted_point_model_ids": [p.id for p in accepted],
+            "export": export, "reference_loading": tab.get("reference_loading"), "ref_alt_ft": tab.get("ref_alt_ft"),
+            "interpolation": tab.get("interpolation"), "trim": trim_panels, "loading": loading,
+            "validation": validation, "trim_check": st.get("trim_check") or [], "anchor_check": st.get("anchor_check") or [],
+            "guidelines": GUIDELINES}

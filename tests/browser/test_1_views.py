@@ -1,0 +1,218 @@
+"""Every view of the dashboard loads on the processed quick campaign without console errors; its
+plots hold the traces the service's read endpoints describe (count and names) and carry axis
+titles with units. A screenshot of each view goes to tests/artifacts/screenshots/."""
+
+from __future__ import annotations
+
+import pytest
+
+pytestmark = pytest.mark.browser
+
+BODE_TITLES = {"Magnitude (dB)", "Phase (deg)", "Frequency (rad/s)"}
+DATA, MODEL, STITCHED = "flight data", "identified model", "stitched model"
+
+
+def api(live, path: str, **params):
+    with live.client() as c:
+        r = c.get(path, params=params)
+        r.raise_for_status()
+        return r.json()
+
+
+def bode_trace_names(curves: list[dict]) -> list[str]:
+    """What bodeFigure draws: magnitude and phase of each curve, coherence where it has one."""
+    names = []
+    for c in curves:
+        names += [c["name"], c["name"]] + ([c["name"]] if c.get("coherence") else [])
+    return names
+
+
+def check_plot(page, plot_id: str, names: list[str], titles: set[str]) -> dict:
+    info = page.plot(plot_id)
+    for _ in range(25):  # a responsive redraw (the page grew a scroll bar) may be redrawing the titles
+        if titles <= set(info["axis_titles"]):
+            break
+        page.page.wait_for_timeout(200)
+        info = page.plot(plot_id)
+    assert info["names"] == names, (plot_id, info["names"])
+    assert info["n_svg_traces"] == len(names), (plot_id, info)
+    assert titles <= set(info["axis_titles"]), (plot_id, info["axis_titles"])
+    assert all("(" in t and ")" in t for t in info["axis_titles"]), f"an axis without unit: {info['axis_titles']}"
+    assert info["modebar_image"], f"{plot_id}: no image export button"
+    return info
+
+
+def test_home_lists_the_campaign(page, live):
+    page.open("#/", "home")
+    assert page.page.locator("#campaign-table a", has_text="Quick synthetic campaign").count() == 1
+    page.screenshot("0-campaigns")
+    assert page.errors == []
+
+
+def test_overview(page, live):
+    ov = api(live, f"/api/dashboard/campaigns/{live.campaign_id}/overview")
+    page.open(f"#/campaign/{live.campaign_id}", "overview")
+    labels = {"accepted": "accepted", "provisional": "in review (provisional)", "rejected": "rejected",
+              "none": "no point model"}
+    info = check_plot(page, "plot-envelope", [labels[t["status"]] for t in ov["envelope"]],
+                      {"Mach number (-)", "Pressure altitude (ft)"})
+    assert sum(len(t["test_points"]) for t in ov["envelope"]) == len(ov["test_points"]) == 3
+    rows = page.page.locator("#test-point-table tbody tr")
+    assert rows.count() == len(ov["test_points"])
+    n_pm = sum(len(p["point_models"]) for p in ov["test_points"])
+    assert n_pm > 0 and page.page.locator("#test-point-table a.pm-link").count() == n_pm
+    assert info["legend"]
+    page.screenshot("1-overview")
+    assert page.errors == []
+
+
+def test_record_browser_linked_zoom(page, live):
+    recs = api(live, "/api/records", campaign_id=live.campaign_id)
+    rec = next(r for r in recs if r["maneuver"] == "sweep" and r["axis"] == "pitch")
+    page.open(f"#/campaign/{live.campaign_id}/records/{rec['id']}", "records")
+    shown = [c for c in ("dlon", "dlat", "dped", "de", "da", "dr", "p", "q", "r", "alpha", "beta", "ax", "ay", "az")
+             if c in rec["channels"]]
+    info = page.plot("plot-timehistory")
+    assert sorted(info["names"]) == sorted(shown) and info["n_svg_traces"] == len(shown)
+    assert "Time (s)" in info["axis_titles"] and "Angular rates (deg/s)" in info["axis_titles"]
+    # one shared time axis: zooming it changes every panel
+    layout = page.page.evaluate("""() => { const el = document.getElementById('plot-timehistory');
+        return Object.keys(el.layout).filter(k => /^xaxis\\d*$/.test(k)); }""")
+    assert layout == ["xaxis"]
+    page.page.evaluate("() => Plotly.relayout('plot-timehistory', {'xaxis.range': [10, 20]})")
+    assert page.page.evaluate("() => document.getElementById('plot-timehistory').layout.xaxis.range") == [10, 20]
+    page.screenshot("3-records")
+    assert page.errors == []
+
+
+def test_checks(page, live):
+    ck = api(live, f"/api/dashboard/campaigns/{live.campaign_id}/checks")
+    assert ck["consistency"], "the quick campaign has consistency checks"
+    page.open(f"#/campaign/{live.campaign_id}/checks", "checks")
+    for i, c in enumerate(ck["consistency"]):
+        check_plot(page, f"plot-consistency-{i}", bode_trace_names(c["curves"]), BODE_TITLES)
+    for i, c in enumerate(ck["correlation"]):
+        if c["coherence"]:
+            names = [s["name"] for s in c["coherence"]] + [s["name"] for s in c["autospectra"]]
+            check_plot(page, f"plot-correlation-{i}", names, {"Coherence γ² (-)", "Autospectrum (dB)", "Frequency (rad/s)"})
+            assert c["recommendation"] in page.page.locator(f"#recommendation-{c['axis']}").text_content()
+    page.screenshot("4-checks")
+    assert page.errors == []
+
+
+@pytest.mark.parametrize("axis", ["longitudinal", "lateral"])
+def test_frequency_responses(page, live, axis):
+    fr = api(live, f"/api/dashboard/campaigns/{live.campaign_id}/frequency-responses", axis=axis)
+    page.open(f"#/campaign/{live.campaign_id}/responses?tp={fr['test_point']}&axis={axis}", "responses")
+    assert fr["windows_vs_composite"] and fr["direct_vs_chosen"] and fr["responses"]
+    info = check_plot(page, "plot-windows", bode_trace_names(fr["windows_vs_composite"]), BODE_TITLES | {"Coherence (-)"})
+    assert len([n for n in info["names"] if n.startswith("window")]) >= 2
+    check_plot(page, "plot-direct-jio", bode_trace_names(fr["direct_vs_chosen"]), BODE_TITLES)
+    fitted = 0
+    for i, r in enumerate(fr["responses"]):
+        info = check_plot(page, f"plot-fit-{i}", bode_trace_names(r["curves"]), BODE_TITLES)
+        assert DATA in info["names"]
+        if MODEL in info["names"]:  # a response the point model fitted: its fit band is shaded
+            fitted += 1
+            shapes = page.page.evaluate(f"() => document.getElementById('plot-fit-{i}').layout.shapes")
+            assert shapes and [shapes[0]["x0"], shapes[0]["x1"]] == r["band_radps"]
+    assert fitted >= 3
+    page.screenshot(f"5-responses-{axis}")
+    assert page.errors == []
+
+
+def test_review(page, live):
+    pms = api(live, "/api/point-models", campaign_id=live.campaign_id, latest="true")
+    pm = pms[0]
+    plots = api(live, f"/api/dashboard/point-models/{pm['id']}/plots")
+    page.open(f"#/campaign/{live.campaign_id}/point-model/{pm['id']}", "review")
+    for i, f in enumerate(plots["fits"]):
+        check_plot(page, f"plot-fit-{i}", bode_trace_names(f["curves"]), BODE_TITLES | {"Coherence (-)"})
+    with_th = [v for v in plots["verification"] if v["outputs"]]
+    assert with_th, "the point model has verification time histories"
+    for i, v in enumerate(with_th):
+        names = [n for _ in v["outputs"] for n in (DATA, MODEL)]
+        info = check_plot(page, f"plot-verification-{i}", names, {"Time (s)"})
+        assert f"{v['outputs'][0]['channel']} ({v['outputs'][0]['unit']})" in info["axis_titles"]
+    rows = page.page.locator("#parameter-table tbody tr")
+    assert rows.count() == len(plots["parameters"])
+    header = page.page.locator("#parameter-table thead").text_content()
+    assert "CR bound (%)" in header and "Insensitivity (%)" in header
+    flagged = [p for p in plots["parameters"] if p["flags"]]
+    assert page.page.locator("#parameter-table tr.flag-bad").count() == len(flagged)
+    assert page.page.locator("#cost-table tbody tr").count() == len(plots["costs"]) + 1
+    assert page.page.locator("#mode-table tbody tr").count() == len(plots["modes"])
+    assert page.page.locator("#version-table tbody tr").count() >= 1
+    page.screenshot("6-review")
+    assert page.errors == []
+
+
+def test_jobs(page, live):
+    page.open(f"#/campaign/{live.campaign_id}/jobs/{live.pipeline_job_id}", "jobs")
+    row = page.page.locator("#job-table tbody tr", has_text=f"#{live.pipeline_job_id}")
+    assert row.count() == 1 and "succeeded" in row.text_content()
+    assert page.page.locator("#job-progress").get_attribute("value") == "1"
+    assert "succeeded" in page.page.locator("#job-log").text_content()
+    page.screenshot("9-jobs")
+    assert page.errors == []
+
+
+def test_deep_link_survives_reload(page, live):
+    pm = api(live, "/api/point-models", campaign_id=live.campaign_id, latest="true")[-1]
+    page.open(f"#/campaign/{live.campaign_id}/point-model/{pm['id']}", "review")
+    page.page.reload()
+    page.wait_view("review")
+    assert f"{pm['test_point']} {pm['axis']}" in page.page.locator("#title-review").text_content()
+    assert page.page.locator('#nav a[aria-current="page"]').text_content() == "Point-model review"
+    assert page.errors == []
+
+
+def test_keyboard_reaches_the_decision_buttons(page, live):
+    pm = api(live, "/api/point-models", campaign_id=live.campaign_id, latest="true")[0]
+    page.open(f"#/campaign/{live.campaign_id}/point-model/{pm['id']}", "review")
+    seen = set()
+    for _ in range(80):
+        page.page.keyboard.press("Tab")
+        seen.add(page.page.evaluate("() => document.activeElement.id || document.activeElement.textContent.trim()"))
+        if {"accept", "reject"} <= seen:
+            break
+    assert {"reviewer", "review-note", "accept", "reject"} <= seen
+    outline = page.page.evaluate("() => getComputedStyle(document.activeElement).outlineStyle")
+    assert outline != "none"  # visible focus
+    assert page.errors == []
+
+
+def test_trends(page, live):
+    tr = api(live, f"/api/dashboard/campaigns/{live.campaign_id}/trends")
+    page.open(f"#/campaign/{live.campaign_id}/trends", "trends")
+    assert len(tr["derivatives"]) >= 6
+    for i, p in enumerate(tr["derivatives"]):
+        info = check_plot(page, f"plot-derivative-{i}", ["stitched model", "stitched anchors", "point models ± CR bound"],
+                          {"Indicated airspeed (kt)", f"{p['name']} ({p['unit']})"})
+        assert len(p["point_models"]["kias"]) >= 1  # reference-loading point models with error bars
+    for axis in ("longitudinal", "lateral"):
+        check_plot(page, f"plot-eigen-{axis}", [r["label"] for r in tr["eigenvalues"][axis]],
+                   {"Real part (1/s)", "Imaginary part (rad/s)"})
+    assert len(tr["responses_over_airspeed"]) >= 3
+    for i, r in enumerate(tr["responses_over_airspeed"]):
+        check_plot(page, f"plot-airspeed-response-{i}", bode_trace_names(r["curves"]), BODE_TITLES)
+    check_plot(page, "plot-cm-mach", ["Cm_alpha", "Cm_u"], {"Mach number (-)", "Cm_alpha (1/rad)", "Cm_u (-)"})
+    page.screenshot("7-trends")
+    assert page.errors == []
+
+
+def test_stitched_model_view(page, live):
+    sv = api(live, f"/api/dashboard/campaigns/{live.campaign_id}/stitched")
+    page.open(f"#/campaign/{live.campaign_id}/stitched", "stitched")
+    assert sv["trim"] and sv["loading"]["pairs"] and sv["validation"]
+    names = [n for _ in sv["trim"] for n in ("stitched trim table", "trim data (flight)", "repurposed LSS grid")]
+    check_plot(page, "plot-trim", names, {"Indicated airspeed (kt)", "alpha (deg)", "thrust (lbf)"})
+    for i, p in enumerate(sv["loading"]["pairs"]):
+        info = check_plot(page, f"plot-loading-{i}", bode_trace_names(p["curves"]), BODE_TITLES)
+        assert {"25343 lb", "27387 lb"} <= set(info["names"])
+    for i, v in enumerate(sv["validation"]):
+        names = [n for _ in v["outputs"] for n in (DATA, STITCHED)]
+        check_plot(page, f"plot-validation-{i}", names, {"Time (s)"})
+    assert page.page.locator("#validation-table tbody tr").count() == len(sv["validation"])
+    page.screenshot("8-stitched")
+    assert page.errors == []
