@@ -28,9 +28,11 @@ import httpx
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path[:0] = [str(ROOT / "tests"), str(ROOT / "tests" / "api")]
-from apihelpers import campaign_files, campaign_zip, free_port, zip_folder  # noqa: E402  (the API tests' helpers)
+sys.path.insert(0, str(ROOT / "tests"))
 from conftest import quick_campaign_dir  # noqa: E402  (tests/conftest.py: the cached quick campaign)
+
+sys.path.insert(0, str(ROOT / "tests" / "api"))
+from apihelpers import campaign_files, campaign_zip, free_port, zip_folder  # noqa: E402  (the API tests' helpers)
 
 
 def serve(data_dir: Path, workers: int) -> tuple[subprocess.Popen, str]:
@@ -118,8 +120,8 @@ def prepare(c: httpx.Client, campaign_dir: Path, n_pipeline: int) -> dict:
     assert all(j["status"] == "succeeded" for j in jobs), [j["error"] for j in jobs]
     per_job = [seconds(j) for j in jobs]
     print(f"pipeline jobs (quick campaign, {n_pipeline} at once, 2 workers, {os.cpu_count()} CPUs): "
-          f"{', '.join(f'{s:.1f}' for s in per_job)} s each, {wall:.1f} s wall -> {3600 * n_pipeline / wall:.0f} jobs/h "
-          f"(one job alone would take about {min(per_job):.0f} s or less)")
+          f"{', '.join(f'{s:.1f}' for s in per_job)} s each (running side by side), {wall:.1f} s wall -> "
+          f"{3600 * n_pipeline / wall:.0f} jobs/h")
     pm_ids = jobs[0]["result"]["point_model_ids"]
     for i in c.get("/api/point-models", params={"campaign_id": cid, "latest": True}).json():
         etag = c.get(f"/api/point-models/{i['id']}").headers["etag"]

@@ -12,7 +12,7 @@ from typing import Any, BinaryIO
 
 import h5py
 from sqlalchemy import func, select
-from sqlalchemy.orm import Session
+from sqlalchemy.orm import Session, defer
 
 from flightid.api.deps import AppState
 from flightid.api.problems import ApiError
@@ -176,7 +176,7 @@ def campaign_detail(session: Session, campaign_id: int) -> CampaignDetail:
     model per axis, the records, the recent jobs."""
     row = get_campaign(session, campaign_id)
     records = session.scalars(select(models.Record).where(models.Record.campaign_id == campaign_id).order_by(models.Record.id)).all()
-    jobs = session.scalars(select(models.Job).where(models.Job.campaign_id == campaign_id)
+    jobs = session.scalars(select(models.Job).options(defer(models.Job.log)).where(models.Job.campaign_id == campaign_id)
                            .order_by(models.Job.id.desc()).limit(50)).all()
     pms = session.execute(select(models.PointModel.id, models.PointModel.test_point, models.PointModel.loading,
                                  models.PointModel.axis, models.PointModel.version, models.PointModel.status)

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from sqlalchemy import select
-from sqlalchemy.orm import Session
+from sqlalchemy.orm import Session, defer
 
 from flightid.api.deps import AppState
 from flightid.api.problems import ApiError
@@ -62,7 +62,7 @@ def reused_key(session: Session, key: str | None) -> bool:
 
 def list_jobs(session: Session, campaign_id: int | None, status: str | None, kind: str | None,
               limit: int, offset: int) -> list[JobOut]:
-    q = select(models.Job).order_by(models.Job.id.desc()).limit(limit).offset(offset)
+    q = select(models.Job).options(defer(models.Job.log)).order_by(models.Job.id.desc()).limit(limit).offset(offset)
     if campaign_id is not None:
         q = q.where(models.Job.campaign_id == campaign_id)
     if status is not None:

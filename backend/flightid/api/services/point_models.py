@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 from sqlalchemy import select
-from sqlalchemy.orm import Session
+from sqlalchemy.orm import Session, defer
 
 from flightid.api.problems import ApiError
 from flightid.api.schemas import PointModelDetail, PointModelOut, ReviewIn, ReviewOut, ReviewResult
@@ -13,8 +15,20 @@ from flightid.db.store import etag_of
 STATUS_OF_DECISION = {"accept": "accepted", "reject": "rejected"}
 
 
-def point_model_out(pm: models.PointModel) -> PointModelOut:
-    j_ave = pm.data.get("j_ave")
+J_AVE = models.PointModel.data["j_ave"].as_float()
+"""J_ave read inside the database (JSON path): listing point models never loads their ``data``
+(a few hundred kB each: responses and verification time histories)."""
+
+
+def summaries() -> Any:
+    """``SELECT point_model (without data), j_ave``."""
+    return select(models.PointModel, J_AVE).options(defer(models.PointModel.data))
+
+
+def point_model_out(pm: models.PointModel, j_ave: float | None | str = "from data") -> PointModelOut:
+    """The list view; ``j_ave`` from :func:`summaries` (else read from the loaded ``data``)."""
+    if j_ave == "from data":
+        j_ave = pm.data.get("j_ave")
     return PointModelOut(id=pm.id, campaign_id=pm.campaign_id, test_point=pm.test_point, loading=pm.loading,
                          axis=pm.axis, version=pm.version, job_id=pm.job_id, status=pm.status, etag=pm.etag,
                          j_ave=float(j_ave) if isinstance(j_ave, (int, float)) else None, created_at=pm.created_at)
@@ -40,8 +54,11 @@ def point_model_detail(pm: models.PointModel, include: set[str] | frozenset[str]
                             responses=d.get("responses"), data=d if "data" in include else None)
 
 
-def get_point_model(session: Session, pm_id: int, *, for_update: bool = False) -> models.PointModel:
+def get_point_model(session: Session, pm_id: int, *, for_update: bool = False,
+                    with_data: bool = True) -> models.PointModel:
     q = select(models.PointModel).where(models.PointModel.id == pm_id)
+    if not with_data:
+        q = q.options(defer(models.PointModel.data))
     pm = session.scalar(q.with_for_update() if for_update else q)
     if pm is None:
         raise ApiError(404, "not_found", f"point model {pm_id} does not exist")
@@ -50,17 +67,17 @@ def get_point_model(session: Session, pm_id: int, *, for_update: bool = False) -
 
 def list_point_models(session: Session, campaign_id: int | None, test_point: str | None, axis: str | None,
                       status: str | None, latest: bool) -> list[PointModelOut]:
-    q = select(models.PointModel).order_by(models.PointModel.campaign_id, models.PointModel.test_point,
-                                           models.PointModel.loading, models.PointModel.axis, models.PointModel.version)
+    q = summaries().order_by(models.PointModel.campaign_id, models.PointModel.test_point,
+                             models.PointModel.loading, models.PointModel.axis, models.PointModel.version)
     for column, value in ((models.PointModel.campaign_id, campaign_id), (models.PointModel.test_point, test_point),
                           (models.PointModel.axis, axis), (models.PointModel.status, status)):
         if value is not None:
             q = q.where(column == value)
-    rows = list(session.scalars(q))
+    rows = list(session.execute(q))
     if latest:
-        newest = {(r.campaign_id, r.test_point, r.loading, r.axis): r for r in rows}
+        newest = {(r[0].campaign_id, r[0].test_point, r[0].loading, r[0].axis): r for r in rows}
         rows = list(newest.values())
-    return [point_model_out(r) for r in rows]
+    return [point_model_out(pm, j_ave) for pm, j_ave in rows]
 
 
 def _strip(tag: str) -> str:
@@ -71,7 +88,8 @@ def _strip(tag: str) -> str:
 def review(session: Session, pm_id: int, if_match: str | None, body: ReviewIn) -> ReviewResult:
     """Record an accept/reject decision. ``If-Match`` must carry the model's current ETag:
     missing -> 428, stale -> 412. Each decision is a new audit row; the ETag changes."""
-    pm = get_point_model(session, pm_id, for_update=True)
+    pm = get_point_model(session, pm_id, for_update=True, with_data=False)
+    j_ave = session.scalar(select(J_AVE).where(models.PointModel.id == pm_id))
     if not if_match:
         raise ApiError(428, "precondition_required", "send If-Match with the point model's ETag (GET it first)")
     if pm.etag not in {_strip(t) for t in if_match.split(",")}:
@@ -83,10 +101,10 @@ def review(session: Session, pm_id: int, if_match: str | None, body: ReviewIn) -
     pm.status = STATUS_OF_DECISION[body.decision]
     pm.etag = etag_of(pm, row.id)
     session.commit()
-    return ReviewResult(point_model=point_model_out(pm), review=ReviewOut.model_validate(row))
+    return ReviewResult(point_model=point_model_out(pm, j_ave), review=ReviewOut.model_validate(row))
 
 
 def list_reviews(session: Session, pm_id: int) -> list[ReviewOut]:
-    get_point_model(session, pm_id)
+    get_point_model(session, pm_id, with_data=False)
     q = select(models.Review).where(models.Review.point_model_id == pm_id).order_by(models.Review.id)
     return [ReviewOut.model_validate(r) for r in session.scalars(q)]

@@ -14,7 +14,7 @@ import zipfile
 from typing import Any
 
 from sqlalchemy import select
-from sqlalchemy.orm import Session
+from sqlalchemy.orm import Session, defer
 
 from flightid import __version__
 from flightid.api.deps import AppState
@@ -28,8 +28,8 @@ EXPORT_MEDIA = {"json": "application/json", "csv": "application/zip", "hdf5": "a
 
 def accepted_point_models(session: Session, campaign_id: int) -> list[models.PointModel]:
     """For each (test point, loading, axis) the newest accepted version."""
-    q = (select(models.PointModel).where(models.PointModel.campaign_id == campaign_id,
-                                         models.PointModel.status == "accepted")
+    q = (select(models.PointModel).options(defer(models.PointModel.data))
+         .where(models.PointModel.campaign_id == campaign_id, models.PointModel.status == "accepted")
          .order_by(models.PointModel.version))
     newest = {(p.test_point, p.loading, p.axis): p for p in session.scalars(q)}
     return sorted(newest.values(), key=lambda p: p.id)
@@ -79,7 +79,8 @@ def list_stitched(session: Session, campaign_id: int | None) -> list[StitchedOut
 
 def provenance(session: Session, row: models.StitchedModel) -> dict[str, Any]:
     """Which point models, who accepted them and when, software version, input file hashes."""
-    pms = session.scalars(select(models.PointModel).where(models.PointModel.id.in_(row.point_model_ids))).all()
+    pms = session.scalars(select(models.PointModel).options(defer(models.PointModel.data))
+                          .where(models.PointModel.id.in_(row.point_model_ids))).all()
     items = []
     for pm in sorted(pms, key=lambda p: p.id):
         accept = session.scalar(select(models.Review).where(models.Review.point_model_id == pm.id,
