@@ -96,11 +96,11 @@ def _fig21_errors(res: StitchResult, light, kias: float) -> dict[str, tuple[floa
 
 FIG21_IDENTIFIED_XFAIL = pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
     "identification accuracy, not stitching: with the pipeline's identified point models "
-    "(quick campaign, 06:03 UTC) the stitched light-loading responses miss the truth by "
-    "w/df 2.9 dB 8.9 deg, r/dr 1.7 dB 12.4 deg, r/da 3.3 dB 13.2 deg (q/de 0.3 dB 1.1 deg, "
-    "p/da 1.1 dB 6.7 deg, p/dh 0.8 dB 8.1 deg pass); they follow the identified TP3 model "
-    "(Nr -0.578 vs truth -0.490, Xdf -1.18 vs 0.0015). From the exact point models the same "
-    "stitch is within 0.36 dB and 3.1 deg (the 'truth' case)."))
+    "(quick campaign, 06:25 UTC) the stitched light-loading responses miss the truth by "
+    "r/dr 1.9 dB 12.4 deg and r/da 2.8 dB 14.7 deg (q/de 0.4 dB 1.3 deg, w/df 0.3 dB 2.3 deg, "
+    "p/da 1.3 dB 7.6 deg, p/dh 0.5 dB 5.2 deg pass); they follow the identified TP3 model "
+    "(e.g. Nr about 18 % off the truth). From the exact point models the same stitch is within "
+    "0.36 dB and 3.1 deg (the 'truth' case)."))
 
 
 @pytest.mark.parametrize("label", [pytest.param("identified", marks=FIG21_IDENTIFIED_XFAIL),
