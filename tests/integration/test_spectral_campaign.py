@@ -103,8 +103,8 @@ def test_jio_mostly_within_tolerance_of_truth(quick_campaign: Path, quick_truth:
     """A regression guard of what the engine achieves on the quick campaign, NOT the full claim of
     the issue (that is the strict xfail below). For every must-show pair at least 60 % of the
     points with JIO coherence >= 0.6 are within 1.5 dB and 10 deg of the truth and the median
-    errors are below 1 dB and 6 deg; over all pairs at least 85 % are within. Measured (campaign
-    of 06:05 UTC): worst pair r/dr 70 % within (TP3), medians <= 0.85 dB and 4.9 deg, 91 % of all
+    errors are below 1 dB and 6 deg; over all pairs at least 85 % are within. Measured (quick
+    campaign, seed 0, this tree): worst pair r/dr 70 % within (TP3), medians <= 0.85 dB and 4.9 deg, 91 % of all
     coherent points within tolerance on TP3 and 94 % on TP3L."""
     rows = jio_vs_truth(quick_campaign, quick_truth, tp)
     assert {r["pair"] for r in rows} == set(MUST_SHOW)
@@ -120,13 +120,14 @@ def test_jio_mostly_within_tolerance_of_truth(quick_campaign: Path, quick_truth:
 
 @pytest.mark.xfail(strict=True, reason=(
     "Issue 4 must-show not met on the quick campaign: JIO errors exceed 1.5 dB / 10 deg at some "
-    "coherent (>= 0.6) points of most pairs. Measured on TP3 (campaign of 05:49 UTC): q/de 1.1 dB/6 deg "
-    "(passes), alpha/de 1.9/15 and az/de 1.7/15 at 0.47-0.53 rad/s, r/dr 4.3/26, beta/dr 3.5/18, "
-    "p/da 1.5/22 near the Dutch roll (2.1-2.3 rad/s); 6-9 % of coherent points out of tolerance. All five "
-    "windows agree on these errors, so they are not window bias: the quick piloted sweeps rise from "
-    "0.3 to 16 rad/s in 27 s, leaving few independent averages per frequency (eps under-states "
-    "the error 3-7 times there), and the first seconds of the rise leak the 0.3 rad/s dwell into "
-    "0.45-0.55 rad/s (noise-free open-loop sweep through 1/(s+0.5): +6.6 deg at 0.47 rad/s)."))
+    "coherent (>= 0.6) points of most pairs. Measured on TP3 (quick campaign, seed 0, this tree): "
+    "q/de 1.0 dB/6.5 deg and q/df, p/dh pass; alpha/de 1.9/15 and az/de 1.7/15 at 0.53 rad/s, "
+    "p/da 1.5/21, r/da 3.2/15, r/dr 4.3/26, beta/dr 3.5/18 near the Dutch roll (2.0-2.7 rad/s) and at "
+    "0.53 rad/s; 0-30 % of a pair's coherent points out of tolerance, 8.7 % of all. All five windows "
+    "agree on these errors, so they are not a window bias: the quick piloted sweeps rise from 0.3 to "
+    "16 rad/s in 27 s, leaving few independent averages per frequency (the errors are 3-7 times eps "
+    "there), and the first seconds of the rise leak the 0.3 rad/s dwell into 0.45-0.55 rad/s "
+    "(noise-free open-loop piloted sweep through 1/(s+0.5): +6.6 deg at 0.47 rad/s)."))
 def test_jio_within_tolerance_of_truth_wherever_coherent(quick_campaign: Path, quick_truth: dict) -> None:
     """Issue 4: JIO bare-airframe responses within 1.5 dB and 10 deg of the truth linearization
     wherever the JIO coherence >= 0.6 (TP3, the must-show pairs)."""
