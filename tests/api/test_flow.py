@@ -181,7 +181,11 @@ def test_stitched_export_provenance_names_the_review(quick_stitched):
     print(json.dumps(prov["anchors"][0], indent=1))
     approved = {p["point_model_id"]: p for p in quick_stitched["approved"]}
     sources = [a["source"][axis] for a in prov["anchors"] for axis in ("longitudinal", "lateral") if axis in a["source"]]
-    assert len(sources) == len(approved)
+    # the anchors are the point models at the reference loading (the other loading's models
+    # inform the loading scaling, and the stitched model's ``approvals`` lists all of them)
+    ref = prov["reference_loading"]["name"] if isinstance(prov["reference_loading"], dict) else prov["reference_loading"]
+    at_ref = {i for i, p in approved.items() if p["loading"] == ref}
+    assert {src["model_id"] for src in sources} == at_ref and len(sources) == len(at_ref) >= 4
     for src in sources:
         assert src["model_id"] in approved and src["version"] == approved[src["model_id"]]["version"]
         assert src["reviewer"] == "t.reviewer" and src["approved_at"]
