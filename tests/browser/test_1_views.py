@@ -28,6 +28,7 @@ def bode_trace_names(curves: list[dict]) -> list[str]:
 
 
 def check_plot(page, plot_id: str, names: list[str], titles: set[str]) -> dict:
+    assert names, f"{plot_id}: the endpoint gave nothing to draw"
     info = page.plot(plot_id)
     for _ in range(25):  # a responsive redraw (the page grew a scroll bar) may be redrawing the titles
         if titles <= set(info["axis_titles"]):
@@ -87,7 +88,7 @@ def test_record_browser_linked_zoom(page, live):
 
 def test_checks(page, live):
     ck = api(live, f"/api/dashboard/campaigns/{live.campaign_id}/checks")
-    assert ck["consistency"], "the quick campaign has consistency checks"
+    assert ck["summary"] and ck["consistency"], "the quick campaign has consistency checks"
     page.open(f"#/campaign/{live.campaign_id}/checks", "checks")
     for i, c in enumerate(ck["consistency"]):
         check_plot(page, f"plot-consistency-{i}", bode_trace_names(c["curves"]), BODE_TITLES)
@@ -95,7 +96,8 @@ def test_checks(page, live):
         if c["coherence"]:
             names = [s["name"] for s in c["coherence"]] + [s["name"] for s in c["autospectra"]]
             check_plot(page, f"plot-correlation-{i}", names, {"Coherence γ² (-)", "Autospectrum (dB)", "Frequency (rad/s)"})
-            assert c["recommendation"] in page.page.locator(f"#recommendation-{c['axis']}").text_content()
+            assert c["recommendation"] in page.page.locator(f"#recommendation-{i}").text_content()
+    assert page.page.locator("#consistency-table tbody tr").count() == len(ck["summary"])
     page.screenshot("4-checks")
     assert page.errors == []
 

@@ -282,35 +282,48 @@ def _choose(options: list[str], wanted: str | None, what: str) -> str | None:
 
 
 def checks(session: Session, campaign_id: int, test_point: str | None) -> dict[str, Any]:
-    """Kinematic consistency (Figs. 6-7: data vs the fitted K, tau model with the numbers) and
-    input cross-correlation (Figs. 9-11: coherence between surfaces, autospectra, the
-    recommendation) of one test point, pooled over its sweeps."""
+    """Kinematic consistency (Figs. 6-7: measured vs reconstructed with the fitted K, tau model)
+    and input cross-correlation (Figs. 9-11: coherence between surfaces, autospectra, the
+    recommendation) of one test point: the combined numbers per check, and the curves of the
+    records the pipeline keeps them for (the first sweep of each excited input)."""
     _, res = campaign_results(session, campaign_id)
-    pooled = (res.get("checks") or {}).get("test_points") or {}
-    tp = _choose(sorted(pooled), test_point, "test_point")
+    ck = res.get("checks") or {}
+    pooled, per_record = ck.get("test_points") or {}, ck.get("records") or {}
+    tps = sorted(set(pooled) | {r.get("test_point") for r in per_record.values() if r.get("test_point")})
+    tp = _choose(tps, test_point, "test_point")
     entry = pooled.get(tp, {}) if tp else {}
-    consistency = []
-    for name, c in (entry.get("consistency") or {}).items():
-        consistency.append({"name": name, "band_radps": c.get("band_radps"),
-                            "numbers": {k: c.get(k) for k in ("K", "K_cr", "scale_error_percent", "tau_ms",
-                                                              "tau_cr_ms", "cost")},
-                            "curves": [x for x in (bode(DATA, "data", c.get("data")),
-                                                   bode("fitted K, tau model", "model", c.get("fit"), coherence=False)) if x]})
-    correlation = []
-    for axis, c in (entry.get("correlation") or {}).items():
-        freq = c.get("freq_radps") or []
-        correlation.append({"axis": axis, "surfaces": c.get("surfaces", []), "recommendation": c.get("recommendation"),
-                            "reason": c.get("reason"), "reliable": c.get("reliable"), "band_radps": c.get("band_radps"),
-                            "primary": c.get("primary"), "max_average_coherence": c.get("max_average_coherence"),
-                            "average_coherence": c.get("average_coherence") or {},
-                            "autospectrum_ratio_db": c.get("autospectrum_ratio_db") or {},
-                            "coherence": [{"name": f"γ² {pair}", "freq_radps": freq, "y": y}
-                                          for pair, y in (c.get("coherence") or {}).items()],
-                            "autospectra": [{"name": f"G {s}", "freq_radps": freq, "y": y}
-                                            for s, y in (c.get("autospectrum_db") or {}).items()]})
-    return {"test_points": sorted(pooled), "test_point": tp, "consistency": consistency,
+    summary = [{"name": name, "records": c.get("records", []),
+                "numbers": {k: c.get(k) for k in ("K", "K_cr", "scale_error_percent", "tau_ms", "tau_cr_ms", "cost")}}
+               for name, c in (entry.get("consistency") or {}).items()]
+    consistency, correlation = [], []
+    for rec, r in per_record.items():
+        if r.get("test_point") != tp:
+            continue
+        for name, c in (r.get("consistency") or {}).items():
+            curves = [x for x in (bode(DATA, "data", c.get("data")),
+                                  bode("fitted K, tau model", "model", c.get("fit"), coherence=False)) if x]
+            if curves:
+                consistency.append({"name": name, "record": rec, "band_radps": c.get("band_radps"),
+                                    "numbers": {k: c.get(k) for k in ("K", "K_cr", "scale_error_percent", "tau_ms",
+                                                                      "tau_cr_ms", "cost")}, "curves": curves})
+        c = r.get("correlation")
+        if c:
+            freq = c.get("freq_radps") or []
+            correlation.append({"record": rec, "axis": r.get("axis"), "excited_input": r.get("excited_input"),
+                                "surfaces": c.get("surfaces", []), "recommendation": c.get("recommendation"),
+                                "reason": c.get("reason"), "reliable": c.get("reliable"), "band_radps": c.get("band_radps"),
+                                "primary": c.get("primary"), "max_average_coherence": c.get("max_average_coherence"),
+                                "average_coherence": c.get("average_coherence") or {},
+                                "autospectrum_ratio_db": c.get("autospectrum_ratio_db") or {},
+                                "coherence": [{"name": f"γ² {pair}", "freq_radps": freq, "y": y}
+                                              for pair, y in (c.get("coherence") or {}).items()],
+                                "autospectra": [{"name": f"G {a}", "freq_radps": freq, "y": y}
+                                                for a, y in (c.get("autospectrum_db") or {}).items()]})
+    axes = {a: {"method": e.get("method"), "reason": e.get("reason"), "max_average_coherence": e.get("max_average_coherence")}
+            for a, e in ((res.get("frequency_responses") or {}).get(tp) or {}).items()} if tp else {}
+    return {"test_points": tps, "test_point": tp, "summary": summary, "consistency": consistency,
             "corrections": entry.get("corrections") or {}, "correlation": correlation,
-            "records": entry.get("records", [])}
+            "methods": axes, "records": entry.get("records", [])}
 
 
 # --- frequency responses -------------------------------------------------------------------------
