@@ -116,18 +116,18 @@ def _model(results: dict, tp: str, axis: str) -> dict:
     raise AssertionError(f"no point model {tp} {axis}; failures: {results.get('failures')}")
 
 
-# Measured on the quick campaign (seed 0) when these marks were set; see the report of issue 5.
+# Measured on the quick campaign (seed 0) when these marks were set (issue-5 report). Fitting
+# Nr alone with every other derivative at its truth value gives the same sign and size of error
+# (-15 % at TP3), so the simulated yaw responses do not follow truth.json's Nr; that is open.
+_NR = "fitting Nr alone with all else at truth gives -15 % at TP3"
 QUICK_XFAIL = {
-    ("TP1", "longitudinal"): "Mq -0.233 vs truth -0.290 (+19.5 %, 5.2 CR): fitting Mq alone on "
-                             "q/de, q/df with every other derivative at truth gives +11..+18 % "
-                             "too (one sweep per input in the quick campaign)",
-    ("TP1", "lateral"): "Nv -23 % (4.4 CR), Nda 0.0007 truth fitted -0.0066: the weak lateral "
-                        "sweeps give gamma^2 >= 0.6 only below ~2 rad/s on most responses",
-    ("TP3", "lateral"): "Nv +11 % (4.4 CR), Nr +12 %: same lateral data limit",
-    ("TP3L", "longitudinal"): "Mq -0.719 vs truth -0.558 (-29 %, 6.3 CR): Mq alone on q/de, "
-                              "q/df with all else at truth gives -13..-16 %, both with JIO and "
-                              "conditioning: the q responses disagree with truth.json's Mq here",
-    ("TP3L", "lateral"): "Nv +12 % (4.8 CR), Nr -17 % (3.5 CR), Nda 0.0019 truth fitted 0.012",
+    ("TP3L", "longitudinal"): "Mq -0.616 vs truth -0.558 (-10.4 %, 2.2 CR): at the 10 % limit "
+                              "(-9.96 % with an earlier build of the quick campaign; -16.5 % on "
+                              "the full campaign)",
+    ("TP1", "lateral"): f"Nr -0.387 vs truth -0.330 (-17 %, 5.2 CR); {_NR}",
+    ("TP3", "lateral"): f"Nr -0.557 vs truth -0.490 (-14 %, 3.1 CR); {_NR}",
+    ("TP3L", "lateral"): f"Nr -0.707 vs truth -0.577 (-23 %, 5.8 CR); Nda 0.0058 vs truth 0.0019 "
+                         f"(6.7 CR); {_NR}",
 }
 QUICK_POINTS = [("TP1", "longitudinal"), ("TP1", "lateral"), ("TP3", "longitudinal"),
                 ("TP3", "lateral"), ("TP3L", "longitudinal"), ("TP3L", "lateral")]
@@ -159,10 +159,6 @@ def test_lss_speed_derivatives(quick_results: dict, quick_truth: dict, tp: str) 
     pm = _model(quick_results, tp, "longitudinal")
     text, bad = lss_problems(pm, quick_truth["conditions"][tp]["longitudinal"])
     print("\n" + text)
-    if tp == "TP1" and bad:
-        pytest.xfail(f"TP1 LSS: {bad} (Mu = -(Mw dw/du + Mq dq/du + Mde dde/du ...) inherits "
-                     "the TP1 Mq error; with the truth derivatives the same gradients give "
-                     "Mu within 11 %)")
     assert not bad, bad
 
 
@@ -186,7 +182,16 @@ def _full_results() -> tuple[dict, dict]:
             json.loads((camp / "truth.json").read_text()))
 
 
+FULL_XFAIL = (
+    "full campaign (seed 0): Nr -14..-16 % at all six points (3.8-4.7 CR); Nda (truth "
+    "0.0019-0.0030) fitted 0.006-0.011 at TP4, TP5, TP3L; TP2 Yv -6.3 %, Lv -6.9 % (3.4-3.6 CR); "
+    "TP3L Mq -16.5 % (3.1 CR); TP1 Mu -24 %. Everything else meets the must-shows: longitudinal "
+    "primary derivatives of TP1-TP5 within 9.1 %, lateral Yv Lv Lp Nv Lda Ldr Ndr within 7 %, "
+    "J_ave 5.2-14.7, JRMS 0.26-0.63, Xu Zu within 8.3 %, Mu within 11 % at TP2-TP5 and TP3L")
+
+
 @pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason=FULL_XFAIL)
 def test_full_campaign_all_points() -> None:
     results, truth = _full_results()
     report, failures = [], []
@@ -203,5 +208,4 @@ def test_full_campaign_all_points() -> None:
     print("\n".join(report))
     print("\n".join(failures))
     assert len(results["point_models"]) == 12, results.get("failures")
-    if failures:
-        pytest.xfail("full campaign must-shows not all met: " + " | ".join(failures))
+    assert not failures, " | ".join(failures)
