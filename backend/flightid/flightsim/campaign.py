@@ -70,8 +70,9 @@ from flightid.conventions import G_FTPS2, KT_TO_FTPS
 from flightid.errors import FlightIdError
 from flightid.flightsim import maneuvers as mv
 from flightid.flightsim.airframe import Airframe, LinearAirframe, Trim
-from flightid.flightsim.control_laws import (ClosedLoop, FcsConfig, FcsGains, GainSchedule,
-                                             closed_loop, design_gains, make_schedule)
+from flightid.flightsim.control_laws import (SURFACES, ClosedLoop, FcsConfig, FcsGains,
+                                             GainSchedule, closed_loop, design_gains,
+                                             make_schedule)
 from flightid.flightsim.sensors import RECORD_UNITS, SensorSpec
 from flightid.flightsim.simulate import PilotGains, SimCase, SimResult, simulate_batch
 from flightid.physics.turbulence import DrydenSpec, mil8785c_spec
@@ -101,10 +102,13 @@ SWEEP_LIMITS: dict[str, dict[str, float]] = {
     "df_inj": {"alpha": 1.5, "df": 5.0},
     "dh_inj": {"phi": 12.0, "p": 20.0, "beta": 1.5, "dh": 4.0},
 }
-SWEEP_GROWTH_MAX: float = 4.0
+SWEEP_GROWTH_MAX: float = 6.0
 """Largest factor by which a sweep's amplitude grows above its low-frequency value (where the
 attitude limits of ``SWEEP_LIMITS`` bind) as the frequency rises and the excursions shrink: the
 pilot opens up the stick, the injection generator follows its amplitude table."""
+SWEEP_RATE_FRACTION: float = 0.7
+"""Sweeps keep every surface rate below this fraction of its actuator rate limit (model
+estimate; the +-15 % pilot irregularity and the off-axis inputs come on top)."""
 DOUBLET_LIMITS: dict[str, dict[str, float]] = {
     "dlon": {"alpha": 2.0}, "dlat": {"p": 15.0}, "dped": {"beta": 2.0}}
 DOUBLET_WIDTH_S: dict[str, float] = {"dlon": 0.8, "dlat": 1.0, "dped": 1.0}
@@ -198,12 +202,17 @@ def plan_campaign(quick: bool = False) -> list[PlannedRecord]:
 
 
 def _amplitude_at(cl: ClosedLoop, ref: str, limits: dict[str, float], omega_radps: np.ndarray,
-                  envelope: np.ndarray) -> np.ndarray:
+                  envelope: np.ndarray, rate_limits_degps: dict[str, float] | None = None
+                  ) -> np.ndarray:
     """Per frequency, the largest input amplitude whose responses (closed-loop model, times the
-    sweep's amplitude ``envelope`` at each of ``omega_radps``) stay within ``limits``."""
+    sweep's amplitude ``envelope`` at each of ``omega_radps``) stay within ``limits`` and whose
+    surface rates ``omega |surface/input|`` stay within ``rate_limits_degps`` (deg/s)."""
     amp = np.full(np.shape(omega_radps), np.inf)
     for out, lim in limits.items():
         gain = np.abs(cl.frequency_response(omega_radps, out, ref)) * envelope
+        amp = np.minimum(amp, lim / np.maximum(gain, 1e-9))
+    for surface, lim in (rate_limits_degps or {}).items():
+        gain = omega_radps * np.abs(cl.frequency_response(omega_radps, surface, ref)) * envelope
         amp = np.minimum(amp, lim / np.maximum(gain, 1e-9))
     return amp
 
@@ -216,14 +225,16 @@ def _amplitude(cl: ClosedLoop, ref: str, limits: dict[str, float], omega_radps: 
 
 
 def _sweep_profile(cl: ClosedLoop, ref: str, limits: dict[str, float], omega_radps: np.ndarray,
-                     envelope: np.ndarray) -> tuple[float, np.ndarray]:
+                   envelope: np.ndarray, fcs: FcsConfig) -> tuple[float, np.ndarray]:
     """Low-frequency amplitude and the relative amplitude profile of a sweep: at every frequency
-    the largest input the response limits allow, but no more than ``SWEEP_GROWTH_MAX`` times the
-    low-frequency input, and never less than it. The profile is
-    made non-decreasing up to its peak and non-increasing after (a pilot's smooth envelope)."""
-    amp = _amplitude_at(cl, ref, limits, omega_radps, envelope)
+    the largest input the response limits allow, with every surface rate below
+    ``SWEEP_RATE_FRACTION`` of its actuator's rate limit (the data stay linear), but no more
+    than ``SWEEP_GROWTH_MAX`` times the low-frequency input. The profile is made non-decreasing
+    up to its peak and non-increasing after (a pilot's smooth envelope)."""
+    rates = {s: SWEEP_RATE_FRACTION * r for s, r in zip(SURFACES, fcs.rate_limit_degps)}
+    amp = _amplitude_at(cl, ref, limits, omega_radps, envelope, rates)
     base = float(amp[0])
-    factor = np.clip(amp / base, 1.0, SWEEP_GROWTH_MAX)
+    factor = np.minimum(amp / base, SWEEP_GROWTH_MAX)
     k = int(np.argmax(factor))
     factor[:k + 1] = np.minimum.accumulate(factor[:k + 1][::-1])[::-1]
     factor[k:] = np.minimum.accumulate(factor[k:])
@@ -300,18 +311,21 @@ def _shss_maneuver(name: str, opts: CampaignOptions, rng_off: np.random.Generato
 
 
 def _maneuver(rec: PlannedRecord, cl: ClosedLoop, opts: CampaignOptions,
-              rng_sweep: np.random.Generator, rng_off: np.random.Generator) -> mv.Maneuver:
+              rng_sweep: np.random.Generator, rng_off: np.random.Generator,
+              fcs: FcsConfig = FcsConfig()) -> mv.Maneuver:
     """Sweep, doublet or trim shot of ``rec``, amplitudes sized on the closed loop ``cl``."""
     inp = rec.excited_input
     if rec.maneuver == "sweep":
         piloted = inp in ("dlon", "dlat", "dped")
         lo, hi = opts.piloted_omega_radps if piloted else opts.automated_omega_radps
         w = np.geomspace(lo, hi, 60)
-        env = np.minimum(1.0, np.sqrt(3.0 / w)) if piloted else np.ones_like(w)
-        amp, factor = _sweep_profile(cl, inp, SWEEP_LIMITS[inp], w, env)
+        # the actuator-rate bound of _sweep_profile is what tapers the amplitude at high
+        # frequency, for the pilot as for the injection
+        amp, factor = _sweep_profile(cl, inp, SWEEP_LIMITS[inp], w, np.ones_like(w), fcs)
         if piloted:
             sig = mv.piloted_sweep(opts.sweep_s, amp, rng_sweep, omega_min_radps=lo,
-                                   omega_max_radps=hi, amplitude_profile=(w, factor))
+                                   omega_max_radps=hi, taper_from_radps=hi,
+                                   amplitude_profile=(w, factor))
         else:
             sig = mv.automated_sweep(opts.sweep_s, amp, omega_min_radps=lo, omega_max_radps=hi,
                                      amplitude_profile=(w, factor))
@@ -394,7 +408,7 @@ def build_cases(seed: int = 0, quick: bool = False, fcs: FcsConfig = FcsConfig()
         elif rec.maneuver == "shss":
             m = _shss_maneuver(rec.name, opts, rng_off)
         else:
-            m = _maneuver(rec, cd["cl"], opts, rng_sweep, rng_off)
+            m = _maneuver(rec, cd["cl"], opts, rng_sweep, rng_off, fcs)
         cases.append(SimCase(rec.name, af, cd["trim"], cd["gains"], m, turb, (seed, index)))
         truth_records[rec.name] = {"condition": c.id, "maneuver": rec.maneuver, "axis": rec.axis,
                                    "excited_input": rec.excited_input,
