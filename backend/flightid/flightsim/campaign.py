@@ -17,8 +17,9 @@ Sweeps: piloted (dlon, dlat, dped; ``maneuvers.piloted_sweep``, 0.3-16 rad/s) an
 injections (df_inj, dh_inj; ``maneuvers.automated_sweep``, 0.3-16 rad/s). Their amplitude is sized
 on the closed-loop linear model (``SWEEP_LIMITS``): the low-frequency amplitude keeps the attitude
 excursions within limits, and above it the amplitude grows with frequency (at most
-``SWEEP_GROWTH_MAX`` times) as far as the responses allow, the piloted ones then tapering as
-sqrt(3/omega) above 3 rad/s. Off-axis pilot corrections are band-limited noise from their own
+``SWEEP_GROWTH_MAX`` times) as far as the responses allow, with every surface rate below
+``SWEEP_RATE_FRACTION`` of its actuator's rate limit (which tapers the amplitude at high
+frequency). Off-axis pilot corrections are band-limited noise from their own
 random stream. Record lengths: sweeps 90 s (75 s quick), doublets 20 s, trim shots 10 s.
 
 Outputs in ``out_dir``: ``campaign.toml`` (``flightid.io.campaign``), the records (one CSV each,
