@@ -124,3 +124,29 @@ def test_same_campaign_twice_is_stored_once(service):
     other = campaign_files()
     other["records/tp3_doublet_2.csv"] = csv_text(1200, name="tp3_doublet_2")
     assert upload_campaign(service.client, other)["id"] != first["id"]
+
+
+def test_campaign_size_limits(tmp_path):
+    """One file of a campaign may be at most max_upload_bytes, the whole campaign (unpacked) at
+    most max_campaign_bytes: 413 problems naming the file, nothing stored."""
+    from fastapi.testclient import TestClient
+
+    from apihelpers import Service
+    from flightid.api.app import create_app
+    from flightid.api.settings import Settings
+    settings = Settings(data_dir=tmp_path / "data", workers=0, max_upload_bytes=100_000, max_campaign_bytes=300_000)
+    app = create_app(settings)
+    with TestClient(app) as client:
+        svc = Service(app, client, settings.data_dir)
+        ok = campaign_files(2, 1500)
+        assert max(len(t) for t in ok.values()) < 100_000 < sum(len(t) for t in ok.values()) < 300_000
+        assert upload_campaign(client, ok)["n_records"] == 2
+        big = dict(ok, **{"records/tp3_doublet_2.csv": csv_text(2500, name="tp3_doublet_2")})
+        body = assert_problem(client.post("/api/campaigns/upload", files={"files": ("c.zip", campaign_zip(big))}),
+                              413, "file_too_large")
+        assert body["file"] == "records/tp3_doublet_2.csv", body
+        many = campaign_files(6, 1500)
+        assert_problem(client.post("/api/campaigns/upload", files={"files": ("c.zip", campaign_zip(many))}),
+                       413, "file_too_large")
+        assert svc.count("campaign") == 1 and svc.tmp_leftovers() == []
+    app.state.flightid.engine.dispose()

@@ -54,3 +54,39 @@ def test_demo_quick_no_serve_runs_then_reuses(quick_campaign, tmp_path):
         assert conn.execute("SELECT count(*) FROM job").fetchone()[0] == 1
         assert conn.execute("SELECT count(*) FROM point_model").fetchone()[0] == n_pm
         assert conn.execute("SELECT count(*) FROM campaign").fetchone()[0] == 1
+
+    # a third run serves: the dashboard and the API on the data the first run made
+    import signal
+    import socket
+    import time
+
+    import httpx
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    log = tmp_path / "serve.log"
+    with open(log, "wb") as out:
+        proc = subprocess.Popen([sys.executable, "-m", "flightid", "demo", "--quick", "--dir", str(tmp_path),
+                                 "--port", str(port)], stdout=out, stderr=subprocess.STDOUT)
+    try:
+        deadline = time.monotonic() + 120
+        while f"dashboard at http://127.0.0.1:{port}/" not in log.read_text():
+            assert proc.poll() is None and time.monotonic() < deadline, log.read_text()
+            time.sleep(0.2)
+        while True:
+            try:
+                health = httpx.get(f"http://127.0.0.1:{port}/api/health", timeout=2)
+                break
+            except httpx.HTTPError:
+                assert time.monotonic() < deadline, log.read_text()
+                time.sleep(0.2)
+        assert health.json()["workers"] == 1
+        page = httpx.get(f"http://127.0.0.1:{port}/", timeout=10)
+        assert page.status_code == 200 and "<html" in page.text.lower()
+        models = httpx.get(f"http://127.0.0.1:{port}/api/point-models", timeout=10).json()
+        assert len(models) == n_pm
+    finally:
+        proc.send_signal(signal.SIGINT)
+        proc.wait(30)
+    print(log.read_text())
+    assert "Traceback" not in log.read_text()

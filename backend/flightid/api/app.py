@@ -28,18 +28,23 @@ from flightid.jobs.worker import WorkerPool, drain, run_one
 MULTIPART_SLACK_BYTES = 64 * 1024
 
 
-class UploadLimit:
-    """Refuse a request whose declared body exceeds the upload limit before reading it (413)."""
+CAMPAIGN_UPLOAD_PATH = "/api/campaigns/upload"
 
-    def __init__(self, app: ASGIApp, max_bytes: int) -> None:
-        self.app, self.max_bytes = app, max_bytes
+
+class UploadLimit:
+    """Refuse a request whose declared body exceeds the upload limit before reading it (413):
+    ``max_campaign_bytes`` for a campaign upload, ``max_bytes`` for anything else."""
+
+    def __init__(self, app: ASGIApp, max_bytes: int, max_campaign_bytes: int) -> None:
+        self.app, self.max_bytes, self.max_campaign_bytes = app, max_bytes, max_campaign_bytes
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         if scope["type"] == "http":
             length = dict(scope["headers"]).get(b"content-length")
-            if length and length.isdigit() and int(length) > self.max_bytes + MULTIPART_SLACK_BYTES:
+            limit = self.max_campaign_bytes if scope["path"] == CAMPAIGN_UPLOAD_PATH else self.max_bytes
+            if length and length.isdigit() and int(length) > limit + MULTIPART_SLACK_BYTES:
                 response = problems.problem(413, "file_too_large",
-                                            f"request body of {int(length)} bytes exceeds the limit of {self.max_bytes}")
+                                            f"request body of {int(length)} bytes exceeds the limit of {limit}")
                 await response(scope, receive, send)
                 return
         await self.app(scope, receive, send)
@@ -89,7 +94,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
                 "job_kinds": sorted(state.registry)}
 
     frontend.install(app, settings.frontend_dir)  # last: "/" must not shadow the API
-    app.add_middleware(UploadLimit, max_bytes=settings.max_upload_bytes)
+    app.add_middleware(UploadLimit, max_bytes=settings.max_upload_bytes, max_campaign_bytes=settings.max_campaign_bytes)
     return app
 
 

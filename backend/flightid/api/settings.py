@@ -20,7 +20,10 @@ class Settings(BaseSettings):
     data_dir: Path = Field(Path("flightid-data"), description="uploads, job outputs and the SQLite database")
     database_url: str | None = Field(None, description="SQLAlchemy URL; default sqlite:///DATA_DIR/flightid.db")
     workers: int = Field(1, ge=0, description="worker processes; 0 = none (tests drain the queue themselves)")
-    max_upload_bytes: int = Field(200 * 1024 * 1024, gt=0, description="largest accepted upload (bytes)")
+    max_upload_bytes: int = Field(200 * 1024 * 1024, gt=0, description="largest accepted file (bytes): a record "
+                                  "upload, or one file of a campaign")
+    max_campaign_bytes: int = Field(4 * 1024**3, gt=0, description="largest whole-campaign upload (bytes, all its "
+                                    "files unpacked)")
     host: str = "127.0.0.1"
     port: int = 8000
     extra_executors: str = Field("", description="more job kinds: module:attribute[,module:attribute]")

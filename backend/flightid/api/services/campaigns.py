@@ -115,18 +115,22 @@ def upload_campaign(state: AppState, session: Session, parts: list[tuple[str | N
                     name: str | None) -> tuple[int, CampaignUploadOut]:
     """Validate a whole campaign (manifest and every record it names) and store it at once:
     (201, the new campaign), or (200, the stored one) when the same files were uploaded before."""
-    limit = state.settings.max_upload_bytes
+    limit, per_file = state.settings.max_campaign_bytes, state.settings.max_upload_bytes
     if not parts:
         raise FlightIdError("missing_manifest", "upload the manifest and its files, a zip, or one HDF5 file")
     with scratch(state.store) as tmp:
         inbox = tmp / "in"
         uploaded = [receive(stream, inbox / safe_relpath(fname, f"part{i}"), limit) for i, (fname, stream) in enumerate(parts)]
         if sum(p.stat().st_size for p in uploaded) > limit:
-            raise FlightIdError("file_too_large", f"upload exceeds the limit of {limit} bytes")
+            raise FlightIdError("file_too_large", f"campaign upload exceeds the limit of {limit} bytes")
         root = inbox
         if len(uploaded) == 1 and sniff_format(uploaded[0]) != "hdf5" and zipfile.is_zipfile(uploaded[0]):
             root = extract_zip(uploaded[0], tmp / "zip", limit)
             uploaded = [p for p in root.rglob("*") if p.is_file()]
+        for p in uploaded:
+            if p.stat().st_size > per_file:
+                raise FlightIdError("file_too_large", f"{p.stat().st_size} bytes: over the limit of {per_file} bytes "
+                                    "for one file", file=p.relative_to(root).as_posix() if p.is_relative_to(root) else p.name)
         manifest = _find_manifest(root) or _embedded_manifest(root, uploaded)
         if manifest is None:
             raise FlightIdError("missing_manifest", f"no {MANIFEST} among the uploaded files")
