@@ -181,7 +181,7 @@ def test_structure_determination_keeps_a_parameter_the_cost_needs() -> None:
 def test_monte_carlo_scatter_matches_scaled_bounds() -> None:
     """methods.md 16.4: over noise seeds with the coherence's random-error statistics (n_d = 10),
     the estimates scatter like the residual-scaled bound (bench/bench_identify.py: 30 seeds)."""
-    s = longitudinal_structure(TABLE2_TRIM, inputs=("de", "df"), outputs=("q", "alpha", "az"))
+    s = longitudinal_structure(TABLE2_TRIM, outputs=("q", "alpha", "az"))
     truth = {k: TABLE2_LONGITUDINAL.get(k, 0.0) for k in s.parameter_names}
     ps = parameter_set(s, truth, {"free": ["Zw", "Mq", "Zde", "Zdf", "Mde", "Mdf"]})
     model = s.build(truth)
@@ -223,3 +223,23 @@ def test_spectral_frequency_response_is_accepted_as_is() -> None:
                                     random_error=np.full(W.size, 0.05), input="de", output="q")
     r = fit_point_model(s, [fr], start={**truth, "Mq": -0.7}, config={"free": ["Mq", "Mde"]})
     assert r.values["Mq"] == pytest.approx(truth["Mq"], rel=1e-3)
+
+
+def test_structure_determination_fixes_protected_parameters_and_keeps_others() -> None:
+    """``fix_instead`` fixes a failing sensor delay at the given value instead of eliminating it;
+    ``keep`` parameters are never offered."""
+    s = longitudinal_structure(TABLE2_TRIM, outputs=("q", "alpha", "az"))
+    truth = {**TABLE2_LONGITUDINAL, "tau_alpha": 0.0}
+    ps0 = parameter_set(s, truth, LON_CONFIG)
+    model = s.build(ps0.expand())
+    pairs = [(o, i) for o in s.outputs for i in ("de", "df")]
+    ps = ps0.with_status("tau_alpha", "free", 0.02).with_status("Xdf", "free", 0.001)
+    r = determine_structure(s, _perturbed(model, pairs, 2), ps, fix_instead={"tau_alpha": 0.01},
+                            keep=["Xdf"])
+    steps = {st.parameter: st.action for st in r.log}
+    assert "Xdf" not in steps and r.estimate("Xdf").status == "free"
+    # tau_alpha (true 0) fails the guidelines: fixed at 0.01, or kept when fixing costs too much
+    assert steps.get("tau_alpha") in ("fixed at 0.01", "restored (keep)"), steps
+    if steps.get("tau_alpha") == "fixed at 0.01":
+        assert r.estimate("tau_alpha").status == "fixed"
+        assert r.estimate("tau_alpha").value == pytest.approx(0.01)

@@ -176,3 +176,19 @@ def test_structures_from_the_synthetic_airframe_linearization() -> None:
         j = lat.outputs.index(name)
         assert np.allclose(C[j], scale * C_ref[k], atol=1e-12 * scale), name
         assert np.allclose(D[j], scale * D_ref[k], atol=1e-12), name
+
+
+def test_a_priori_start_signs_and_scaling() -> None:
+    """Generic start values have the textbook signs and scale with dynamic pressure."""
+    from flightid.identify.structures import a_priori_start
+    args = dict(mass_slug=851.0, inertia_slugft2=(10773.0, 73354.0, 91638.0),
+                wing_area_ft2=300.0, span_ft=30.0, chord_ft=11.32)
+    lon = a_priori_start("longitudinal", TABLE2_TRIM, 290.0, inputs=("de", "df"), **args)
+    lat = a_priori_start("lateral", TABLE2_TRIM, 290.0, inputs=("da", "dr"), **args)
+    assert lon["Zw"] < 0 and lon["Mq"] < 0 and lon["Zde"] < 0 and lon["Mde"] < 0
+    assert lat["Yv"] < 0 and lat["Lv"] < 0 and lat["Nv"] > 0 and lat["Lp"] < 0 and lat["Nr"] < 0
+    assert lat["Lda"] < 0 and lat["Ndr"] < 0 and lat["Ydr"] > 0
+    lon2 = a_priori_start("longitudinal", TABLE2_TRIM, 580.0, inputs=("de",), **args)
+    assert lon2["Mde"] == pytest.approx(2 * lon["Mde"]) and lon2["Mq"] == pytest.approx(2 * lon["Mq"])
+    with pytest.raises(FlightIdError):
+        a_priori_start("vertical", TABLE2_TRIM, 290.0, inputs=(), **args)
