@@ -123,11 +123,15 @@ def test_jio_mostly_within_tolerance_of_truth(quick_campaign: Path, quick_truth:
     "coherent (>= 0.6) points of most pairs. Measured on TP3 (quick campaign, seed 0, this tree): "
     "q/de 1.0 dB/6.5 deg and q/df, p/dh pass; alpha/de 1.9/15 and az/de 1.7/15 at 0.53 rad/s, "
     "p/da 1.5/21, r/da 3.2/15, r/dr 4.3/26, beta/dr 3.5/18 near the Dutch roll (2.0-2.7 rad/s) and at "
-    "0.53 rad/s; 0-30 % of a pair's coherent points out of tolerance, 8.7 % of all. All five windows "
-    "agree on these errors, so they are not a window bias: the quick piloted sweeps rise from 0.3 to "
-    "16 rad/s in 27 s, leaving few independent averages per frequency (the errors are 3-7 times eps "
-    "there), and the first seconds of the rise leak the 0.3 rad/s dwell into 0.45-0.55 rad/s "
-    "(noise-free open-loop piloted sweep through 1/(s+0.5): +6.6 deg at 0.47 rad/s)."))
+    "0.53 rad/s; 0-30 % of a pair's coherent points out of tolerance, 8.7 % of all. Cause: the "
+    "quick piloted sweep (75 s: 42 s dwell at 0.3 rad/s, then 0.3-16 rad/s in 27 s). Noise-free "
+    "and open loop, the same sweep through a zeta 0.166, 2.48 rad/s mode (the TP3 Dutch roll) "
+    "already gives 2.4 dB / 11 deg (37.5 s window alone 2.0 dB: the mode is passed near the "
+    "record end, so every segment holds it in the falling half of its Hann window), and through "
+    "1/(s+0.5) +6.6 deg at 0.47 rad/s (the dwell leaking into the fast rise). Padding records by "
+    "half a window plus bias-aware composite weights brought that mode to 0.7 dB / 3.4 deg and "
+    "the campaign's out-of-tolerance fraction from 8.9 % to 5.1 %, but broke the unstable-plant "
+    "JIO test (7.2 deg), so it was not adopted."))
 def test_jio_within_tolerance_of_truth_wherever_coherent(quick_campaign: Path, quick_truth: dict) -> None:
     """Issue 4: JIO bare-airframe responses within 1.5 dB and 10 deg of the truth linearization
     wherever the JIO coherence >= 0.6 (TP3, the must-show pairs)."""
