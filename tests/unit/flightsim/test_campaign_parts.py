@@ -88,6 +88,25 @@ def test_one_rk4_step_per_frame_is_accurate() -> None:
         assert value < noise[ch] / 20.0, (ch, value, noise[ch])
 
 
+def test_hdf5_campaign_passes_validation(tmp_path: Path) -> None:
+    """The HDF5 writer path (one file, one group per record) gives a valid campaign too (the CSV
+    path is checked on the full quick campaign in tests/integration/test_campaign.py)."""
+    from flightid.flightsim.campaign import plan_campaign, write_outputs
+    from flightid.io.campaign import load_campaign, validate_campaign
+
+    cases, truth = tiny(0, 21.0)  # long enough for a sweep record (20 s minimum)
+    plan = {p.name: p for p in plan_campaign(quick=True)}
+    results = simulate_batch(cases)
+    manifest, truth_path, files = write_outputs(tmp_path, results, [plan[c.name] for c in cases],
+                                                cases, truth, 0, "hdf5")
+    assert files == ["records.h5"] and truth_path.exists()
+    assert validate_campaign(manifest) == []
+    c = load_campaign(manifest)
+    rec = c.load_record(next(e for e in c.records if e.maneuver == "trim"))
+    assert "excited_input" not in rec.metadata or rec.metadata["excited_input"] != "none"
+    assert rec.sample_rate_hz == pytest.approx(64.0)
+
+
 # --- discrete FCS --------------------------------------------------------------------------------
 GAINS = FcsGains(K_alpha=0.5, K_q=0.3, K_theta=0.07, K_lon=0.7, K_p=0.05, K_phi=0.3, K_lat=60.0,
                  K_beta=1.2, K_r=0.9, K_ped=3.7, K_ari=0.4)
