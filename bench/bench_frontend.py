@@ -14,6 +14,7 @@ runs reload in the same context. Target: under 1.5 s.
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import sys
 import tempfile
@@ -71,7 +72,9 @@ def main() -> int:
                 browser.close()
         finally:
             live.stop()
-    print(f"review view of point model {pm['id']} ({pm['test_point']} {pm['axis']}), {args.runs} runs, chromium headless, 1280x800")
+    load = os.getloadavg()
+    print(f"review view of point model {pm['id']} ({pm['test_point']} {pm['axis']}), {args.runs} runs, chromium headless, "
+          f"1280x800; load average {load[0]:.1f} on {os.cpu_count()} CPUs during the run")
     for label, rows in (("cold (fresh context)", cold), ("warm (HTTP cache)", warm)):
         fp = sorted(r["first_plot_ms"] for r in rows)
         med = statistics.median(fp)

@@ -1,6 +1,5 @@
 // Plot conventions shared by every view: colours (flight data / model / stitched model are the
 // same everywhere), units on every axis, legends, Plotly's own image export button.
-/* global Plotly */
 
 export const COLORS = {
   data: '#1b1f24',      // flight data: black, solid
@@ -48,9 +47,22 @@ function axisDefaults(layout) {
   return layout;
 }
 
+// Plotly.js (4.8 MB) loads async (index.html) while the view fetches its data; plots wait for it.
+let ready = null;
+export function plotlyReady() {
+  if (window.Plotly) return Promise.resolve(window.Plotly);
+  ready = ready || new Promise((resolve, reject) => {
+    const tag = document.getElementById('plotly-js');
+    tag.addEventListener('load', () => resolve(window.Plotly));
+    tag.addEventListener('error', () => reject(new Error('Plotly.js could not be loaded from /vendor/plotly.min.js')));
+  });
+  return ready;
+}
+
 // Draw a figure; the first one of a page marks 'flightid:first-plot' (bench_frontend.py reads it).
 export async function plot(el, data, layout, filename) {
   const full = axisDefaults({ ...BASE, ...layout });
+  const Plotly = await plotlyReady();
   await Plotly.newPlot(el, data, full, config(filename || el.id));
   if (!performance.getEntriesByName('flightid:first-plot').length) performance.mark('flightid:first-plot');
   return el;
@@ -83,7 +95,7 @@ export function bandShape(band) {
 export function bodeFigure(curves, { band, title, coherence = true, height } = {}) {
   const panels = [{ title: 'Magnitude (dB)' }, { title: 'Phase (deg)' }];
   if (coherence) panels.push({ title: 'Coherence (-)', range: [0, 1.05] });
-  const layout = stackedLayout(panels, { title: 'Frequency (rad/s)', type: 'log' }, { height: height || (coherence ? 470 : 360) });
+  const layout = stackedLayout(panels, { title: 'Frequency (rad/s)', type: 'log', dtick: 'D2' }, { height: height || (coherence ? 470 : 360) });
   layout.shapes = bandShape(band);
   if (title) layout.title = { text: title, font: { size: 13 }, x: 0.01, y: 0.995 };
   layout.legend = { orientation: 'h', x: 0, y: -0.14, yanchor: 'top' };

@@ -114,8 +114,11 @@ class Page:
             plot_id)
 
     def screenshot(self, name: str) -> Path:
+        """``name.png`` (the whole page) and ``name-1280x800.png`` (what the screen shows)."""
         SCREENSHOTS.mkdir(parents=True, exist_ok=True)
         path = SCREENSHOTS / f"{name}.png"
+        self.page.evaluate("() => window.scrollTo(0, 0)")
+        self.page.screenshot(path=str(SCREENSHOTS / f"{name}-1280x800.png"))
         self.page.screenshot(path=str(path), full_page=True)
         return path
 

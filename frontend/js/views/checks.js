@@ -50,7 +50,7 @@ export async function render(root, { campaignId, tp }) {
   }
   for (const [i, c] of ck.correlation.entries()) {
     if (!c.coherence.length) continue;
-    const layout = stackedLayout([{ title: 'Coherence γ² (-)', range: [0, 1.05] }, { title: 'Autospectrum (dB)' }], { title: 'Frequency (rad/s)', type: 'log' }, { height: 420 });
+    const layout = stackedLayout([{ title: 'Coherence γ² (-)', range: [0, 1.05] }, { title: 'Autospectrum (dB)' }], { title: 'Frequency (rad/s)', type: 'log', dtick: 'D2' }, { height: 420 });
     layout.shapes = bandShape(c.band_radps);
     layout.legend = { orientation: 'h', x: 0, y: -0.16, yanchor: 'top' };
     layout.margin = { l: 72, r: 12, t: 16, b: 80 };
