@@ -21,6 +21,7 @@ from flightid.api.services.jobs import job_out
 from flightid.api.services.records import MEDIA_TYPES, discard_new, record_out, record_row, store_files
 from flightid.api.services.uploads import extract_zip, receive, safe_relpath, scratch
 from flightid.db import models
+from flightid.db.session import read_session
 from flightid.db.store import sha256_file
 from flightid.errors import FlightIdError
 from flightid.io.campaign import Campaign, load_campaign
@@ -111,6 +112,14 @@ def find_same_campaign(session: Session, files: dict[str, str]) -> models.Campai
     return None
 
 
+def _stored(session: Session, files: dict[str, str]) -> CampaignUploadOut | None:
+    same = find_same_campaign(session, files)
+    if same is None:
+        return None
+    n = session.scalar(select(func.count()).select_from(models.Record).where(models.Record.campaign_id == same.id))
+    return CampaignUploadOut(**campaign_out(same, n or 0).model_dump(), created=False)
+
+
 def upload_campaign(state: AppState, session: Session, parts: list[tuple[str | None, BinaryIO]],
                     name: str | None) -> tuple[int, CampaignUploadOut]:
     """Validate a whole campaign (manifest and every record it names) and store it at once:
@@ -137,18 +146,20 @@ def upload_campaign(state: AppState, session: Session, parts: list[tuple[str | N
         campaign = load_campaign(manifest, check_files=False)
         _place_by_basename(campaign.root, [e.file for e in campaign.records], uploaded)
         campaign = load_campaign(manifest)
-        loaded = [(entry, campaign.load_record(entry)) for entry in campaign.records]
         rel_files = {manifest.relative_to(campaign.root).as_posix(): manifest}
-        rel_files |= {entry.file: campaign.record_path(entry) for entry, _ in loaded}
-        summary = _summary(campaign) | {"manifest": manifest.relative_to(campaign.root).as_posix()}
+        rel_files |= {entry.file: campaign.record_path(entry) for entry in campaign.records}
         wanted = {rel: sha256_file(p)[0] for rel, p in rel_files.items()}
-        # everything is valid: the write transaction starts here
-        same = find_same_campaign(session, wanted)
+        with read_session(state.factory) as reader:  # stored before? then no need to read the records
+            same = _stored(reader, wanted)
         if same is not None:
-            n = session.scalar(select(func.count()).select_from(models.Record).where(models.Record.campaign_id == same.id))
-            out = CampaignUploadOut(**campaign_out(same, n or 0).model_dump(), created=False)
+            return 200, same
+        loaded = [(entry, campaign.load_record(entry)) for entry in campaign.records]
+        summary = _summary(campaign) | {"manifest": manifest.relative_to(campaign.root).as_posix()}
+        # everything is valid: the write transaction starts here
+        same = _stored(session, wanted)  # a concurrent upload of the same files may have won
+        if same is not None:
             session.rollback()
-            return 200, out
+            return 200, same
         paths = {p.resolve(): p for p in rel_files.values()}
         existed = {sha for (sha,) in session.execute(select(models.File.sha256))}
         media = [(p, "application/toml" if p == manifest else MEDIA_TYPES[sniff_format(p)]) for p in paths.values()]
