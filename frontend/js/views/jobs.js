@@ -3,7 +3,8 @@ import { get, post, request } from '../api.js';
 import { badge, fmt, h, problemBox, table } from '../dom.js';
 
 let timer = null;
-export function cleanup() { clearTimeout(timer); timer = null; }
+let generation = 0;  // a refresh still in flight after navigation must not re-arm the timer
+export function cleanup() { clearTimeout(timer); timer = null; generation += 1; }
 
 function duration(j) {
   if (!j.started_at) return '—';
@@ -27,7 +28,9 @@ export async function render(root, { campaignId, jobId }, { navigate }) {
     h('div', { class: 'toolbar' }, runBtn), msg, h('div', { class: 'row' }, h('div', { class: 'grow' }, listBox), h('div', { class: 'grow' }, detail)));
 
   let shownLog = null;
+  const mine = generation;
   async function refresh() {
+    if (mine !== generation) return;
     const jobs = await get(`/api/jobs?limit=100${campaignId ? `&campaign_id=${campaignId}` : ''}`);
     listBox.replaceChildren(table([
       { label: 'Job', cell: j => h('a', { href: `${base}/${j.id}`, 'aria-current': j.id === jobId ? 'true' : null }, `#${j.id}`) },
@@ -67,7 +70,7 @@ export async function render(root, { campaignId, jobId }, { navigate }) {
     } else {
       detail.replaceChildren(h('p', { class: 'muted' }, 'Select a job to see its log.'));
     }
-    if (active) timer = setTimeout(() => refresh().catch(() => {}), 1000);
+    if (active && mine === generation) timer = setTimeout(() => refresh().catch(() => {}), 1000);
   }
   await refresh();
 }
