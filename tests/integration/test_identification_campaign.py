@@ -121,13 +121,10 @@ def _model(results: dict, tp: str, axis: str) -> dict:
 # (-15 % at TP3), so the simulated yaw responses do not follow truth.json's Nr; that is open.
 _NR = "fitting Nr alone with all else at truth gives -15 % at TP3"
 QUICK_XFAIL = {
-    ("TP3L", "longitudinal"): "Mq -0.616 vs truth -0.558 (-10.4 %, 2.2 CR): at the 10 % limit "
-                              "(-9.96 % with an earlier build of the quick campaign; -16.5 % on "
-                              "the full campaign)",
     ("TP1", "lateral"): f"Nr -0.387 vs truth -0.330 (-17 %, 5.2 CR); {_NR}",
-    ("TP3", "lateral"): f"Nr -0.557 vs truth -0.490 (-14 %, 3.1 CR); {_NR}",
-    ("TP3L", "lateral"): f"Nr -0.707 vs truth -0.577 (-23 %, 5.8 CR); Nda 0.0058 vs truth 0.0019 "
-                         f"(6.7 CR); {_NR}",
+    ("TP3", "lateral"): f"Nr -0.577 vs truth -0.490 (-18 %, 3.8 CR), Lv -7.2 % (3.1 CR); {_NR}",
+    ("TP3L", "lateral"): f"Nr -0.715 vs truth -0.577 (-24 %, 6.2 CR); Nda 0.0058 vs truth 0.0019 "
+                         f"(6.7 CR); Nv +5.7 % (3.6 CR); {_NR}",
 }
 QUICK_POINTS = [("TP1", "longitudinal"), ("TP1", "lateral"), ("TP3", "longitudinal"),
                 ("TP3", "lateral"), ("TP3L", "longitudinal"), ("TP3L", "lateral")]

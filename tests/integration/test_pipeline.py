@@ -151,3 +151,14 @@ def test_bad_manifest_is_a_clear_error(tmp_path: Path, capsys: pytest.CaptureFix
     assert main(["pipeline", str(bad), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
     assert "campaign.toml" in err and not (tmp_path / "o" / "results.json").exists()
+
+
+def test_cancel_stops_at_the_next_stage_and_writes_nothing(quick_campaign: Path,
+                                                          tmp_path: Path) -> None:
+    from flightid.pipeline import run_pipeline
+
+    stages: list[str] = []
+    out = run_pipeline(quick_campaign, tmp_path, progress=lambda f, s: stages.append(s),
+                       cancel=lambda: True)
+    assert out["cancelled"] is True and stages == ["validate"]
+    assert not (tmp_path / "results.json").exists()

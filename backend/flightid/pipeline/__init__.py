@@ -28,7 +28,8 @@ stages 3-7 are skipped: the stitched model is built from exactly those models, t
 goes into the export, and ``point_models`` holds them unchanged.
 
 results.json, ``schema_version`` 1 (units in key names or as stated; arrays are decimated: about
-120 points per frequency curve, at most 1000 samples per time history; NaN/inf are written null)
+100 points per frequency curve, 60 in the ``frequency_responses`` overview, at most 1000 samples
+per time history; NaN/inf are written null)
     ``schema_version`` int; ``software_version``; ``campaign_file``; ``created_utc``;
     ``campaign``: ``aircraft``, ``loadings`` {name: weight_lb, xcg_in, ...}, ``test_points``
         [{id, alt_ft, kias, loading, mach, vtas_ftps, qbar_psf}], ``records`` (count)
@@ -38,12 +39,14 @@ results.json, ``schema_version`` 1 (units in key names or as stated; arrays are 
         coherence}, fit {freq_radps, mag_db, phase_deg}}}, correlation {surfaces, freq_radps,
         coherence {"a/b": [...]}, autospectrum_db {a: [...]}, average_coherence, primary,
         autospectrum_ratio_db, max_average_coherence, recommendation, reliable, reason}}} for
-        the first sweep of each excited input; ``test_points`` {tp: {consistency {check: {K,
-        K_cr, tau_ms, tau_cr_ms, cost (worst), records}} (the record checks combined),
-        corrections {lag_s, scale, vane_lag_s}, records}}
-    ``lss`` {tp: {record, segments_from, segments_s, points [{vtas_ftps, u_ftps, w_ftps,
+        the first sweep of each excited input (consistency for the pilot inputs only);
+        ``test_points`` {tp: {consistency {check: {K, K_cr, tau_ms, tau_cr_ms, cost (worst),
+        records}} (the record checks combined), corrections {lag_s, scale, vane_lag_s},
+        records}}
+    ``lss`` {tp: {record, segments_from, form, segments_s, points [{vtas_ftps, u_ftps, w_ftps,
         alpha_deg, theta_deg, de_deg, df_deg, dT_lbf}], gradients {theta|w|de|df|dT: {slope,
-        slope_stderr, intercept, units}}, constraints [{parameter, equation {c0, name: coef}}],
+        slope_stderr, intercept, units}} (also ax, az, q, qdot in the specific-force form),
+        constraints [{parameter, equation {c0, name: coef}}],
         thrust, speed_derivatives {Xu, Zu, Mu} (from the identified models)}}
     ``frequency_responses`` {tp: {axis: {method, reason, max_average_coherence (surfaces,
         pooled sweeps), surfaces, references, outputs, records,
@@ -79,15 +82,11 @@ Parameter units: :mod:`flightid.identify.structures` (Table 2 convention). CramÃ
 
 from __future__ import annotations
 
-import datetime as _dt
 import json
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from flightid import __version__
-from flightid.errors import FlightIdError
-from flightid.io.campaign import load_campaign, validate_campaign
 from flightid.io.records import atomic_write
 from flightid.pipeline.common import Cancel, Cancelled, Progress, Run, jsonable
 
@@ -114,7 +113,11 @@ def run_pipeline(campaign_path: str | Path, out_dir: str | Path, *,
     writes nothing), ``log(message)`` receives warnings as they happen.
     """
     from flightid.pipeline import stages
-    run, results = _open(campaign_path, out_dir, progress, cancel, log)
+    try:
+        run, results = _open(campaign_path, out_dir, progress, cancel, log)
+    except Cancelled:
+        return {"schema_version": SCHEMA_VERSION, "cancelled": True, "point_models": [],
+                "failures": [], "stitched": None}
     try:
         stages.run_all(run, results, only_approved)
     except Cancelled:
@@ -141,11 +144,11 @@ def write_results(results: Mapping[str, Any], out_dir: Path) -> Path:
 def _stage(name: str, campaign_path: str | Path, out_dir: str | Path, progress: Progress | None,
            cancel: Cancel | None, params: Mapping[str, Any]) -> dict[str, Any]:
     from flightid.pipeline import stages
-    run, results = _open(campaign_path, out_dir, progress, cancel)
     try:
+        run, results = _open(campaign_path, out_dir, progress, cancel)
         stages.run_until(run, results, name, params)
     except Cancelled:
-        return jsonable({"cancelled": True, "timings_s": run.timings_s})
+        return {"cancelled": True}
     keys = {"frequency_responses": ("frequency_responses", "checks"),
             "identify": ("point_models", "failures", "lss"),
             "verify": ("point_models", "failures"), "lss": ("lss",),
@@ -229,13 +232,3 @@ def summary(results: Mapping[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def _utc_now() -> str:
-    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
-
-
-def _raise_problems(problems: Sequence[Any]) -> None:
-    if problems:
-        raise FlightIdError.from_problems(list(problems))
-
-
-_ = (load_campaign, validate_campaign)  # re-exported for stage modules' convenience

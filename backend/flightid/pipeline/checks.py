@@ -3,12 +3,13 @@
 Per sweep record, the checks of :mod:`flightid.checks.consistency` (K, tau, J with the data and
 fit curves) and the surface cross-correlation report of :mod:`flightid.checks.correlation`. Per
 test point, the record checks combined (inverse-variance weighted, :func:`combine_checks`) give
-the **sensor corrections** the identification uses: the rate-gyro lags (pitch, roll, yaw checks) are removed from the rate
-responses, the vane scale factors (alpha, beta checks) divide the vane responses, and the vane
-lags start the Pade sensor delays ``tau_alpha``/``tau_beta``. A check is used only when its cost is
+the **sensor corrections** the identification uses: the rate-gyro lags (pitch, roll, yaw
+checks) are removed from the rate responses, the vane scale factors (alpha, beta checks) divide
+the vane responses, and the vane lags start the Pade sensor delays ``tau_alpha``/``tau_beta``. A check is used only when its cost is
 at most :data:`CHECK_J_MAX` and its result is significant (thresholds below). Per record, to keep
-the stage fast, only the first sweep of each excited input gets its own report: the checks its
-excitation informs (:data:`AXIS_CHECKS`) and the surface correlation.
+the stage fast, only the first sweep of each excited input gets its own report: the surface
+correlation, and for the pilot inputs (:data:`CHECK_INPUTS`) the checks its excitation informs
+(:data:`AXIS_CHECKS`).
 """
 
 from __future__ import annotations
@@ -29,6 +30,9 @@ CHECK_J_MAX: float = 50.0
 LAG_SIGNIFICANCE: float = 1.5
 """A gyro lag is removed when it exceeds this many Cramer-Rao bounds (rate-gyro skews of 10-20
 ms sit near 2 bounds on 75-s sweeps)."""
+CHECK_INPUTS: tuple[str, ...] = ("dlon", "dlat", "dped")
+"""Excited inputs whose first sweep gets the kinematic checks (the pilot inputs move every
+axis the checks need; the injected sweeps repeat them at twice the cost of the whole stage)."""
 PER_RECORD_N_FREQ: int = 150
 """Frequency points of the per-record correlation reports (display only; half the default)."""
 SCALE_SIGNIFICANCE: float = 3.0
@@ -232,12 +236,13 @@ def checks_stage(run: Run, test_points: Sequence[str], trims: Mapping[str, Mappi
             if e.excited_input in seen:
                 continue  # repeats of an input add little to the per-record view; time matters
             seen.add(e.excited_input)
-            try:
-                res = run_checks([r], dt, trim, AXIS_CHECKS.get(e.axis))
-                entry["consistency"] = {k: check_dict(c) for k, c in res.items()}
-                entry["_results"] = {k: (n, c) for k, c in res.items()}
-            except FlightIdError as err:
-                entry["consistency_error"] = str(err)
+            if e.excited_input in CHECK_INPUTS or e.excited_input is None:
+                try:
+                    res = run_checks([r], dt, trim, AXIS_CHECKS.get(e.axis))
+                    entry["consistency"] = {k: check_dict(c) for k, c in res.items()}
+                    entry["_results"] = {k: (n, c) for k, c in res.items()}
+                except FlightIdError as err:
+                    entry["consistency_error"] = str(err)
             axis = "longitudinal" if e.axis in ("pitch", "flaperon", "throttle") else "lateral"
             surf, refs = axis_channels(axis)
             surf = surfaces_present([r], surf)

@@ -38,7 +38,7 @@ SWEEP_AXES: Mapping[str, tuple[str, ...]] = {"longitudinal": ("pitch", "flaperon
 """Which record ``axis`` values feed which model axis."""
 DOUBLET_AXES: Mapping[str, tuple[str, ...]] = {"longitudinal": ("pitch",),
                                                "lateral": ("roll", "yaw")}
-MAX_CURVE_POINTS: int = 120
+MAX_CURVE_POINTS: int = 100
 """Frequency curves in results.json are decimated to about this many points."""
 MAX_TIME_POINTS: int = 1000
 """Time histories in results.json are decimated to at most this many samples."""

@@ -28,6 +28,8 @@ from flightid.spectral.conditioning import recommend_method
 from flightid.spectral.response import FrequencyResponse
 
 BAND_RADPS: tuple[float, float] = (0.3, 20.0)
+OVERVIEW_POINTS: int = 60
+"""Points per curve in the per-axis overview (the fitted ones are in the point models)."""
 FIGURE_PAIRS: Mapping[str, tuple[str, str]] = {"longitudinal": ("q", "de"),
                                                "lateral": ("p", "da")}
 
@@ -126,7 +128,8 @@ def responses_dict(run: Run, ar: AxisResponses) -> dict[str, Any]:
             "max_average_coherence": ar.max_average_coherence, "surfaces": list(ar.surfaces),
             "references": list(ar.references), "outputs": list(ar.outputs),
             "records": list(ar.records),
-            "responses": {f"{o}/{i}": curve(r.freq_radps, r.response, r.coherence)
+            "responses": {f"{o}/{i}": curve(r.freq_radps, r.response, r.coherence,
+                                            max_points=OVERVIEW_POINTS)
                           for (o, i), r in ar.responses.items()},
             "figures": fig}
 
