@@ -180,11 +180,11 @@ def _full_results() -> tuple[dict, dict]:
 
 
 FULL_XFAIL = (
-    "full campaign (seed 0): Nr -14..-16 % at all six points (3.8-4.7 CR); Nda (truth "
-    "0.0019-0.0030) fitted 0.006-0.011 at TP4, TP5, TP3L; TP2 Yv -6.3 %, Lv -6.9 % (3.4-3.6 CR); "
-    "TP3L Mq -16.5 % (3.1 CR); TP1 Mu -24 %. Everything else meets the must-shows: longitudinal "
-    "primary derivatives of TP1-TP5 within 9.1 %, lateral Yv Lv Lp Nv Lda Ldr Ndr within 7 %, "
-    "J_ave 5.2-14.7, JRMS 0.26-0.63, Xu Zu within 8.3 %, Mu within 11 % at TP2-TP5 and TP3L")
+    "full campaign (seed 0): Nr -12..-19 % at all six points (3.3-5.0 CR); Nda (truth "
+    "0.0019-0.0022) fitted 0.0060-0.0076 at TP4, TP3L; TP3L Mq -16.8 % (3.2 CR); TP1 Mu -24 %. "
+    "Everything else meets the must-shows: longitudinal primary derivatives within 8.0 %, "
+    "lateral Yv Lv Lp Nv Lda Ldr Ndr within 7.4 %, J_ave 4.8-14.6, JRMS 0.26-0.60, Xu within "
+    "9 %, Zu within 2.8 %, Mu within 11 % at TP2-TP5 and TP3L")
 
 
 @pytest.mark.slow
