@@ -140,6 +140,7 @@ class PointModel(Base):
     version: Mapped[int] = mapped_column(Integer)
     job_id: Mapped[int | None] = mapped_column(ForeignKey("job.id", ondelete="SET NULL"), nullable=True)
     data: Mapped[dict[str, Any]] = mapped_column(JSON)
+    j_ave: Mapped[float | None] = mapped_column(Float, nullable=True)  # copy of data["j_ave"] for lists
     status: Mapped[str] = mapped_column(String(20), default="provisional")
     etag: Mapped[str] = mapped_column(String(64), default="")
     created_at: Mapped[datetime] = mapped_column(UTCDateTime, default=utcnow)

@@ -108,13 +108,17 @@ def store_point_models(session: Session, campaign_id: int, job_id: int | None, r
         )
         row = models.PointModel(
             campaign_id=campaign_id, test_point=key[0], loading=key[1], axis=key[2],
-            version=(latest or 0) + 1, job_id=job_id, data=pm, status="provisional",
+            version=(latest or 0) + 1, job_id=job_id, data=pm, status="provisional", j_ave=_number(pm.get("j_ave")),
         )
         session.add(row)
         session.flush()
         row.etag = etag_of(row, None)
         stored.append(row)
     return stored
+
+
+def _number(value: Any) -> float | None:
+    return float(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else None
 
 
 def store_stitched(session: Session, campaign_id: int, job_id: int | None, stitched: dict[str, Any], point_model_ids: list[int]) -> models.StitchedModel:

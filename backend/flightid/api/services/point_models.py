@@ -15,20 +15,15 @@ from flightid.db.store import etag_of
 STATUS_OF_DECISION = {"accept": "accepted", "reject": "rejected"}
 
 
-J_AVE = models.PointModel.data["j_ave"].as_float()
-"""J_ave read inside the database (JSON path): listing point models never loads their ``data``
-(a few hundred kB each: responses and verification time histories)."""
-
-
 def summaries() -> Any:
-    """``SELECT point_model (without data), j_ave``."""
-    return select(models.PointModel, J_AVE).options(defer(models.PointModel.data))
+    """``SELECT point_model`` without its ``data`` (a few hundred kB each: responses and
+    verification time histories); lists need only the columns (``j_ave`` is one)."""
+    return select(models.PointModel).options(defer(models.PointModel.data))
 
 
-def point_model_out(pm: models.PointModel, j_ave: float | None | str = "from data") -> PointModelOut:
-    """The list view; ``j_ave`` from :func:`summaries` (else read from the loaded ``data``)."""
-    if j_ave == "from data":
-        j_ave = pm.data.get("j_ave")
+def point_model_out(pm: models.PointModel) -> PointModelOut:
+    """The list view (columns only)."""
+    j_ave = pm.j_ave
     return PointModelOut(id=pm.id, campaign_id=pm.campaign_id, test_point=pm.test_point, loading=pm.loading,
                          axis=pm.axis, version=pm.version, job_id=pm.job_id, status=pm.status, etag=pm.etag,
                          j_ave=float(j_ave) if isinstance(j_ave, (int, float)) else None, created_at=pm.created_at)
@@ -73,11 +68,11 @@ def list_point_models(session: Session, campaign_id: int | None, test_point: str
                           (models.PointModel.axis, axis), (models.PointModel.status, status)):
         if value is not None:
             q = q.where(column == value)
-    rows = list(session.execute(q))
+    rows = list(session.scalars(q))
     if latest:
-        newest = {(r[0].campaign_id, r[0].test_point, r[0].loading, r[0].axis): r for r in rows}
+        newest = {(r.campaign_id, r.test_point, r.loading, r.axis): r for r in rows}
         rows = list(newest.values())
-    return [point_model_out(pm, j_ave) for pm, j_ave in rows]
+    return [point_model_out(pm) for pm in rows]
 
 
 def _strip(tag: str) -> str:
@@ -89,7 +84,6 @@ def review(session: Session, pm_id: int, if_match: str | None, body: ReviewIn) -
     """Record an accept/reject decision. ``If-Match`` must carry the model's current ETag:
     missing -> 428, stale -> 412. Each decision is a new audit row; the ETag changes."""
     pm = get_point_model(session, pm_id, for_update=True, with_data=False)
-    j_ave = session.scalar(select(J_AVE).where(models.PointModel.id == pm_id))
     if not if_match:
         raise ApiError(428, "precondition_required", "send If-Match with the point model's ETag (GET it first)")
     if pm.etag not in {_strip(t) for t in if_match.split(",")}:
@@ -101,7 +95,7 @@ def review(session: Session, pm_id: int, if_match: str | None, body: ReviewIn) -
     pm.status = STATUS_OF_DECISION[body.decision]
     pm.etag = etag_of(pm, row.id)
     session.commit()
-    return ReviewResult(point_model=point_model_out(pm, j_ave), review=ReviewOut.model_validate(row))
+    return ReviewResult(point_model=point_model_out(pm), review=ReviewOut.model_validate(row))
 
 
 def list_reviews(session: Session, pm_id: int) -> list[ReviewOut]:
