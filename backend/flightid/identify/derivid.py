@@ -33,6 +33,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -104,9 +105,24 @@ class _Fit:
         T = model.frequency_response(self.freq_radps)
         return T[self.pick]
 
+    @cached_property
+    def _data(self) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """(sqrt(20/n_omega W_gamma), data dB, data phase rad) of every stacked point: the cost
+        of :mod:`flightid.identify.cost` evaluated for all responses at once (the fit's inner
+        loop)."""
+        scale = np.concatenate([np.sqrt(20.0 / p.n_omega * p.weight) for p in self.points])
+        h = np.concatenate([p.response for p in self.points])
+        return scale, 20.0 * np.log10(np.maximum(np.abs(h), 1e-300)), np.angle(h)
+
     def residuals(self, model: StateSpaceModel) -> NDArray[np.float64]:
+        """Weighted residuals, all magnitude terms then all phase terms (sum of squares =
+        J_total; the same terms as :func:`flightid.identify.cost.residuals` per response)."""
         t = self.model_response(model)
-        return np.concatenate([cifer.residuals(t[s], p) for s, p in zip(self.slices, self.points)])
+        scale, mag_db, phase = self._data
+        d_mag = 20.0 * np.log10(np.maximum(np.abs(t), 1e-300)) - mag_db
+        d_ph = cifer.wrap_deg(np.degrees(np.angle(t) - phase))
+        return np.concatenate([scale * math.sqrt(cifer.W_G) * d_mag,
+                               scale * math.sqrt(cifer.W_P) * d_ph])
 
     def costs(self, model: StateSpaceModel) -> NDArray[np.float64]:
         t = self.model_response(model)
