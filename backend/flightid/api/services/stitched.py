@@ -63,8 +63,9 @@ def stitched_out(session: Session, row: models.StitchedModel, parts: set[str] | 
                        exports={f: f"/api/stitched-models/{row.id}/export?format={f}" for f in formats})
 
 
-def get_stitched(session: Session, sm_id: int) -> models.StitchedModel:
-    row = session.get(models.StitchedModel, sm_id)
+def get_stitched(session: Session, sm_id: int, *, with_data: bool = True) -> models.StitchedModel:
+    q = select(models.StitchedModel).where(models.StitchedModel.id == sm_id)
+    row = session.scalar(q if with_data else q.options(defer(models.StitchedModel.data)))
     if row is None:
         raise ApiError(404, "not_found", f"stitched model {sm_id} does not exist")
     return row
@@ -99,7 +100,7 @@ def provenance(session: Session, row: models.StitchedModel) -> dict[str, Any]:
 
 def export(state: AppState, session: Session, sm_id: int, fmt: str) -> tuple[bytes, str, str]:
     """The stitch job's export in ``fmt``: (content, media type, file name)."""
-    row = get_stitched(session, sm_id)
+    row = get_stitched(session, sm_id, with_data=False)  # the file is all it needs
     job = session.get(models.Job, row.job_id) if row.job_id else None
     rel = ((job.result or {}).get("exports") or {}).get(fmt) if job else None
     path = state.store.job_dir(job.id) / rel if rel else None
