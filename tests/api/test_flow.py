@@ -107,7 +107,7 @@ def test_point_models_read_for_review(live, quick_flow, quick_results):
         full = c.get(f"/api/point-models/{listed[0]['id']}", params={"include": ["time_histories"]}).json()
         assert full["verification"]["time_histories"]
         overview = c.get(f"/api/campaigns/{cid}").json()
-        assert overview["review_counts"]["provisional"] + overview["review_counts"].get("accepted", 0) >= 1
+        assert sum(overview["review_counts"].values()) == len(offline)  # one newest version per point and axis
 
 
 def test_review_etag_rules_and_audit_trail(quick_stitched):
