@@ -162,3 +162,26 @@ def test_cancel_stops_at_the_next_stage_and_writes_nothing(quick_campaign: Path,
                        cancel=lambda: True)
     assert out["cancelled"] is True and stages == ["validate"]
     assert not (tmp_path / "results.json").exists()
+
+
+def test_stage_functions_on_a_campaign_without_sweeps_or_lss(quick_campaign: Path,
+                                                             tmp_path: Path) -> None:
+    """A campaign of doublets only: the LSS and frequency-response stages find nothing to do
+    and say so in their (empty) results instead of failing on a missing test point."""
+    import shutil
+    import tomllib
+
+    import tomli_w
+
+    from flightid.pipeline import run_frequency_responses, run_lss
+
+    manifest = tomllib.loads(quick_campaign.read_text(encoding="utf-8"))
+    manifest["record"] = [r for r in manifest["record"]
+                          if r["maneuver"] == "doublet" and r.get("test_point") == "TP3"]
+    for r in manifest["record"]:
+        shutil.copy(quick_campaign.parent / r["file"], tmp_path / r["file"])
+    (tmp_path / "campaign.toml").write_text(tomli_w.dumps(manifest), encoding="utf-8")
+    lss = run_lss(tmp_path / "campaign.toml", tmp_path / "out")
+    assert lss["lss"] == {}
+    fr = run_frequency_responses(tmp_path / "campaign.toml", tmp_path / "out")
+    assert fr["frequency_responses"] == {}

@@ -221,11 +221,11 @@ def checks_stage(run: Run, test_points: Sequence[str], trims: Mapping[str, Mappi
     corrections: dict[str, SensorCorrections] = {}
     for tp in test_points:
         run.check_cancel()
-        trim = trims[tp]
         names = run.select(test_point=tp, maneuver="sweep")
         recs = [run.records[n] for n in names]
-        if not recs:
+        if not recs or tp not in trims:
             continue
+        trim = trims[tp]
         dt = recs[0].dt_s
         seen: set[str | None] = set()
         for n, r in zip(names, recs):

@@ -150,9 +150,12 @@ def run_until(run: Run, results: dict[str, Any], last: str, params: Mapping[str,
         with run.stage("lss", FRACTION["lss"]):
             for tp in tps:
                 loading = run.campaign.loadings[run.campaign.test_points[tp].loading]
+                if tp not in st.trims:
+                    run.note(f"{tp}: LSS not used: no record gives this point's trim")
+                    continue
                 try:
                     r = lss_for_point(run, tp, st.trims[tp], loading.mass_slug,
-                                      st.corrections[tp].scale.get("alpha", 1.0))
+                                      st.corrections.get(tp, SensorCorrections()).scale.get("alpha", 1.0))
                 except FlightIdError as err:
                     run.note(f"{tp}: LSS not used: {err}")
                     r = None
@@ -193,7 +196,7 @@ def run_until(run: Run, results: dict[str, Any], last: str, params: Mapping[str,
                 pm_id = f"{tp}/{loading}/{axis}"
                 try:
                     result, data, dropped, cfg = fit_axis(
-                        run, ar, loading, st.trims[tp], st.corrections[tp],
+                        run, ar, loading, st.trims[tp], st.corrections.get(tp, SensorCorrections()),
                         st.lss.get(tp) if axis == "longitudinal" else None)
                 except Exception as err:  # noqa: BLE001 - one model's failure must not stop the others
                     _failure(results, run, pm_id, tp, loading, axis, "identify", err)
@@ -201,7 +204,7 @@ def run_until(run: Run, results: dict[str, Any], last: str, params: Mapping[str,
                 st.models[pm_id] = result
                 results["point_models"].append(point_model_dict(
                     run, ar, loading, st.trims[tp], result, data, dropped, cfg,
-                    st.corrections[tp]))
+                    st.corrections.get(tp, SensorCorrections())))
                 if axis == "longitudinal" and tp in st.lss:
                     # Eq. 11 evaluated with the identified derivatives (the constrained values)
                     st.lss[tp]["speed_derivatives"] = {
