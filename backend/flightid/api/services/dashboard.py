@@ -17,7 +17,7 @@ from typing import Any, BinaryIO
 
 import h5py
 from sqlalchemy import select
-from sqlalchemy.orm import Session
+from sqlalchemy.orm import Session, defer
 
 from flightid import units as U
 from flightid.api.deps import AppState
@@ -98,7 +98,8 @@ def overview(session: Session, campaign_id: int) -> dict[str, Any]:
     summary = camp.summary or {}
     records = session.scalars(select(models.Record).where(models.Record.campaign_id == campaign_id)
                               .order_by(models.Record.id)).all()
-    pms = session.scalars(select(models.PointModel).where(models.PointModel.campaign_id == campaign_id)
+    pms = session.scalars(select(models.PointModel).options(defer(models.PointModel.data))
+                          .where(models.PointModel.campaign_id == campaign_id)
                           .order_by(models.PointModel.version)).all()
     newest = {(p.test_point, p.loading, p.axis): p for p in pms}
     jobs = session.scalars(select(models.Job).where(models.Job.campaign_id == campaign_id)
@@ -117,7 +118,7 @@ def overview(session: Session, campaign_id: int) -> dict[str, Any]:
         entry = points.setdefault(tp_id, {"id": tp_id, "alt_ft": None, "kias": None, "loading": loading,
                                           "records": [], "point_models": [], "job_ids": []})
         entry["point_models"].append({"id": p.id, "axis": axis, "loading": loading, "version": p.version,
-                                      "status": p.status, "j_ave": p.data.get("j_ave")})
+                                      "status": p.status, "j_ave": p.j_ave})
         if p.job_id is not None and p.job_id not in entry["job_ids"]:
             entry["job_ids"].append(p.job_id)
     for entry in points.values():
@@ -407,7 +408,9 @@ def trends(session: Session, campaign_id: int, derivatives: list[str] | None) ->
     ref = tab.get("reference_loading")
     all_names = list((tab.get("derivatives") or {}).keys())
     shown = [d for d in (derivatives or DEFAULT_DERIVATIVES) if d in all_names]
-    pms = session.scalars(select(models.PointModel).where(models.PointModel.campaign_id == campaign_id)
+    # data deferred: only the newest version of each point model is loaded below
+    pms = session.scalars(select(models.PointModel).options(defer(models.PointModel.data))
+                          .where(models.PointModel.campaign_id == campaign_id)
                           .order_by(models.PointModel.version)).all()
     newest = {(p.test_point, p.loading, p.axis): p for p in pms}
     panels = []
@@ -441,7 +444,8 @@ def trends(session: Session, campaign_id: int, derivatives: list[str] | None) ->
 
 
 def _review_counts(session: Session, campaign_id: int) -> dict[str, int]:
-    pms = session.scalars(select(models.PointModel).where(models.PointModel.campaign_id == campaign_id)
+    pms = session.scalars(select(models.PointModel).options(defer(models.PointModel.data))
+                          .where(models.PointModel.campaign_id == campaign_id)
                           .order_by(models.PointModel.version)).all()
     newest = {(p.test_point, p.loading, p.axis): p for p in pms}
     c = Counter(p.status for p in newest.values())
