@@ -107,10 +107,14 @@ def figure_data(run: Run, ar: AxisResponses) -> dict[str, Any]:
     out_name, in_name = FIGURE_PAIRS[ar.axis]
     if (out_name, in_name) not in ar.responses:
         out_name, in_name = next(iter(ar.responses))
-    direct = responses_from_spectra(ar.spectra, [in_name], [out_name], method="direct",
-                                    keep_windows=True)[(out_name, in_name)]
+    direct = responses_from_spectra(ar.spectra, [in_name], [out_name],
+                                    method="direct")[(out_name, in_name)]
+    # the single windows by the composite's own method, so the overlay compares like with like
+    chosen = responses_from_spectra(ar.spectra, list(ar.surfaces), [out_name],
+                                    references=ar.references if ar.method == "jio" else (),
+                                    method=ar.method, keep_windows=True)[(out_name, in_name)]
     windows = [{"window_s": float(t), **curve(r.freq_radps, r.response, r.coherence)}
-               for t, r in zip(direct.windows_s, direct.window_responses)]
+               for t, r in zip(chosen.windows_s, chosen.window_responses)]
     chosen = ar.responses[(out_name, in_name)]
     return {"pair": f"{out_name}/{in_name}", "windows": windows,
             "composite_direct": curve(direct.freq_radps, direct.response, direct.coherence),
