@@ -1,15 +1,18 @@
-"""Dependencies injected into the routes: the service state and database sessions."""
+"""Dependencies injected into the routes: the service state and database sessions; and the one
+parser of JSON-object form fields that multipart routes share."""
 
 from __future__ import annotations
 
+import json
 from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import Annotated
+from typing import Annotated, Any
 
 from fastapi import Depends, Header, Request
 from sqlalchemy import Engine
 from sqlalchemy.orm import Session, sessionmaker
 
+from flightid.api.problems import ApiError
 from flightid.api.settings import Settings
 from flightid.db.session import read_session
 from flightid.db.store import BlobStore
@@ -48,3 +51,17 @@ State = Annotated[AppState, Depends(get_state)]
 WriteDb = Annotated[Session, Depends(get_db)]
 ReadDb = Annotated[Session, Depends(get_read_db)]
 IdempotencyKey = Annotated[str | None, Header(alias="Idempotency-Key", max_length=200)]
+
+
+def json_form_field(name: str, text: str | None) -> dict[str, Any] | None:
+    """A multipart form field holding a JSON object (``mapping``, ``units``, ``metadata``);
+    None when absent or empty; 422 ``invalid_request`` naming the field otherwise."""
+    if not text:
+        return None
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError as e:
+        raise ApiError(422, "invalid_request", f"form field {name!r} is not JSON: {e}", field=name) from None
+    if not isinstance(value, dict):
+        raise ApiError(422, "invalid_request", f"form field {name!r} must be a JSON object", field=name)
+    return value

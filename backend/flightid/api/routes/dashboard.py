@@ -3,28 +3,20 @@
 
 from __future__ import annotations
 
-import json
 from typing import Annotated, Any
 
 from fastapi import APIRouter, File, Form, UploadFile
 
-from flightid.api.deps import ReadDb, State
-from flightid.api.problems import ApiError
+from flightid.api.deps import ReadDb, State, json_form_field
 from flightid.api.services import dashboard as svc
 
 router = APIRouter(prefix="/api/dashboard", tags=["dashboard"])
 
 
-def _json_object(name: str, text: str | None) -> dict[str, str] | None:
-    if not text:
-        return None
-    try:
-        value = json.loads(text)
-    except json.JSONDecodeError as e:
-        raise ApiError(422, "invalid_request", f"form field {name!r} is not JSON: {e}", field=name) from None
-    if not isinstance(value, dict):
-        raise ApiError(422, "invalid_request", f"form field {name!r} must be a JSON object", field=name)
-    return {str(k): str(v) for k, v in value.items()}
+def _str_object(name: str, text: str | None) -> dict[str, str] | None:
+    """A JSON-object form field with its keys and values as strings (mapping, units)."""
+    value = json_form_field(name, text)
+    return None if value is None else {str(k): str(v) for k, v in value.items()}
 
 
 @router.get("/channels")
@@ -38,8 +30,8 @@ def preview(state: State, file: Annotated[UploadFile, File()],
             mapping: Annotated[str | None, Form()] = None, units: Annotated[str | None, Form()] = None) -> dict[str, Any]:
     """Dry run of a record upload: columns, units, first rows and the reader's problems (with file,
     row and column); stores nothing."""
-    return svc.preview_upload(state, file.file, file.filename, _json_object("mapping", mapping),
-                              _json_object("units", units))
+    return svc.preview_upload(state, file.file, file.filename, _str_object("mapping", mapping),
+                              _str_object("units", units))
 
 
 @router.get("/campaigns/{campaign_id}/overview")

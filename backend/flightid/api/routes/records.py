@@ -2,30 +2,16 @@
 
 from __future__ import annotations
 
-import json
-from typing import Annotated, Any, Literal
+from typing import Annotated, Literal
 
 from fastapi import APIRouter, File, Form, Query, Request, Response, UploadFile
 
-from flightid.api.deps import IdempotencyKey, ReadDb, State, WriteDb
-from flightid.api.problems import ApiError
+from flightid.api.deps import IdempotencyKey, ReadDb, State, WriteDb, json_form_field
 from flightid.api.schemas import ChannelsOut, RecordOut, RecordUploadOut
 from flightid.api.services import records as svc
 from flightid.api.services.idempotency import respond
 
 router = APIRouter(prefix="/api/records", tags=["records"])
-
-
-def _json_field(name: str, text: str | None) -> dict[str, Any] | None:
-    if not text:
-        return None
-    try:
-        value = json.loads(text)
-    except json.JSONDecodeError as e:
-        raise ApiError(422, "invalid_request", f"form field {name!r} is not JSON: {e}", field=name) from None
-    if not isinstance(value, dict):
-        raise ApiError(422, "invalid_request", f"form field {name!r} must be a JSON object", field=name)
-    return value
 
 
 @router.post("", status_code=201, response_model=RecordUploadOut,
@@ -38,7 +24,7 @@ def upload_record(request: Request, state: State, db: WriteDb,
                   campaign_id: Annotated[int | None, Form()] = None, key: IdempotencyKey = None):
     """Upload one record file (an HDF5 file may hold several records); nothing is stored unless
     every record in it is valid."""
-    m, u, meta = _json_field("mapping", mapping), _json_field("units", units), _json_field("metadata", metadata)
+    m, u, meta = json_form_field("mapping", mapping), json_form_field("units", units), json_form_field("metadata", metadata)
 
     def compute():
         status, out = svc.upload_record(state, db, file.file, file.filename, mapping=m, units=u, metadata=meta,
