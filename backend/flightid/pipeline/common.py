@@ -19,6 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from flightid.errors import FlightIdError
+from flightid.jsonutil import jsonable  # noqa: F401 - re-exported for the pipeline modules
 from flightid.io.campaign import Campaign, RecordEntry
 from flightid.io.records import Record
 
@@ -172,26 +173,7 @@ def trim_dict(means: Mapping[str, float], kias: float, alpha_scale: float = 1.0
     return t
 
 
-# --- JSON --------------------------------------------------------------------------------------
-def jsonable(x: Any) -> Any:
-    """Strict-JSON copy: numpy to Python, NaN/inf to None, tuples to lists, complex to [re, im]."""
-    if isinstance(x, Mapping):
-        return {str(k): jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [jsonable(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return jsonable(x.tolist())
-    if isinstance(x, (bool, np.bool_)):
-        return bool(x)
-    if isinstance(x, (int, np.integer)):
-        return int(x)
-    if isinstance(x, (float, np.floating)):
-        return float(x) if math.isfinite(x) else None
-    if isinstance(x, (complex, np.complexfloating)):
-        return [jsonable(x.real), jsonable(x.imag)]
-    if isinstance(x, Path):
-        return str(x)
-    return x
+
 
 
 def decimate_index(n: int, max_points: int) -> NDArray[np.int64]:

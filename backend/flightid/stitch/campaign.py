@@ -70,7 +70,8 @@ from flightid.stitch.baseline import (LAT_DERIVATIVES, LON_DERIVATIVES, TRIM_KEY
                                       baseline, inertia_ratio_estimate, point_models_from_results)
 from flightid.stitch.export import export_stitched
 from flightid.stitch.model import StitchedModel, validate_record
-from flightid.stitch.tables import TABLE_NAMES, StitchTables, build_tables, json_ready, unit_of
+from flightid.jsonutil import jsonable
+from flightid.stitch.tables import TABLE_NAMES, StitchTables, build_tables, unit_of
 from flightid.stitch import trends as T
 
 Progress = Callable[[str], None]
@@ -504,8 +505,8 @@ class StitchResult:
     input_hashes: dict[str, str] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
-        prov = json_ready(self.model.tables.provenance)
-        return json_ready({
+        prov = jsonable(self.model.tables.provenance)
+        return jsonable({
             "reference_loading": self.model.tables.reference.name,
             "ref_alt_ft": self.model.tables.ref_alt_ft, "tau_f_s": self.model.tau_f_s,
             "anchors": list(self.model.tables.anchor_names),

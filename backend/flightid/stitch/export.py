@@ -42,7 +42,8 @@ from flightid.aircraft import Loading
 from flightid.errors import FlightIdError
 from flightid.stitch.baseline import TRIM_KEYS
 from flightid.stitch.model import StitchedModel
-from flightid.stitch.tables import TABLE_NAMES, StitchTables, json_ready, unit_of
+from flightid.jsonutil import jsonable
+from flightid.stitch.tables import TABLE_NAMES, StitchTables, unit_of
 
 FORMAT = "flightid-stitched"
 VERSION = 1
@@ -62,7 +63,7 @@ def _digest(t: StitchTables, tau_f_s: float) -> str:
 
 def _meta(model: StitchedModel, input_hashes: Mapping[str, str] | None) -> dict[str, Any]:
     t = model.tables
-    prov = dict(json_ready(t.provenance))
+    prov = dict(jsonable(t.provenance))
     prov.update(software_version=__version__,
                 created_at=_dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
                 input_hashes=dict(input_hashes or {}))

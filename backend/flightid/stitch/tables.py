@@ -51,6 +51,7 @@ from scipy.interpolate import BSpline
 from flightid.aircraft import Loading
 from flightid.conventions import DEG, G_FTPS2, KT_TO_FTPS
 from flightid.errors import FlightIdError
+from flightid.jsonutil import jsonable
 from flightid.stitch.baseline import (CONTROLS, ROWS, STATES, TRIM_KEYS, AnchorModel, PointModel,
                                       _density, baseline, cg_position_ft, linear_level_trim,
                                       transfer_matrix)
@@ -409,13 +410,13 @@ def build_tables(point_models: Sequence[PointModel], reference: Loading,
     provenance = {
         "reference_loading": reference.name, "ref_alt_ft": h_ref,
         "anchors": [{"test_point": a.test_point, "vtas_ftps": a.vtas_ftps,
-                     "source": json_ready(a.source)} for a in anchors],
+                     "source": jsonable(a.source)} for a in anchors],
         "point_models": [{"test_point": pm.test_point, "loading": pm.loading.name,
                           "alt_ft": pm.alt_ft,
                           "kias": pm.kias if math.isfinite(pm.kias) else None,
                           "role": ("anchor" if any(pm is c for c in chosen.values())
                                    else "not stitched (same condition, other loading)"),
-                          "source": json_ready(pm.source)} for pm in point_models],
+                          "source": jsonable(pm.source)} for pm in point_models],
         "trim_fits": {k: f.to_dict() for k, f in fits.items()},
         "trim_data": {"lss_points": len(anchors) * len(lss_offsets_kt),
                       "trim_shots": len(trim_shots)},
@@ -425,21 +426,3 @@ def build_tables(point_models: Sequence[PointModel], reference: Loading,
                         anchor_names=tuple(a.test_point for a in anchors), anchor_vtas_ftps=v_a,
                         derivatives=rows, trim_vtas_ftps=v_grid, trim=trim,
                         provenance=provenance)
-
-
-def json_ready(obj: Any) -> Any:
-    """JSON-ready copy (dicts, lists, str, float, int, bool, None; NaN/inf as None; others as
-    str)."""
-    if isinstance(obj, Mapping):
-        return {str(k): json_ready(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [json_ready(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return json_ready(obj.tolist())
-    if isinstance(obj, np.generic):
-        obj = obj.item()
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None  # JSON has no NaN
-    if isinstance(obj, (str, bool, int)) or obj is None:
-        return obj
-    return str(obj)
