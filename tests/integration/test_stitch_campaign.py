@@ -96,23 +96,17 @@ def _fig21_errors(model: StitchedModel, light, kias: float) -> dict[str, tuple[f
             for k in got}
 
 
-FIG21_IDENTIFIED_XFAIL = pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
-    "identification accuracy, not stitching: with the pipeline's identified point models "
-    "(quick campaign, seed 0) the stitched light-loading responses meet 2 dB / 10 deg except "
-    "r/da, 3.48 dB (7.4 deg): the TP3 model eliminated Nda (truth 0.0016, 5 % of Ndr; J_ave "
-    "rose only 3.03 -> 3.06 without it), and r/da is small where Nda matters. The others: q/de "
-    "0.30 dB 1.7 deg, w/df 0.46/1.5, p/da 0.30/2.1, r/dr 1.07/6.7, p/dh 0.27/1.9 (r/dr was "
-    "1.9 dB 12.4 deg before the spectral fixes). From the exact point models the same stitch "
-    "is within 0.36 dB and 3.1 deg (the 'truth' case)."))
-
-
-@pytest.mark.parametrize("label", [pytest.param("identified", marks=FIG21_IDENTIFIED_XFAIL),
-                                   "truth"])
+@pytest.mark.parametrize("label", ["identified", "truth"])
 def test_fig21_light_loading_frequency_responses(request, label: str, campaign) -> None:
     """The paper's Fig. 21 check at the light point (300 KIAS, heavy-referenced tables retrimmed
     and linearized at the light loading). 330 KIAS is printed for information only: it lies
     beyond the last anchor (300 KIAS), where the derivative tables hold their end values while
-    the truth derivatives keep changing with speed (q/de there: ~2.1 dB)."""
+    the truth derivatives keep changing with speed (q/de there: ~2.1 dB).
+
+    Measured (quick campaign, seed 0): from the exact point models within 0.36 dB and 3.1 deg;
+    from the pipeline's identified ones within 0.86 dB and 6.1 deg (r/dr; r/da 0.41 dB 5.5 deg).
+    Before the pilot held speed and attitude in the lateral sweeps, the TP3 model eliminated Nda
+    and r/da missed by 3.48 dB."""
     res = request.getfixturevalue(f"{label}_stitch")
     light = campaign.loadings["light"]
     err = _fig21_errors(res.model, light, 300.0)

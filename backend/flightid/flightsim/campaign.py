@@ -20,7 +20,8 @@ excursions within limits, and above it the amplitude grows with frequency (at mo
 ``SWEEP_GROWTH_MAX`` times) as far as the responses allow, with every surface rate below
 ``SWEEP_RATE_FRACTION`` of its actuator's rate limit (which tapers the amplitude at high
 frequency). Off-axis pilot corrections are band-limited noise from their own
-random stream. Record lengths: sweeps 150 s (the paper's Fig. 4 sweep is about 160 s: 2 cycles
+random stream; in the roll and yaw sweeps the pilot also holds the trim airspeed and pitch
+attitude with the stick (the LSS loop, see ``_maneuver``). Record lengths: sweeps 150 s (the paper's Fig. 4 sweep is about 160 s: 2 cycles
 at 0.3 rad/s take 42 s, and a sweep that then rises to 16 rad/s in under 30 s passes the Dutch
 roll in about two of its time constants, too fast for a usable response there), doublets 20 s,
 trim shots 10 s.
@@ -53,7 +54,8 @@ or one HDF5 file ``records.h5``), and ``truth.json``::
     lss:        {test point: [{offset_kt, kias, vtas_ftps, theta_deg, alpha_deg, de_deg, df_deg,
                 gamma_deg, throttle_deg, dlon_in, t_start_s, t_end_s}, ...]} (fixed-throttle trims)
     records:    {record name: {condition, maneuver, axis, excited_input, duration_s, amplitude
-                (input units, low-frequency value for sweeps), lss_windows_s / shss_windows_s ..}}
+                (input units, low-frequency value for sweeps), lss_windows_s / shss_windows_s ..,
+                pilot_hold: "vtas_theta" on the roll and yaw sweeps}}
 
 Condition ids: TP1..TP5, TP3L (identification), V275, V330, V330L (validation), T180..T440
 (trim shots); every id has its own entry (T300 and TP3, for example, hold the same trim).
@@ -314,10 +316,18 @@ def _shss_maneuver(name: str, opts: CampaignOptions, rng_off: np.random.Generato
                        {"shss_windows_s": windows, "shss_pedal_in": list(SHSS_PEDAL_IN)})
 
 
-def _maneuver(rec: PlannedRecord, cl: ClosedLoop, opts: CampaignOptions,
+def _maneuver(rec: PlannedRecord, cl: ClosedLoop, trim: Trim, opts: CampaignOptions,
               rng_sweep: np.random.Generator, rng_off: np.random.Generator,
               fcs: FcsConfig = FcsConfig()) -> mv.Maneuver:
-    """Sweep, doublet or trim shot of ``rec``, amplitudes sized on the closed loop ``cl``."""
+    """Sweep, doublet or trim shot of ``rec``, amplitudes sized on the closed loop ``cl``.
+
+    In the lateral-directional sweeps (roll and yaw axes) the pilot also holds the trim airspeed
+    and pitch attitude with the longitudinal stick (the LSS loop of ``PilotGains``), as sweep
+    pilots do: left alone, the banks of a roll sweep (up to 20-30 deg) lose lift on average, and at
+    300 KIAS the aircraft sank 640 ft, gained 18 ft/s and dropped its nose 1.9 deg over the
+    record; that drift is the second-order part of the response the sweep then measured. With
+    the hold (noise-free TP3) r/da comes within 0.87 dB / 6.0 deg of the small-signal truth,
+    against 1.50 dB / 11.3 deg without, and p/da within 0.27 dB / 2.0 deg against 0.78 / 4.9."""
     inp = rec.excited_input
     if rec.maneuver == "sweep":
         piloted = inp in ("dlon", "dlat", "dped")
@@ -351,8 +361,13 @@ def _maneuver(rec: PlannedRecord, cl: ClosedLoop, opts: CampaignOptions,
                                     rng_off)
     if inp in ins:
         ins[inp] = sig
-    return mv.Maneuver(rec.name, rec.maneuver, rec.axis, inp, t, ins,
-                       extra={"amplitude": amp})
+    pilot = mv.PilotTargets()
+    extra: dict[str, Any] = {"amplitude": amp}
+    if rec.maneuver == "sweep" and rec.axis in ("roll", "yaw"):
+        pilot = mv.PilotTargets(vtas_ftps=np.full(t.size, trim.vtas_ftps),
+                                theta_deg=np.full(t.size, trim.theta_deg))
+        extra["pilot_hold"] = "vtas_theta"
+    return mv.Maneuver(rec.name, rec.maneuver, rec.axis, inp, t, ins, pilot, extra)
 
 
 def _seed_streams(seed: int, index: int) -> tuple[np.random.Generator, np.random.Generator]:
@@ -398,7 +413,7 @@ def build_cases(seed: int = 0, quick: bool = False, fcs: FcsConfig = FcsConfig()
         elif rec.maneuver == "shss":
             m = _shss_maneuver(rec.name, opts, rng_off)
         else:
-            m = _maneuver(rec, cd["cl"], opts, rng_sweep, rng_off, fcs)
+            m = _maneuver(rec, cd["cl"], cd["trim"], opts, rng_sweep, rng_off, fcs)
         cases.append(SimCase(rec.name, af, cd["trim"], cd["gains"], m, turb, (seed, index)))
         truth_records[rec.name] = {"condition": c.id, "maneuver": rec.maneuver, "axis": rec.axis,
                                    "excited_input": rec.excited_input,

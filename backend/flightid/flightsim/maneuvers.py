@@ -5,8 +5,8 @@ sideslip (SHSS) profiles, trim shots.
 Every generator returns signals on the 64 Hz frame grid ``t = k / rate_hz`` as perturbations from
 trim, in record units (stick and pedal in, injections and throttle in deg). A
 :class:`Maneuver` bundles the reference signals of one record (:data:`INPUT_NAMES`) with its
-metadata and, for LSS and SHSS, the targets of the pilot loops that fly them
-(:class:`PilotTargets`, used by ``flightsim/simulate.py``).
+metadata and, for LSS, SHSS and the lateral-directional sweeps, the targets of the pilot loops
+that fly them (:class:`PilotTargets`, used by ``flightsim/simulate.py``).
 
 Randomness (pilot irregularity, off-axis corrections) comes from the ``rng`` passed in, so a
 record is reproducible from its seed; the off-axis corrections use their own generator so they
@@ -37,8 +37,9 @@ C2_SWEEP: float = 0.0187
 class PilotTargets:
     """Targets of the pilot loops (per frame, shape (n,)); ``None`` = loop off.
 
-    ``vtas_ftps``, ``theta_deg``: the LSS speed-and-attitude loop on the stick; ``heading``: SHSS
-    heading hold on the lateral stick (hold the heading at the start of the record).
+    ``vtas_ftps``, ``theta_deg``: the speed-and-attitude loop on the stick (LSS, and the roll and
+    yaw sweeps at constant targets); ``heading``: SHSS heading hold on the lateral stick (hold
+    the heading at the start of the record).
     """
 
     vtas_ftps: NDArray[np.float64] | None = None

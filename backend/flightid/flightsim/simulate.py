@@ -19,7 +19,8 @@ differ). Time stepping:
 * the states are stored at the frame instants and the sensors (``flightsim/sensors.py``) turn them
   into the 64 Hz record channels afterwards (sample and hold).
 
-LSS and SHSS records close pilot loops (:class:`PilotGains`) on the stick at the frame rate.
+LSS and SHSS records, and the roll and yaw sweeps (speed and attitude hold), close pilot loops
+(:class:`PilotGains`) on the stick at the frame rate.
 Deterministic for given seeds: each record draws from ``numpy.random.SeedSequence`` children.
 """
 
@@ -47,9 +48,9 @@ FCS_SENSOR_NOISE: dict[str, float] = {"p": 0.1, "q": 0.1, "r": 0.1, "phi": 0.05,
 
 @dataclass(frozen=True)
 class PilotGains:
-    """Pilot loops of the LSS and SHSS records. LSS: stick (in) per ft/s of airspeed above the
-    target and per deg of pitch attitude above the target; SHSS: lateral stick (in) per deg of
-    bank error and bank command (deg) per deg of heading error."""
+    """Pilot loops. Speed and attitude (LSS records, and the roll and yaw sweeps): stick (in) per
+    ft/s of airspeed above the target and per deg of pitch attitude above the target; SHSS:
+    lateral stick (in) per deg of bank error and bank command (deg) per deg of heading error."""
 
     k_vtas_in_per_ftps: float = 0.02
     k_theta_in_per_deg: float = 0.6
