@@ -118,9 +118,9 @@ def _model(results: dict, tp: str, axis: str) -> dict:
 QUICK_XFAIL = {
     ("TP3L", "lateral"): "Nda 0.00210 vs truth 0.00185 (+13.5 %, 0.25 CR): CR 48 %, I 18.2 %, "
                          "flagged by both guidelines but kept because eliminating it raises "
-                         "J_ave from 1.97 to 2.20 (> 5 %); its colored-residual bound (the one "
-                         "the Monte Carlo calibrates) is 17 %, so 10 % is met by chance; all "
-                         "else within 3.1 %",
+                         "J_ave from 1.97 to 2.20 (> 5 %); all else within 3.1 %. Over 20 noise "
+                         "seeds at TP3 Nda scatters by 43 % of its value (bench_identify.py "
+                         "--campaign; CR_colored 27 %), so within 10 % is chance",
 }
 QUICK_POINTS = [("TP1", "longitudinal"), ("TP1", "lateral"), ("TP3", "longitudinal"),
                 ("TP3", "lateral"), ("TP3L", "longitudinal"), ("TP3L", "lateral")]
@@ -161,9 +161,10 @@ FULL_POINTS = [(tp, ax) for tp in ("TP1", "TP2", "TP3", "TP4", "TP5", "TP3L")
 # Measured on the full campaign (seed 0) when the mark was set.
 FULL_XFAIL = {
     ("TP3", "lateral"): "Nda 0.00175 vs truth 0.00157 (+11.3 %, 0.22 CR): CR 46 %, I 19.8 %, "
-                        "flagged by both guidelines; its colored-residual bound (the one the "
-                        "Monte Carlo calibrates) is 16 %, so 10 % is met by chance; all else "
-                        "within 3.2 %",
+                        "flagged by both guidelines; all else within 3.2 %. Over 20 noise seeds "
+                        "of the quick campaign's TP3 Nda scatters by 43 % of its value "
+                        "(bench_identify.py --campaign; CR_colored 27 %), so within 10 % is "
+                        "chance",
 }
 
 
