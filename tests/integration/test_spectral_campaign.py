@@ -184,16 +184,16 @@ def _expected_check(truth: dict, tp: str, check: str, result) -> tuple[float, fl
     if check == "alpha":
         T = truth_response(truth, tp, "longitudinal", w)[:, :, 0]  # to de: q, alpha, az, theta
         lin = truth["conditions"][tp]["longitudinal"]
-        U0, th0 = lin["U0"], lin["Theta0"]
+        U0, W0, th0 = lin["U0"], lin["W0"], lin["Theta0"]
         wdot_kin = T[:, 2] + U0 * D * T[:, 0] - 32.174 * np.sin(th0) * D * T[:, 3]
-        ratio = s * U0 * D * T[:, 1] / wdot_kin
+        ratio = s * (U0**2 + W0**2) / U0 * D * T[:, 1] / wdot_kin
     elif check == "beta":
         T = truth_response(truth, tp, "lateral", w)[:, :, 2]  # to dr: p, r, beta, ay, phi
         lin = truth["conditions"][tp]["lateral"]
         U0, W0, th0 = lin["U0"], lin["W0"], lin["Theta0"]
         vdot_kin = (T[:, 3] - U0 * D * T[:, 1] + W0 * D * T[:, 0]
                     + 32.174 * np.cos(th0) * D * T[:, 4])
-        ratio = s * U0 * D * T[:, 2] / vdot_kin
+        ratio = s * np.hypot(U0, W0) * D * T[:, 2] / vdot_kin
     else:
         rate = {"pitch": "q", "roll": "p", "yaw": "r"}[check]
         ratio = np.exp(-s * sens["skew_s"].get(rate, 0.0))
@@ -204,14 +204,20 @@ def _expected_check(truth: dict, tp: str, check: str, result) -> tuple[float, fl
 
 @pytest.mark.parametrize("tp", ["TP3", "TP3L"])
 def test_consistency_checks_recover_sensor_truth(quick_campaign: Path, quick_truth: dict, tp: str) -> None:
-    """Kinematic checks (methods.md 6) on the sweeps of each axis: scale factors within 2 % of the
-    truth (gyros 1, alpha vane ``alpha_scale`` = 1.02, beta vane 1.0) and delays within 10 ms of
-    what exact data give. For the rates that is the gyro skew (15 ms). For alpha and beta it is the
-    vane filter delay (45 ms) seen relative to wdot = az + U0 q - g sin(Theta0) theta, whose own
-    skews (az 5 ms, q 15 ms) nearly cancel in the sum and so shift the fitted delay by -10 to -20 ms:
-    the expected value is the same K e^(-tau s) fit of the check's ratio formed from the truth
-    responses with the sensor model, over the same band. Both numbers are printed."""
+    """Kinematic checks (methods.md 6) on the sweeps of each axis, as the pipeline runs them (rate
+    checks first, each acceptable rate advanced by its tau before the vane checks): scale factors
+    within 2 % of the sensor truth (gyros 1, alpha vane ``alpha_scale`` = 1.02, beta vane 1.0)
+    and delays within 10 ms of it (gyro skews 15 ms; the alpha and beta vane filters, 45 ms).
+    Printed beside each: what the same fit gives on exact data (the check's ratio formed from the
+    truth responses with the sensor model, over the same band, rate skews removed for the vane
+    checks as the correction removes them). Measured (seed 0): alpha 38.9 / 42.5 ms, K 1.014 /
+    1.015; beta 53.2 / 42.9 ms, K 0.994 / 0.991 (TP3 / TP3L). On seeds 1-3 the vane delays are
+    40.6-50.0 ms and K_beta 0.983-0.996, but K_alpha of TP3L seed 2 is 0.999 (-2.1 %, outside):
+    turbulence and noise move K by about 1 %, and the uncorrected az skew (5 ms) takes about
+    0.4 % off K_alpha."""
     sens = quick_truth["sensors"]
+    no_rate_skew = {**quick_truth, "sensors": {**sens, "skew_s": {
+        k: v for k, v in sens["skew_s"].items() if k not in ("p", "q", "r")}}}
     recs = sweeps(quick_campaign, tp)
     truth_K = {"pitch": 1.0, "roll": 1.0, "yaw": 1.0, "alpha": sens["alpha_scale"],
                "beta": sens["beta_scale"]}
@@ -220,11 +226,14 @@ def test_consistency_checks_recover_sensor_truth(quick_campaign: Path, quick_tru
         rep = kinematic_checks([r for r in recs if r.metadata["excited_input"] == inp], None,
                                checks=CHECKS_BY_AXIS[axis])
         for c, r in rep.checks.items():
-            K_exp, tau_exp = _expected_check(quick_truth, tp, c, r)
+            vane = c in ("alpha", "beta")
+            K_exp, tau_exp = _expected_check(no_rate_skew if vane else quick_truth, tp, c, r)
             raw = {"alpha": 1e3 * sens["tau_alpha_s"], "beta": 1e3 * sens["tau_beta_s"]}.get(
                 c, 1e3 * sens["skew_s"].get({"pitch": "q", "roll": "p", "yaw": "r"}.get(c, ""), 0.0))
             print(f"  {axis:5s} {c:5s} {r.K:.4f} ({truth_K[c]:.2f}, exact data {K_exp:.4f})  "
                   f"{r.tau_ms:6.1f} ({tau_exp:6.1f}) [{raw:.0f}]  {r.cost:.1f}")
             assert r.acceptable
             assert abs(r.K / truth_K[c] - 1.0) < 0.02, (c, r.K)
-            assert abs(r.tau_ms - tau_exp) < 10.0, (c, r.tau_ms, tau_exp)
+            assert abs(r.tau_ms - raw) < 10.0, (c, r.tau_ms, raw)
+            if vane:
+                assert set(rep.rate_shifts_ms) == {"pitch": {"q"}, "yaw": {"p", "r"}}[axis]

@@ -11,13 +11,18 @@ check        response fitted                         expected
 ``pitch``    q / (s theta)                           K = 1, tau = 0  (paper Eq. 2)
 ``roll``     p / (s (phi - psi sin Theta0))          K = 1, tau = 0
 ``yaw``      r / (s psi cos Theta0)                  K = 1, tau = 0
-``alpha``    s U0 alpha / wdot_kin                   alpha scale, alpha lag (paper Eq. 3)
-``beta``     s U0 beta / vdot_kin                    beta scale, beta lag
+``alpha``    s (V0^2/U0) alpha / wdot_kin            alpha scale, alpha lag (paper Eq. 3)
+``beta``     s V0 beta / vdot_kin                    beta scale, beta lag
 ===========  =====================================  ==================================
 
 with ``wdot_kin = az + U0 q - g sin(Theta0) theta`` and ``vdot_kin = ay - U0 r + W0 p + g cos(Theta0)
-phi`` (rad, ft/s, ft/s^2; methods.md 6). The paper reports wdot/(s U0 alpha) = 1.05 e^(-0.0453 s) with
-the opposite ratio; invert K and negate tau to compare. Channels in record units: angles deg, rates
+phi`` (rad, ft/s, ft/s^2; methods.md 6), ``V0^2 = U0^2 + W0^2``. methods.md 6 writes w = U0 alpha
+and v = U0 beta; the vanes measure alpha = atan(w/u) and beta = asin(v/V), so at fixed u
+d(alpha) = U0 dw / V0^2 and d(beta) = dv / V0. With U0 the scale factors come out cos^2(alpha0)
+and cos(alpha0) low (0.5 % and 0.3 % at 4 deg; on noise-free campaign data K_alpha 0.995,
+1.000 with V0^2/U0). The u term of d(alpha), -W0 du / V0^2, is left out (about 0.2 % of K).
+The paper reports wdot/(s U0 alpha) = 1.05 e^(-0.0453 s), the opposite ratio: invert K and
+negate tau to compare. Channels in record units: angles deg, rates
 deg/s, accelerations ft/s^2 (specific force, body axes, at the cg).
 """
 
@@ -61,8 +66,10 @@ _NEEDS = {
 }
 EXPECTED = {"pitch": "q gyro: K = 1, tau = q skew", "roll": "p gyro: K = 1, tau = p skew",
             "yaw": "r gyro: K = 1, tau = r skew",
-            "alpha": "alpha vane: K = alpha scale, tau = vane filter delay - skew of az/q",
-            "beta": "beta vane: K = beta scale, tau = vane filter delay - skew of ay/r/p"}
+            "alpha": "alpha vane: K = alpha scale, tau = vane filter delay - az skew "
+                     "(q advanced by the pitch check's tau when it ran)",
+            "beta": "beta vane: K = beta scale, tau = vane filter delay - ay skew "
+                    "(p, r advanced by the roll and yaw checks' tau when they ran)"}
 
 
 @dataclass(frozen=True)
@@ -180,11 +187,12 @@ def _derived(rec: Mapping[str, ArrayLike], U0: float, th0: float, W0: float,
         out["p"], out["s_phi_kin"] = c["p"], _ddt(c["phi"] - c["psi"] * np.sin(th0), dt_s)
     if {"r", "psi"} <= c.keys():
         out["r"], out["s_psi_kin"] = c["r"], _ddt(c["psi"] * np.cos(th0), dt_s)
+    V0sq = U0 * U0 + W0 * W0
     if set(_NEEDS["alpha"]) <= c.keys():
-        out["s_w_alpha"] = _ddt(U0 * c["alpha"] * DEG, dt_s)
+        out["s_w_alpha"] = _ddt(V0sq / U0 * c["alpha"] * DEG, dt_s)
         out["wdot_kin"] = c["az"] + U0 * c["q"] * DEG - G_FTPS2 * np.sin(th0) * c["theta"] * DEG
     if set(_NEEDS["beta"]) <= c.keys():
-        out["s_v_beta"] = _ddt(U0 * c["beta"] * DEG, dt_s)
+        out["s_v_beta"] = _ddt(np.sqrt(V0sq) * c["beta"] * DEG, dt_s)
         out["vdot_kin"] = (c["ay"] - U0 * c["r"] * DEG + W0 * c["p"] * DEG
                            + G_FTPS2 * np.cos(th0) * c["phi"] * DEG)
     return out
@@ -242,7 +250,7 @@ def kinematic_checks(
     Theta0_deg: float | None = None,
     W0_ftps: float | None = None,
     checks: Sequence[str] | None = None,
-    correct_rate_skews: bool = False,
+    correct_rate_skews: bool = True,
     band_radps: tuple[float, float] = BAND_RADPS,
     min_coherence: float = MIN_COHERENCE,
     n_windows: int = N_WINDOWS,
@@ -257,10 +265,13 @@ def kinematic_checks(
     fitted as K e^(-tau s) (CIFER cost, tau in ``TAU_BOUNDS_S``) over its longest band with
     coherence >= ``min_coherence``.
 
-    ``correct_rate_skews`` (methods.md 6, "shift the channel by tau"): the rate checks run first;
-    each rate whose check is acceptable (J <= ``J_ACCEPTABLE``) is advanced by its tau before the
-    alpha/beta checks, so their tau is the vane lag relative to the accelerometers alone
-    (``rate_shifts_ms`` in the report). Choose the records per axis: pitch sweeps for pitch and
+    ``correct_rate_skews`` (default; methods.md 6, "shift the channel by tau"): the rate checks
+    of ``checks`` run first; each rate whose check is acceptable (J <= ``J_ACCEPTABLE``) is
+    advanced by its tau before the alpha/beta checks, so their tau is the vane lag relative to the
+    accelerometers alone (``rate_shifts_ms`` in the report). It matters: in wdot_kin az and U0 q
+    nearly cancel, so a 15 ms gyro skew left in q takes about 15 ms off the alpha vane delay the
+    check finds (synthetic campaign, 45 ms filter: 26-30 ms as is, 39-50 ms corrected). With
+    False, or without the rate checks in ``checks``, the vane checks use the rates as logged. Choose the records per axis: pitch sweeps for pitch and
     alpha, roll sweeps for roll, yaw sweeps for yaw and beta (:data:`CHECKS_BY_AXIS`); a check on
     an axis that was not excited fits noise (large J, ``acceptable`` False).
     """
