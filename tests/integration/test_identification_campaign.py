@@ -119,8 +119,8 @@ QUICK_XFAIL = {
     ("TP3L", "lateral"): "Nda 0.00208 vs truth 0.00185 (+12.5 %, 0.23 CR): CR 48 %, I 18.4 %, "
                          "flagged by both guidelines but kept because eliminating it raises "
                          "J_ave from 1.97 to 2.20 (> 5 %); all else within 3.1 %. Over 20 noise "
-                         "seeds at TP3 Nda scatters by 43 % of its value (bench_identify.py "
-                         "--campaign; CR_colored 27 %), so within 10 % is chance",
+                         "seeds at TP3 Nda scatters by 46 % of its value (bench_identify.py "
+                         "--campaign; CR_colored 28 %), so within 10 % is chance",
 }
 QUICK_POINTS = [("TP1", "longitudinal"), ("TP1", "lateral"), ("TP3", "longitudinal"),
                 ("TP3", "lateral"), ("TP3L", "longitudinal"), ("TP3L", "lateral")]
@@ -159,14 +159,14 @@ def test_lss_speed_derivatives(quick_results: dict, quick_truth: dict, tp: str) 
 FULL_POINTS = [(tp, ax) for tp in ("TP1", "TP2", "TP3", "TP4", "TP5", "TP3L")
                for ax in ("longitudinal", "lateral")]
 # Measured on the full campaign (seed 0) when the marks were set: misses at the 10 % edge of
-# derivatives whose scatter over noise seeds is larger than that (Nda: 43 % of its value at
-# TP3, 20 % at TP1, over 20 seeds of bench_identify.py --campaign). With the vane checks run
+# derivatives whose scatter over noise seeds is larger than that (Nda: 46 % of its value at
+# TP3, 19 % at TP1, over 20 seeds of bench_identify.py --campaign). With the vane checks run
 # on skew-corrected rates the vane delays are fixed at 38-52 ms (truth 45 ms; 30-34 ms
 # before, where fixing failed and they stayed free), which moved these across the line: TP1
 # Nda +9.9 -> +10.0 %, TP3L Nda +6.5 -> +10.5 %, TP4 Mq +9.2 -> +10.05 %, TP3 Nda +11.3 ->
 # +20.6 %.
 _NDA = ("{}; flagged by both guidelines, kept because eliminating it raises J_ave by more than "
-        "5 %; Nda scatters over noise seeds by 20-43 % of its value, so within 10 % is chance; "
+        "5 %; Nda scatters over noise seeds by 19-46 % of its value, so within 10 % is chance; "
         "all else within {}")
 FULL_XFAIL = {
     ("TP1", "lateral"): _NDA.format("Nda 0.000790 vs truth 0.000719 (+10.0 %, 0.24 CR; CR 38 %)",
