@@ -16,14 +16,14 @@ check        response fitted                         expected
 ===========  =====================================  ==================================
 
 with ``wdot_kin = az + U0 q - g sin(Theta0) theta`` and ``vdot_kin = ay - U0 r + W0 p + g cos(Theta0)
-phi`` (rad, ft/s, ft/s^2; methods.md 6), ``V0^2 = U0^2 + W0^2``. methods.md 6 writes w = U0 alpha
-and v = U0 beta; the vanes measure alpha = atan(w/u) and beta = asin(v/V), so at fixed u
+phi`` (rad, ft/s, ft/s^2; methods.md 6), ``V0^2 = U0^2 + W0^2``. methods.md 6 writes
+w = U0 alpha and v = U0 beta; the vanes measure alpha = atan(w/u) and beta = asin(v/V), so at fixed u
 d(alpha) = U0 dw / V0^2 and d(beta) = dv / V0. With U0 the scale factors come out cos^2(alpha0)
 and cos(alpha0) low (0.5 % and 0.3 % at 4 deg; on noise-free campaign data K_alpha 0.995,
 1.000 with V0^2/U0). The u term of d(alpha), -W0 du / V0^2, is left out (about 0.2 % of K).
 The paper reports wdot/(s U0 alpha) = 1.05 e^(-0.0453 s), the opposite ratio: invert K and
-negate tau to compare. Channels in record units: angles deg, rates
-deg/s, accelerations ft/s^2 (specific force, body axes, at the cg).
+negate tau to compare. Channels in record units: angles deg, rates deg/s, accelerations ft/s^2
+(specific force, body axes, at the cg).
 """
 
 from __future__ import annotations
@@ -271,9 +271,11 @@ def kinematic_checks(
     accelerometers alone (``rate_shifts_ms`` in the report). It matters: in wdot_kin az and U0 q
     nearly cancel, so a 15 ms gyro skew left in q takes about 15 ms off the alpha vane delay the
     check finds (synthetic campaign, 45 ms filter: 26-30 ms as is, 39-50 ms corrected). With
-    False, or without the rate checks in ``checks``, the vane checks use the rates as logged. Choose the records per axis: pitch sweeps for pitch and
-    alpha, roll sweeps for roll, yaw sweeps for yaw and beta (:data:`CHECKS_BY_AXIS`); a check on
-    an axis that was not excited fits noise (large J, ``acceptable`` False).
+    False, or without the rate checks in ``checks``, the vane checks use the rates as logged.
+
+    Choose the records per axis: pitch sweeps for pitch and alpha, roll sweeps for roll, yaw
+    sweeps for yaw and beta (:data:`CHECKS_BY_AXIS`); a check on an axis that was not excited fits
+    noise (large J, ``acceptable`` False).
     """
     if not records:
         raise FlightIdError("no_records", "no records given")

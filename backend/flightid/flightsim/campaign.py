@@ -19,12 +19,12 @@ on the closed-loop linear model (``SWEEP_LIMITS``): the low-frequency amplitude 
 excursions within limits, and above it the amplitude grows with frequency (at most
 ``SWEEP_GROWTH_MAX`` times) as far as the responses allow, with every surface rate below
 ``SWEEP_RATE_FRACTION`` of its actuator's rate limit (which tapers the amplitude at high
-frequency). Off-axis pilot corrections are band-limited noise from their own
-random stream; in the roll and yaw sweeps the pilot also holds the trim airspeed and pitch
-attitude with the stick (the LSS loop, see ``_maneuver``). Record lengths: sweeps 150 s (the paper's Fig. 4 sweep is about 160 s: 2 cycles
-at 0.3 rad/s take 42 s, and a sweep that then rises to 16 rad/s in under 30 s passes the Dutch
-roll in about two of its time constants, too fast for a usable response there), doublets 20 s,
-trim shots 10 s.
+frequency). Off-axis pilot corrections are band-limited noise from their own random stream; in
+the roll and yaw sweeps the pilot also holds the trim airspeed and pitch attitude with the stick
+(the LSS loop, see ``_maneuver``). Record lengths: sweeps 150 s (the paper's Fig. 4 sweep is
+about 160 s: 2 cycles at 0.3 rad/s take 42 s, and a sweep that then rises to 16 rad/s in under
+30 s passes the Dutch roll in about two of its time constants, too fast for a usable response
+there), doublets 20 s, trim shots 10 s.
 
 Outputs in ``out_dir``: ``campaign.toml`` (``flightid.io.campaign``), the records (one CSV each,
 or one HDF5 file ``records.h5``), and ``truth.json``::
