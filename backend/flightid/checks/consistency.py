@@ -19,8 +19,8 @@ with ``wdot_kin = az + U0 q - g sin(Theta0) theta`` and ``vdot_kin = ay - U0 r +
 phi`` (rad, ft/s, ft/s^2; methods.md 6), ``V0^2 = U0^2 + W0^2``. methods.md 6 writes
 w = U0 alpha and v = U0 beta; the vanes measure alpha = atan(w/u) and beta = asin(v/V), so at
 fixed u d(alpha) = U0 dw / V0^2 and d(beta) = dv / V0. With U0 the scale factors come out
-cos^2(alpha0) and cos(alpha0) low (0.5 % and 0.3 % at 4 deg; on noise-free campaign data K_alpha 0.995,
-1.000 with V0^2/U0). The u term of d(alpha), -W0 du / V0^2, is left out (about 0.2 % of K).
+cos^2(alpha0) and cos(alpha0) low (0.5 % and 0.3 % at 4 deg; on noise-free campaign data
+K_alpha 0.995, 1.000 with V0^2/U0). The u term of d(alpha), -W0 du / V0^2, is left out (about 0.2 % of K).
 The paper reports wdot/(s U0 alpha) = 1.05 e^(-0.0453 s), the opposite ratio: invert K and
 negate tau to compare. Channels in record units: angles deg, rates deg/s, accelerations ft/s^2
 (specific force, body axes, at the cg).
