@@ -161,10 +161,10 @@ FULL_POINTS = [(tp, ax) for tp in ("TP1", "TP2", "TP3", "TP4", "TP5", "TP3L")
 # Measured on the full campaign (seed 0) when the marks were set: misses at the 10 % edge of
 # derivatives whose scatter over noise seeds is larger than that (Nda: 46 % of its value at
 # TP3, 19 % at TP1, over 20 seeds of bench_identify.py --campaign). With the vane checks run
-# on skew-corrected rates the vane delays are fixed at 38-52 ms (truth 45 ms; 30-34 ms
-# before, where fixing failed and they stayed free), which moved these across the line: TP1
-# Nda +9.9 -> +10.0 %, TP3L Nda +6.5 -> +10.5 %, TP4 Mq +9.2 -> +10.05 %, TP3 Nda +11.3 ->
-# +20.6 %.
+# on skew-corrected rates the vane delays are fixed at 38-52 ms (truth 45 ms; with the
+# 26-34 ms of the uncorrected checks fixing raised J_ave and nine of twelve stayed free), which
+# moved these across the line: TP1 Nda +9.9 -> +10.0 %, TP3L Nda +6.5 -> +10.5 %, TP4 Mq
+# +9.2 -> +10.06 %, TP3 Nda +11.3 -> +20.6 %.
 _NDA = ("{}; flagged by both guidelines, kept because eliminating it raises J_ave by more than "
         "5 %; Nda scatters over noise seeds by 19-46 % of its value, so within 10 % is chance; "
         "all else within {}")
@@ -175,8 +175,8 @@ FULL_XFAIL = {
                                     "3.3 %"),
     ("TP3L", "lateral"): _NDA.format("Nda 0.00205 vs truth 0.00185 (+10.5 %, 0.18 CR; CR 53 %)",
                                      "3.2 %"),
-    ("TP4", "longitudinal"): "Mq -0.673 vs truth -0.748 (+10.05 %, 2.67 CR); tau_alpha fixed at "
-                             "the alpha check's 38.1 ms (truth 45; free it fitted 44.0 ms and "
+    ("TP4", "longitudinal"): "Mq -0.673 vs truth -0.748 (+10.06 %, 2.68 CR); tau_alpha fixed at "
+                             "the alpha check's 38.0 ms (truth 45; free it fitted 44.0 ms and "
                              "Mq +9.2 %); all else within 5.4 %, Mu -10.3 % (LSS, 20 % allowed)",
 }
 

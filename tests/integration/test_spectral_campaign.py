@@ -49,9 +49,12 @@ def sweeps(campaign: Path, tp: str) -> list[Record]:
     return _CACHE[key]
 
 
-def truth_response(truth: dict, tp: str, axis: str, w: np.ndarray) -> np.ndarray:
-    """T (f, outputs, inputs) of the truth airframe with the record's sensor effects."""
-    inputs, outputs, _ = AXES[axis]
+def truth_response(truth: dict, tp: str, axis: str, w: np.ndarray,
+                   outputs: tuple[str, ...] | None = None) -> np.ndarray:
+    """T (f, outputs, inputs) of the truth airframe with the record's sensor effects (outputs:
+    the axis's of ``AXES`` unless given)."""
+    inputs, axis_outputs, _ = AXES[axis]
+    outputs = outputs or axis_outputs
     lin, sens = truth["conditions"][tp][axis], truth["sensors"]
     x, y, z = sens["accel_location_ft"]
     sensors = {o: Sensor(o, x, y, z) for o in outputs if o in ("ax", "ay", "az")}
@@ -182,10 +185,13 @@ def _expected_check(truth: dict, tp: str, check: str, result) -> tuple[float, fl
     sens = truth["sensors"]
     D = np.pi / 180.0
     if check == "alpha":
-        T = truth_response(truth, tp, "longitudinal", w)[:, :, 0]  # to de: q, alpha, az, theta
+        T = truth_response(truth, tp, "longitudinal", w,
+                           ("q", "alpha", "az", "theta", "ax"))[:, :, 0]  # to de
         lin = truth["conditions"][tp]["longitudinal"]
         U0, W0, th0 = lin["U0"], lin["W0"], lin["Theta0"]
-        wdot_kin = T[:, 2] + U0 * D * T[:, 0] - 32.174 * np.sin(th0) * D * T[:, 3]
+        udot_kin = T[:, 4] - W0 * D * T[:, 0] - 32.174 * np.cos(th0) * D * T[:, 3]
+        wdot_kin = (T[:, 2] + U0 * D * T[:, 0] - 32.174 * np.sin(th0) * D * T[:, 3]
+                    - W0 / U0 * udot_kin)
         ratio = s * (U0**2 + W0**2) / U0 * D * T[:, 1] / wdot_kin
     elif check == "beta":
         T = truth_response(truth, tp, "lateral", w)[:, :, 2]  # to dr: p, r, beta, ay, phi
@@ -210,11 +216,12 @@ def test_consistency_checks_recover_sensor_truth(quick_campaign: Path, quick_tru
     and delays within 10 ms of it (gyro skews 15 ms; the alpha and beta vane filters, 45 ms).
     Printed beside each: what the same fit gives on exact data (the check's ratio formed from the
     truth responses with the sensor model, over the same band, rate skews removed for the vane
-    checks as the correction removes them). Measured (seed 0): alpha 38.9 / 42.5 ms, K 1.014 /
-    1.015; beta 53.2 / 42.9 ms, K 0.994 / 0.991 (TP3 / TP3L). On seeds 1-3 the vane delays are
-    40.6-50.0 ms and K_beta 0.983-0.996, but K_alpha of TP3L seed 2 is 0.999 (-2.1 %, outside):
-    turbulence and noise move K by about 1 %, and the uncorrected az skew (5 ms) takes about
-    0.4 % off K_alpha."""
+    checks as the correction removes them). Measured (seed 0): alpha 38.6 / 42.2 ms, K 1.012 /
+    1.013; beta 53.2 / 42.9 ms, K 0.994 / 0.991 (TP3 / TP3L). The full campaign (seed 0) meets
+    the same at all six points (K_alpha 1.004-1.015, vane delays 39-50 ms). On quick seeds 1-3
+    the vane delays are 40-50 ms and K_beta 0.983-0.996, but K_alpha of TP3L seed 2 is 0.997
+    (-2.2 %, outside): turbulence and noise move K by about 1 %, and the uncorrected az skew
+    (5 ms) takes about 0.4 % off K_alpha."""
     sens = quick_truth["sensors"]
     no_rate_skew = {**quick_truth, "sensors": {**sens, "skew_s": {
         k: v for k, v in sens["skew_s"].items() if k not in ("p", "q", "r")}}}

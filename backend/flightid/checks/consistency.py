@@ -15,13 +15,13 @@ check        response fitted                         expected
 ``beta``     s V0 beta / vdot_kin                    beta scale, beta lag
 ===========  =====================================  ==================================
 
-with ``wdot_kin = az + U0 q - g sin(Theta0) theta`` and ``vdot_kin = ay - U0 r + W0 p + g cos(Theta0)
-phi`` (rad, ft/s, ft/s^2; methods.md 6), ``V0^2 = U0^2 + W0^2``. methods.md 6 writes
-w = U0 alpha and v = U0 beta; the vanes measure alpha = atan(w/u) and beta = asin(v/V), so at
-fixed u d(alpha) = U0 dw / V0^2 and d(beta) = dv / V0. With U0 the scale factors come out
-cos^2(alpha0) and cos(alpha0) low (0.5 % and 0.3 % at 4 deg; on noise-free campaign data
-K_alpha 0.995, 1.000 with V0^2/U0). The u term of d(alpha), -W0 du / V0^2, is left out (about 0.2 % of K).
-The paper reports wdot/(s U0 alpha) = 1.05 e^(-0.0453 s), the opposite ratio: invert K and
+with ``wdot_kin = az + U0 q - g sin(Theta0) theta - (W0/U0) (ax - W0 q - g cos(Theta0) theta)``
+and ``vdot_kin = ay - U0 r + W0 p + g cos(Theta0) phi`` (rad, ft/s, ft/s^2), ``V0^2 = U0^2 +
+W0^2``. methods.md 6 writes w = U0 alpha and v = U0 beta and has no u term; the vanes measure
+alpha = atan(w/u) and beta = asin(v/V), so d(alpha) = (U0 dw - W0 du) / V0^2 and
+d(beta) = dv / V0, which is what the two checks compare. On noise-free campaign data the
+methods.md form gives K_alpha 0.995 at 300 KIAS and 0.990 at 200 KIAS (alpha0 4 and 11 deg),
+K_beta 0.996 and 0.973; this one K_alpha 0.999 at both, K_beta 0.999 and 0.992. The paper reports wdot/(s U0 alpha) = 1.05 e^(-0.0453 s), the opposite ratio: invert K and
 negate tau to compare. Channels in record units: angles deg, rates deg/s, accelerations ft/s^2
 (specific force, body axes, at the cg).
 """
@@ -61,7 +61,7 @@ _NEEDS = {
     "pitch": ("q", "theta"),
     "roll": ("p", "phi", "psi"),
     "yaw": ("r", "psi"),
-    "alpha": ("alpha", "az", "q", "theta"),
+    "alpha": ("alpha", "az", "ax", "q", "theta"),
     "beta": ("beta", "ay", "r", "p", "phi"),
 }
 EXPECTED = {"pitch": "q gyro: K = 1, tau = q skew", "roll": "p gyro: K = 1, tau = p skew",
@@ -190,7 +190,9 @@ def _derived(rec: Mapping[str, ArrayLike], U0: float, th0: float, W0: float,
     V0sq = U0 * U0 + W0 * W0
     if set(_NEEDS["alpha"]) <= c.keys():
         out["s_w_alpha"] = _ddt(V0sq / U0 * c["alpha"] * DEG, dt_s)
-        out["wdot_kin"] = c["az"] + U0 * c["q"] * DEG - G_FTPS2 * np.sin(th0) * c["theta"] * DEG
+        udot = c["ax"] - W0 * c["q"] * DEG - G_FTPS2 * np.cos(th0) * c["theta"] * DEG
+        out["wdot_kin"] = (c["az"] + U0 * c["q"] * DEG - G_FTPS2 * np.sin(th0) * c["theta"] * DEG
+                           - W0 / U0 * udot)
     if set(_NEEDS["beta"]) <= c.keys():
         out["s_v_beta"] = _ddt(np.sqrt(V0sq) * c["beta"] * DEG, dt_s)
         out["vdot_kin"] = (c["ay"] - U0 * c["r"] * DEG + W0 * c["p"] * DEG

@@ -85,7 +85,8 @@ def _kinematic_record(seed: int, U0: float, th0: float, *, q_skew: float, q_scal
     rng = np.random.default_rng(100 + seed)
     return {"theta": theta + 0.02 * rng.standard_normal(n), "q": q_meas + 0.05 * rng.standard_normal(n),
             "alpha": alpha_scale * 1.5 * np.sin(ph2_d) + 0.02 * rng.standard_normal(n),
-            "az": az + 0.05 * rng.standard_normal(n)}
+            "az": az + 0.05 * rng.standard_normal(n),
+            "ax": 0.05 * rng.standard_normal(n)}  # W0 = 0 in these tests: the u term drops out
 
 
 def test_kinematic_checks_recover_scale_and_delay() -> None:
