@@ -131,10 +131,10 @@ def test_jio_within_tolerance_of_truth_wherever_coherent(quick_campaign: Path, q
     within 1.24 dB and 8.8 deg. The margin is small and the test holds for this seed, not for
     every seed: on seeds 1-3 TP3's r/da reaches 10.03, 8.4 and 9.9 deg (r/dr 10.4 deg on
     seed 2) and TP3L's 13.0, 9.0 and 10.8 deg, since at coherence 0.6 the random error
-    (methods.md 2.7) is about 4 deg. The systematic part: without turbulence and sensor noise r/da is 6.0 deg
-    off at 3.5 rad/s (the sweeps measure the nonlinear airframe's describing function,
-    truth.json the small-signal linearization); it was 11.3 deg before the pilot held speed and
-    attitude in the lateral sweeps (``flightsim.campaign._maneuver``)."""
+    (methods.md 2.7) is about 4 deg. The systematic part: without turbulence and sensor noise
+    r/da is 6.0 deg off at 3.5 rad/s (the sweeps measure the nonlinear airframe's describing
+    function, truth.json the small-signal linearization); it was 11.3 deg before the pilot held
+    speed and attitude in the lateral sweeps (``flightsim.campaign._maneuver``)."""
     rows = jio_vs_truth(quick_campaign, quick_truth, tp)
     bad = [r["pair"] for r in rows if r["max_db"] > TOL_DB or r["max_deg"] > TOL_DEG]
     assert not bad, f"out of tolerance: {bad}"
