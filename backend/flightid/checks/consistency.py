@@ -21,8 +21,9 @@ W0^2``. methods.md 6 writes w = U0 alpha and v = U0 beta and has no u term; the 
 alpha = atan(w/u) and beta = asin(v/V), so d(alpha) = (U0 dw - W0 du) / V0^2 and
 d(beta) = dv / V0, which is what the two checks compare. On noise-free campaign data the
 methods.md form gives K_alpha 0.995 at 300 KIAS and 0.990 at 200 KIAS (alpha0 4 and 11 deg),
-K_beta 0.996 and 0.973; this one K_alpha 0.999 at both, K_beta 0.999 and 0.992. The paper reports wdot/(s U0 alpha) = 1.05 e^(-0.0453 s), the opposite ratio: invert K and
-negate tau to compare. Channels in record units: angles deg, rates deg/s, accelerations ft/s^2
+K_beta 0.996 and 0.973; this one K_alpha 0.999 at both, K_beta 0.999 and 0.992. The paper
+reports wdot/(s U0 alpha) = 1.05 e^(-0.0453 s), the opposite ratio: invert K and negate tau to
+compare. Channels in record units: angles deg, rates deg/s, accelerations ft/s^2
 (specific force, body axes, at the cg).
 """
 

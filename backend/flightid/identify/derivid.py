@@ -207,6 +207,10 @@ class ParameterEstimate:
     def unit(self) -> str:
         return parameter_unit(self.name)
 
+    def to_dict(self) -> dict[str, Any]:
+        """Every field and the ``unit`` (the results.json and ``PointModelResult.to_dict`` row)."""
+        return {**self.__dict__, "unit": self.unit}
+
 
 @dataclass(frozen=True)
 class ResponseCost:
@@ -294,7 +298,7 @@ class PointModelResult:
     def to_dict(self) -> dict[str, Any]:
         return jsonable({
             "structure": self.structure.name,
-            "parameters": [{**p.__dict__, "unit": p.unit} for p in self.parameters],
+            "parameters": [p.to_dict() for p in self.parameters],
             "free": list(self.free),
             "correlation": self.correlation,
             "constraints": [c.to_dict() for c in self.parameter_set.constraints.values()],
@@ -462,8 +466,8 @@ def _colored_covariance(fit: _Fit, r: NDArray, S: NDArray, a: NDArray) -> NDArra
     sequence (the magnitude terms of one response, its phase terms), each the Toeplitz matrix of
     that sequence's own biased autocovariance over all lags, ``R(k) = sum_i r_i r_(i+k) / n``.
     Weighted residuals r, their Jacobian S and ``a = (S'S)^-1`` (twice the H-based covariance)
-    as in :func:`_result`. With white residuals only the lag-0 terms remain: the residual-scaled ``J_total/(N - n_p) (S'S)^-1``, with each
-    sequence's own variance. The correlation of neighbouring frequency points (smooth misfit,
+    as in :func:`_result`. With white residuals only the lag-0 terms remain: the residual-scaled
+    ``J_total/(N - n_p) (S'S)^-1``, with each sequence's own variance. The correlation of neighbouring frequency points (smooth misfit,
     spectral leakage, the composite's overlapping windows) makes the scatter larger than that,
     which this accounts for; a correlation between the responses of one input (shared surface
     spectra in JIO) is not modelled. The form is that of Morelli and Klein's correction of

@@ -38,10 +38,11 @@ import numpy as np
 from flightid.conventions import G_FTPS2
 from flightid.errors import FlightIdError
 from flightid.identify import cost as cifer
-from flightid.identify.derivid import PointModelResult, ResponseData, determine_structure
+from flightid.identify.derivid import (ParameterEstimate, PointModelResult, ResponseData,
+                                       determine_structure)
 from flightid.identify.structures import (ModelStructure, Sensor, a_priori_start,
                                           lateral_structure, longitudinal_structure,
-                                          parameter_set, parameter_unit)
+                                          parameter_set)
 from flightid.pipeline.checks import SensorCorrections
 from flightid.pipeline.common import LAT_OUTPUTS, LON_OUTPUTS, Run, curve
 from flightid.pipeline.responses import AxisResponses
@@ -221,22 +222,17 @@ def point_model_dict(run: Run, ar: AxisResponses, loading: str, trim: Mapping[st
                      dropped: Sequence[dict[str, Any]], cfg: Mapping[str, Any],
                      corr: SensorCorrections) -> dict[str, Any]:
     """One ``point_models`` entry of results.json (schema in :mod:`flightid.pipeline`)."""
-    params = {p.name: {"value": p.value, "unit": p.unit, "status": p.status,
-                       "cr_percent": p.cr_percent,
-                       "cr_scaled_percent": p.cr_scaled_percent,
-                       "cr_colored_percent": p.cr_colored_percent,
-                       "insensitivity_percent": p.insensitivity_percent, "cr": p.cr,
-                       "insensitivity": p.insensitivity} for p in result.parameters}
+    def row(p: ParameterEstimate) -> dict[str, Any]:
+        return {k: v for k, v in p.to_dict().items() if k != "name"}
+
+    params = {p.name: row(p) for p in result.parameters}
     if ar.axis == "longitudinal" and "Xdt" not in params:
         # thrust is not an identified input (sweeps at fixed throttle): along body x through
         # the cg, Xdt = 1/m, Zdt = Mdt = 0 (flightid.conventions), as the LSS equations use
         m = run.campaign.loadings[loading].mass_slug
         for k, v in (("Xdt", 1.0 / m), ("Zdt", 0.0), ("Mdt", 0.0)):
-            params[k] = {"value": v, "unit": parameter_unit(k), "status": "fixed",
-                         "cr_percent": None,
-                         "cr_scaled_percent": None, "cr_colored_percent": None,
-                         "insensitivity_percent": None, "cr": None,
-                         "insensitivity": None, "note": "thrust along body x through the cg"}
+            params[k] = {**row(ParameterEstimate(k, v, "fixed")),
+                         "note": "thrust along body x through the cg"}
     costs = {f"{c.output}/{c.input}": c.cost for c in result.costs}
     bands = {f"{c.output}/{c.input}": list(c.band_radps) for c in result.costs}
     responses = []
