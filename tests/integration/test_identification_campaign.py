@@ -113,27 +113,11 @@ def _model(results: dict, tp: str, axis: str) -> dict:
     raise AssertionError(f"no point model {tp} {axis}; failures: {results.get('failures')}")
 
 
-# Measured on the quick campaign (seed 0) when the marks were set. Nda, the flaperons' adverse yaw
-# (5 % of Ndr), scatters over noise seeds by 43 % of its value at TP3 and 19 % at TP1 (20 seeds
-# of bench_identify.py --campaign), so whether a seed lands within 10 % is chance: TP1 passed
-# at the 10 % line before the sweeps started with a half-amplitude half cycle (now +14.0 %),
-# TP3 now passes (-0.4 %).
-_NDA = ("{}; flagged by both guidelines, kept because eliminating it raises J_ave by more than "
-        "5 % ({}); Nda scatters over noise seeds by 19-43 % of its value, so within 10 % is "
-        "chance; all else within {}")
-QUICK_XFAIL = {
-    ("TP1", "lateral"): _NDA.format("Nda 0.000819 vs truth 0.000719 (+14.0 %, 0.34 CR; CR 37 %, "
-                                    "I 27 %)", "3.19 -> 3.53", "2.7 %"),
-    ("TP3L", "lateral"): _NDA.format("Nda 0.00211 vs truth 0.00185 (+14.1 %, 0.26 CR; CR 47 %, "
-                                     "I 18 %)", "1.98 -> 2.21", "2.9 %"),
-}
 QUICK_POINTS = [("TP1", "longitudinal"), ("TP1", "lateral"), ("TP3", "longitudinal"),
                 ("TP3", "lateral"), ("TP3L", "longitudinal"), ("TP3L", "lateral")]
 
 
-@pytest.mark.parametrize("tp,axis", [
-    pytest.param(tp, ax, marks=pytest.mark.xfail(strict=True, reason=QUICK_XFAIL[(tp, ax)]))
-    if (tp, ax) in QUICK_XFAIL else (tp, ax) for tp, ax in QUICK_POINTS])
+@pytest.mark.parametrize("tp,axis", QUICK_POINTS)
 def test_point_model_against_truth(quick_results: dict, quick_truth: dict, tp: str,
                                    axis: str) -> None:
     pm = _model(quick_results, tp, axis)
@@ -163,24 +147,10 @@ def test_lss_speed_derivatives(quick_results: dict, quick_truth: dict, tp: str) 
 # --- all five points: the full campaign (slow) -------------------------------------------------
 FULL_POINTS = [(tp, ax) for tp in ("TP1", "TP2", "TP3", "TP4", "TP5", "TP3L")
                for ax in ("longitudinal", "lateral")]
-# Measured on the full campaign (seed 0) when the marks were set: Nda as on the quick campaign.
-# TP4's Mq (+10.06 %) passes since the pitch sweeps start with a half-amplitude half cycle
-# (+9.3 %; the speed excursion of its first cycle, up to 21 kt, spanned the Mach-tuck step of
-# Cm_alpha and took Mw to -23 %, now -13 %).
-FULL_XFAIL = {
-    ("TP1", "lateral"): _NDA.format("Nda 0.000823 vs truth 0.000719 (+14.5 %, 0.35 CR; CR 36 %)",
-                                    "3.18 -> 3.52", "2.7 %"),
-    ("TP3", "lateral"): _NDA.format("Nda 0.00181 vs truth 0.00157 (+15.4 %, 0.30 CR; CR 45 %)",
-                                    "2.00 -> 2.26", "2.9 %"),
-    ("TP3L", "lateral"): _NDA.format("Nda 0.00219 vs truth 0.00185 (+18.2 %, 0.31 CR; CR 50 %)",
-                                     "2.17 -> 2.36", "3.0 %"),
-}
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("tp,axis", [
-    pytest.param(tp, ax, marks=pytest.mark.xfail(strict=True, reason=FULL_XFAIL[(tp, ax)]))
-    if (tp, ax) in FULL_XFAIL else (tp, ax) for tp, ax in FULL_POINTS])
+@pytest.mark.parametrize("tp,axis", FULL_POINTS)
 def test_full_campaign_point_model(full_campaign_results: tuple[dict, dict], tp: str,
                                    axis: str) -> None:
     results, truth = full_campaign_results

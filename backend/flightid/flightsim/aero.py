@@ -87,7 +87,10 @@ class AeroParams:
     Cn_beta: float = 0.165
     Cn_p: float = -0.03
     Cn_r: float = -0.78
-    Cn_da: float = 0.0001
+    # Flaperon yaw as large as the F-16's (Stevens & Lewis DNDA, alpha 0-5 deg: 0.00045 per deg),
+    # with the adverse sign of a flaperon's induced drag: that table's low-alpha sign is proverse,
+    # which puts a zero of r/da next to the Dutch roll (about -20 dB at 3.5 rad/s, 300 KIAS).
+    Cn_da: float = 0.00045
     Cn_dh: float = -0.0002
     Cn_dr: float = -0.0012
     # leading-edge flap schedule: dlef = lef_max step(lef_gain alpha_deg + lef_bias)

@@ -507,7 +507,7 @@ A_PRIORI_COEFFICIENTS: Mapping[str, float] = {
     # lateral, per rad (rates with b/2V), surfaces per deg
     "CY_beta": -1.0, "Cl_beta": -0.1, "Cn_beta": 0.1, "Cl_p": -0.3, "Cn_p": -0.02,
     "Cl_r": 0.1, "Cn_r": -0.3, "CY_p": 0.0, "CY_r": 0.0,
-    "CY_da": 0.0, "Cl_da": -0.002, "Cn_da": 0.0001, "CY_dh": -0.0005, "Cl_dh": -0.001,
+    "CY_da": 0.0, "Cl_da": -0.002, "Cn_da": 0.0003, "CY_dh": -0.0005, "Cl_dh": -0.001,
     "Cn_dh": -0.0001, "CY_dr": 0.003, "Cl_dr": 0.0003, "Cn_dr": -0.0008,
 }
 """Generic fighter-class coefficients for start values only (a priori, not the truth): signs and
