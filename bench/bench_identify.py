@@ -34,14 +34,15 @@ parameter: truth, mean estimate, bias (% of |truth| and in Monte-Carlo standard 
 with n seeds the mean's own standard error is sd/sqrt(n), 0.22 sd at n = 20), the Monte-Carlo
 standard deviation, the mean reported bounds of the three conventions and their ratios; the
 constrained Xu, Zu, Mu below them; the fit time per axis. Seeds run in 2 worker processes (one
-BLAS thread each); 20 seeds took 143-160 s on the idle 2-core machine (201-254 s when it was
-shared with other jobs, load 2-3), 9-10 s of each seed's 13-14 s (median) being the
-simulation. Measured: scatter/CR_H 0.26-1.01 (median 0.49), scatter/CR_scaled 0.56-2.34 (1.15;
-Mw, Mq, Nr beyond 2), scatter/CR_colored 0.56-1.71 (0.99; all 24 within a factor 2); the
-constrained Xu, Zu, Mu 4.4, 1.9, 3.7 against CR_colored (their bound leaves out the LSS
-gradients' uncertainty). At TP1 (``--point TP1``, 26 free parameters): CR_H 0.34-1.41,
-CR_scaled 0.69-2.75 (Mw, Mq, Xdf, Mdf beyond 2), CR_colored 0.78-2.06 (Mq 2.06 the one beyond 2,
-where 20 seeds leave the sd itself uncertain by 16 %); constrained 1.8, 1.6, 2.6.
+BLAS thread each); 20 seeds took 143-160 s on the idle 2-core machine (250-350 s when it was
+shared with other jobs), 9-10 s of each seed's 13-14 s (median, idle) being the simulation.
+Measured (truth Cn_da +0.00045, 2026-12-18): scatter/CR_H 0.23-1.01 (median 0.41),
+scatter/CR_scaled 0.56-2.30 (1.07; Mw, Mq, Nv, Np, Nr, Ndh beyond 2), scatter/CR_colored
+0.57-1.91 (1.05; all 23 within a factor 2); the constrained Xu, Zu, Mu 4.3, 1.9, 3.6 against
+CR_colored (their bound leaves out the LSS gradients' uncertainty). At TP1 (``--point TP1``,
+25 free parameters): CR_H 0.27-1.39, CR_scaled 0.67-2.86 (Mw, Mq, Xdf, Lv beyond 2),
+CR_colored 0.72-2.16 (Mq 2.16 the one beyond 2, where 20 seeds leave the sd itself uncertain
+by 16 %); constrained 1.9, 1.7, 2.7. At TP4: CR_colored 0.60-3.23 (Mw 3.23, Mq 2.19 beyond 2).
 
 Run: /work/main/.venv/bin/python bench/bench_identify.py [n_seeds]
      /work/main/.venv/bin/python bench/bench_identify.py --campaign [n_seeds] [--workers N]

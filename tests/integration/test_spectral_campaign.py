@@ -107,7 +107,7 @@ def test_jio_mostly_within_tolerance_of_truth(quick_campaign: Path, quick_truth:
     of the points with JIO coherence >= 0.6 are within 1.5 dB and 10 deg of the truth and the
     median errors are below 1 dB and 6 deg; over all pairs at least 85 % are within. Measured
     (quick campaign, seed 0, this tree): 100 % of the coherent points within tolerance on TP3 and
-    TP3L, medians <= 0.23 dB and 1.6 deg."""
+    TP3L, medians <= 0.24 dB and 1.5 deg."""
     rows = jio_vs_truth(quick_campaign, quick_truth, tp)
     assert {r["pair"] for r in rows} == set(MUST_SHOW)
     n_in = sum(r["n"] * (1.0 - r["frac_out"]) for r in rows)
@@ -126,15 +126,15 @@ def test_jio_within_tolerance_of_truth_wherever_coherent(quick_campaign: Path, q
     """Issue 4: JIO bare-airframe responses within 1.5 dB and 10 deg of the truth linearization
     wherever the JIO coherence >= 0.6 (the must-show pairs).
 
-    Measured (quick campaign, seed 0): the worst pair is r/da, 1.23 dB / 9.5 deg on TP3 and
-    0.91 dB / 9.6 deg on TP3L, at 3-5 rad/s where its coherence is 0.6-0.8; the others are
-    within 1.24 dB and 8.8 deg. The margin is small and the test holds for this seed, not for
-    every seed: on seeds 1-3 TP3's r/da reaches 10.03, 8.4 and 9.9 deg (r/dr 10.4 deg on
-    seed 2) and TP3L's 13.0, 9.0 and 10.8 deg, since at coherence 0.6 the random error
-    (methods.md 2.7) is about 4 deg. The systematic part: without turbulence and sensor noise
-    r/da is 6.0 deg off at 3.5 rad/s (the sweeps measure the nonlinear airframe's describing
-    function, truth.json the small-signal linearization); it was 11.3 deg before the pilot held
-    speed and attitude in the lateral sweeps (``flightsim.campaign._maneuver``)."""
+    Measured (quick campaign, seed 0): the worst pairs are r/da, 1.22 dB / 7.7 deg on TP3 and
+    0.85 dB / 7.5 deg on TP3L (at 3-4 rad/s, coherence 0.6-0.8, in phase), and alpha/de
+    8.5 deg (TP3, 0.68 rad/s). The margin is small and the test holds for this seed, not for
+    every seed: on seeds 1-3 r/da reaches 10.6, 10.0 and 10.9 deg (TP3, TP3L seed 1, TP3 seed
+    3), 10.2 deg on TP3L seed 2, and r/dr 10.4 deg or 1.50-1.53 dB (TP3 seed 2, TP3L seed 1):
+    at coherence 0.6 the random error (methods.md 2.7) is about 4 deg. The systematic part:
+    without turbulence and sensor noise TP3's r/da is 5.2 deg off at 3.5 rad/s (the sweeps
+    measure the nonlinear airframe's describing function, truth.json the small-signal
+    linearization)."""
     rows = jio_vs_truth(quick_campaign, quick_truth, tp)
     bad = [r["pair"] for r in rows if r["max_db"] > TOL_DB or r["max_deg"] > TOL_DEG]
     assert not bad, f"out of tolerance: {bad}"

@@ -104,9 +104,7 @@ def test_fig21_light_loading_frequency_responses(request, label: str, campaign) 
     the truth derivatives keep changing with speed (q/de there: ~2.1 dB).
 
     Measured (quick campaign, seed 0): from the exact point models within 0.36 dB and 3.1 deg;
-    from the pipeline's identified ones within 0.86 dB and 6.1 deg (r/dr; r/da 0.41 dB 5.5 deg).
-    Before the pilot held speed and attitude in the lateral sweeps, the TP3 model eliminated Nda
-    and r/da missed by 3.48 dB."""
+    from the pipeline's identified ones within 0.87 dB and 6.0 deg (r/dr; r/da 0.53 dB 5.5 deg)."""
     res = request.getfixturevalue(f"{label}_stitch")
     light = campaign.loadings["light"]
     err = _fig21_errors(res.model, light, 300.0)
