@@ -126,8 +126,8 @@ def test_jio_within_tolerance_of_truth_wherever_coherent(quick_campaign: Path, q
     """Issue 4: JIO bare-airframe responses within 1.5 dB and 10 deg of the truth linearization
     wherever the JIO coherence >= 0.6 (the must-show pairs).
 
-    Measured (quick campaign, seed 0): the worst pairs are r/da, 1.22 dB / 7.7 deg on TP3 and
-    0.85 dB / 7.5 deg on TP3L (at 3-4 rad/s, coherence 0.6-0.8, in phase), and alpha/de
+    Measured (quick campaign, seed 0): the worst pairs are r/da, 1.22 dB (8.6 rad/s) / 7.7 deg
+    (3.0 rad/s) on TP3 and 0.85 dB (5.1 rad/s) / 7.5 deg (3.7 rad/s) on TP3L, and alpha/de
     8.5 deg (TP3, 0.68 rad/s). The margin is small and the test holds for this seed, not for
     every seed: on seeds 1-3 r/da reaches 10.6, 10.0 and 10.9 deg (TP3, TP3L seed 1, TP3 seed
     3), 10.2 deg on TP3L seed 2, and r/dr 10.4 deg or 1.50-1.53 dB (TP3 seed 2, TP3L seed 1):
