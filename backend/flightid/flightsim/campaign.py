@@ -457,13 +457,25 @@ def _metadata(rec: PlannedRecord, seed: int, index: int) -> dict[str, str]:
     return meta
 
 
-def write_outputs(out_dir: Path, results: list[SimResult], plan: list[PlannedRecord],
+def _output_dir(out_dir: str | Path) -> Path:
+    """``out_dir``, created with its parents when missing (FlightIdError naming it if it cannot
+    be)."""
+    out = Path(out_dir)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise FlightIdError("write_failed", f"cannot create {out}: {err}", file=str(out)) from None
+    return out
+
+
+def write_outputs(out_dir: str | Path, results: list[SimResult], plan: list[PlannedRecord],
                   cases: list[SimCase], truth: dict[str, Any], seed: int, fmt: str
                   ) -> tuple[Path, Path, list[str]]:
-    """Records, manifest and truth.json into ``out_dir``."""
+    """Records, manifest and truth.json into ``out_dir`` (created when missing)."""
     from flightid.io.campaign import RecordEntry, TestPoint, write_campaign
     from flightid.io.records import Record, atomic_write, write_csv, write_hdf5
 
+    out_dir = _output_dir(out_dir)
     records: list[Record] = []
     entries: list[RecordEntry] = []
     files: list[str] = []
@@ -511,11 +523,7 @@ def generate_campaign(out_dir: str | Path, *, seed: int = 0, quick: bool = False
     deterministic for ``seed``. ``fmt`` is ``csv`` (one file per record) or ``hdf5`` (one file)."""
     if fmt not in ("csv", "hdf5"):
         raise FlightIdError("bad_format", f"format {fmt!r} is not csv or hdf5", field="format")
-    out = Path(out_dir)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as err:
-        raise FlightIdError("write_failed", f"cannot create {out}: {err}", file=str(out)) from None
+    out = _output_dir(out_dir)  # before the simulation, so that a bad folder fails at once
     timings: dict[str, float] = {}
     t0 = time.perf_counter()
     cases, plan, truth = build_cases(seed, quick)

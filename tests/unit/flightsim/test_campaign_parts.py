@@ -90,15 +90,17 @@ def test_one_rk4_step_per_frame_is_accurate() -> None:
 
 def test_hdf5_campaign_passes_validation(tmp_path: Path) -> None:
     """The HDF5 writer path (one file, one group per record) gives a valid campaign too (the CSV
-    path is checked on the full quick campaign in tests/integration/test_campaign.py)."""
+    path is checked on the full quick campaign in tests/integration/test_campaign.py), written
+    into a folder that does not exist yet."""
     from flightid.flightsim.campaign import plan_campaign, write_outputs
     from flightid.io.campaign import load_campaign, validate_campaign
 
     cases, truth = tiny(0, 21.0)  # long enough for a sweep record (20 s minimum)
     plan = {p.name: p for p in plan_campaign(quick=True)}
     results = simulate_batch(cases)
-    manifest, truth_path, files = write_outputs(tmp_path, results, [plan[c.name] for c in cases],
-                                                cases, truth, 0, "hdf5")
+    manifest, truth_path, files = write_outputs(tmp_path / "new" / "campaign", results,
+                                                [plan[c.name] for c in cases], cases, truth, 0,
+                                                "hdf5")
     assert files == ["records.h5"] and truth_path.exists()
     assert validate_campaign(manifest) == []
     c = load_campaign(manifest)
