@@ -216,12 +216,10 @@ def test_consistency_checks_recover_sensor_truth(quick_campaign: Path, quick_tru
     and delays within 10 ms of it (gyro skews 15 ms; the alpha and beta vane filters, 45 ms).
     Printed beside each: what the same fit gives on exact data (the check's ratio formed from the
     truth responses with the sensor model, over the same band, rate skews removed for the vane
-    checks as the correction removes them). Measured (seed 0): alpha 38.6 / 42.2 ms, K 1.012 /
-    1.013; beta 53.2 / 42.9 ms, K 0.994 / 0.991 (TP3 / TP3L). The full campaign (seed 0) meets
-    the same at all six points (K_alpha 1.004-1.015, vane delays 39-50 ms). On quick seeds 1-3
-    the vane delays are 40-50 ms and K_beta 0.983-0.996, but K_alpha of TP3L seed 2 is 0.997
-    (-2.2 %, outside): turbulence and noise move K by about 1 %, and the uncorrected az skew
-    (5 ms) takes about 0.4 % off K_alpha."""
+    checks as the correction removes them). Measured (seed 0): alpha 38.5 / 42.1 ms, K 1.013 /
+    1.014; beta 53.1 / 42.8 ms, K 0.996 / 0.994 (TP3 / TP3L). The pipeline's checks on other
+    campaigns and seeds are in README (spectral section): turbulence and noise move K by about
+    1 %, and the uncorrected az skew (5 ms) takes about 0.4 % off K_alpha."""
     sens = quick_truth["sensors"]
     no_rate_skew = {**quick_truth, "sensors": {**sens, "skew_s": {
         k: v for k, v in sens["skew_s"].items() if k not in ("p", "q", "r")}}}

@@ -16,15 +16,18 @@ check        response fitted                         expected
 ===========  =====================================  ==================================
 
 with ``wdot_kin = az + U0 q - g sin(Theta0) theta - (W0/U0) (ax - W0 q - g cos(Theta0) theta)``
-and ``vdot_kin = ay - U0 r + W0 p + g cos(Theta0) phi`` (rad, ft/s, ft/s^2), ``V0^2 = U0^2 +
-W0^2``. methods.md 6 writes w = U0 alpha and v = U0 beta and has no u term; the vanes measure
-alpha = atan(w/u) and beta = asin(v/V), so d(alpha) = (U0 dw - W0 du) / V0^2 and
-d(beta) = dv / V0, which is what the two checks compare. On noise-free campaign data the
-methods.md form gives K_alpha 0.995 at 300 KIAS and 0.990 at 200 KIAS (alpha0 4 and 11 deg),
-K_beta 0.996 and 0.973; this one K_alpha 0.999 at both, K_beta 0.999 and 0.992. The paper
-reports wdot/(s U0 alpha) = 1.05 e^(-0.0453 s), the opposite ratio: invert K and negate tau to
-compare. Channels in record units: angles deg, rates deg/s, accelerations ft/s^2
-(specific force, body axes, at the cg).
+and ``vdot_kin = ay - U0 r + W0 p + g cos(theta) sin(phi)`` (rad, ft/s, ft/s^2; theta and phi
+the logged total attitudes), ``V0^2 = U0^2 + W0^2``. methods.md 6 writes w = U0 alpha and
+v = U0 beta and has no u term; the vanes measure alpha = atan(w/u) and beta = asin(v/V), so
+d(alpha) = (U0 dw - W0 du) / V0^2 and d(beta) = dv / V0, which is what the two checks compare.
+On noise-free data of an earlier campaign the methods.md form gave K_alpha 0.995 at 300 KIAS
+and 0.990 at 200 KIAS (alpha0 4 and 11 deg), K_beta 0.996 and 0.973; this one K_alpha 0.999 at
+both, K_beta 0.999 and 0.992. The gravity term of vdot is kept nonlinear because the yaw
+sweeps bank the aircraft by up to 18-24 deg, where g cos(Theta0) phi overstates it: on the
+noise-free TP1 yaw sweeps of quick seed 1 (200 KIAS) K_beta is 0.992 with it, 0.985 with the
+linear term. The paper reports wdot/(s U0 alpha) = 1.05 e^(-0.0453 s), the opposite ratio:
+invert K and negate tau to compare. Channels in record units: angles deg, rates deg/s,
+accelerations ft/s^2 (specific force, body axes, at the cg).
 """
 
 from __future__ import annotations
@@ -63,7 +66,7 @@ _NEEDS = {
     "roll": ("p", "phi", "psi"),
     "yaw": ("r", "psi"),
     "alpha": ("alpha", "az", "ax", "q", "theta"),
-    "beta": ("beta", "ay", "r", "p", "phi"),
+    "beta": ("beta", "ay", "r", "p", "phi", "theta"),
 }
 EXPECTED = {"pitch": "q gyro: K = 1, tau = q skew", "roll": "p gyro: K = 1, tau = p skew",
             "yaw": "r gyro: K = 1, tau = r skew",
@@ -197,7 +200,7 @@ def _derived(rec: Mapping[str, ArrayLike], U0: float, th0: float, W0: float,
     if set(_NEEDS["beta"]) <= c.keys():
         out["s_v_beta"] = _ddt(np.sqrt(V0sq) * c["beta"] * DEG, dt_s)
         out["vdot_kin"] = (c["ay"] - U0 * c["r"] * DEG + W0 * c["p"] * DEG
-                           + G_FTPS2 * np.cos(th0) * c["phi"] * DEG)
+                           + G_FTPS2 * np.cos(c["theta"] * DEG) * np.sin(c["phi"] * DEG))
     return out
 
 
