@@ -22,8 +22,12 @@ test: $(STAMP)
 demo: $(STAMP)
 	$(PY) -m flightid demo --dir $(DEMO)
 
+# Every bench script prints its figures and writes bench/out/<script>.md; report.py assembles
+# docs/validation.md from them (a script that fails keeps its previous section; make fails).
 bench: $(STAMP)
-	for f in bench/bench_*.py; do echo "== $$f"; $(PY) $$f || exit 1; done
+	@failed=""; for f in bench/bench_*.py; do echo "== $$f"; $(PY) $$f || failed="$$failed $$f"; done; \
+	$(PY) bench/report.py; \
+	if [ -n "$$failed" ]; then echo "bench: failed:$$failed" >&2; exit 1; fi
 
 clean:
 	rm -rf $(VENV) $(DEMO) .pytest_cache tests/artifacts

@@ -213,4 +213,10 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    from _report import printed_fragment
+
+    with printed_fragment("bench_api", "REST service: read latency and job throughput",
+                          "A live `flightid serve` (2 workers) on the quick campaign's real results: "
+                          "pipeline and stitch jobs, read endpoints under concurrent clients "
+                          "(p50 / p95 ms), queue overhead."):
+        main()

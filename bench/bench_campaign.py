@@ -16,12 +16,14 @@ import tempfile
 import time
 from pathlib import Path
 
+from _report import machine, table, write_fragment
+
 from flightid.flightsim.campaign import generate_campaign
 
 TARGET_S = {"quick": 30.0, "full": 60.0}
 
 
-def run(kind: str, fmt: str, out: Path) -> None:
+def run(kind: str, fmt: str, out: Path) -> tuple[object, ...]:
     load0 = os.getloadavg()[0]
     t0, c0 = time.perf_counter(), time.process_time()
     s = generate_campaign(out, seed=0, quick=kind == "quick", fmt=fmt)
@@ -33,6 +35,8 @@ def run(kind: str, fmt: str, out: Path) -> None:
           f"({s.n_records / wall:5.2f} records/s; {stages}); {size_mb:.0f} MB; "
           f"target {TARGET_S[kind]:.0f} s, ratio {wall / TARGET_S[kind]:.2f}; "
           f"load average {load0:.1f} -> {load1:.1f} on {os.cpu_count()} cores")
+    return (kind, fmt, s.n_records, f"{size_mb:.0f}", f"{wall:.1f}", f"{cpu:.1f}", stages,
+            f"{wall / TARGET_S[kind]:.2f}", f"{load0:.1f} -> {load1:.1f}")
 
 
 def main() -> None:
@@ -40,10 +44,16 @@ def main() -> None:
     parser.add_argument("--only", choices=("quick", "full"))
     args = parser.parse_args()
     runs = [("quick", "csv"), ("full", "csv"), ("full", "hdf5")]
+    rows = []
     with tempfile.TemporaryDirectory(prefix="bench-campaign-") as tmp:
         for kind, fmt in runs:
             if args.only in (None, kind):
-                run(kind, fmt, Path(tmp) / f"{kind}-{fmt}")
+                rows.append(run(kind, fmt, Path(tmp) / f"{kind}-{fmt}"))
+    write_fragment("bench_campaign", "## Synthetic campaign generation\n\n"
+                   "`generate_campaign` (seed 0): wall and CPU time, stage split, size, ratio to the "
+                   f"target (quick < 30 s, full < 60 s). Machine: {machine()}.\n\n"
+                   + table(("campaign", "format", "records", "MB", "wall (s)", "CPU (s)", "stages",
+                            "ratio to target", "load average"), rows))
 
 
 if __name__ == "__main__":

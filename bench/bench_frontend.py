@@ -86,4 +86,11 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from _report import printed_fragment
+
+    with printed_fragment("bench_frontend", "Dashboard: time to the first interactive plot",
+                          "The point-model review view in headless chromium, from the browser's "
+                          "performance timeline (mark `flightid:first-plot`), cold and warm; "
+                          "target 1.5 s."):
+        code = main()
+    sys.exit(code)

@@ -326,6 +326,8 @@ def campaign_main(n_seeds: int = 20, workers: int = 2) -> None:
 
 
 if __name__ == "__main__":
+    from _report import printed_fragment
+
     argv = sys.argv[1:]
     if "--campaign" in argv:
         argv.remove("--campaign")
@@ -338,6 +340,16 @@ if __name__ == "__main__":
             k = argv.index("--workers")
             n_workers = int(argv[k + 1])
             del argv[k:k + 2]
-        campaign_main(int(argv[0]) if argv else 20, n_workers)
+        point = os.environ.get("FLIGHTID_MC_POINT", "TP3")
+        with printed_fragment(f"bench_identify_campaign_{point}",
+                              f"Cramér-Rao bounds against Monte-Carlo scatter: flight test at {point}",
+                              f"Seeds of {point}'s sweeps and LSS record flown through the synthetic "
+                              "flight test and the pipeline's stages; scatter / bound per free "
+                              "parameter for the three bound conventions."):
+            campaign_main(int(argv[0]) if argv else 20, n_workers)
     else:
-        main(int(argv[0]) if argv else 30)
+        with printed_fragment("bench_identify", "Cramér-Rao bounds against Monte-Carlo scatter: "
+                              "Table-2 model", "Perturbed exact responses of the Table-2 model "
+                              "(random-error statistics of the coherence); scatter / bound per free "
+                              "parameter for the three bound conventions, and fit time."):
+            main(int(argv[0]) if argv else 30)

@@ -8,6 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
+from _report import machine, table, write_fragment
+
 from flightid.io.records import Record, read_csv, read_hdf5, write_csv, write_hdf5
 
 
@@ -27,11 +29,17 @@ def main(n_samples: int = 100_000, n_channels: int = 30) -> None:
             read(path)
             t2 = time.perf_counter()
             size_mb = path.stat().st_size / 1e6
-            figures[label] = (t1 - t0, t2 - t1)
+            figures[label] = (t1 - t0, t2 - t1, size_mb)
             print(f"{label:5s} {size_mb:7.1f} MB  write {t1 - t0:6.2f} s  read {t2 - t1:6.2f} s "
                   f"({size_mb / (t2 - t1):6.1f} MB/s)")
         print(f"{n_samples} samples x {n_channels + 1} columns; CSV/HDF5 read time ratio "
               f"{figures['csv'][1] / figures['hdf5'][1]:.0f}")
+    rows = [(k, f"{mb:.1f}", f"{w:.2f}", f"{r:.2f}", f"{mb / r:.1f}") for k, (w, r, mb) in figures.items()]
+    write_fragment("bench_io", "## Record I/O: CSV and HDF5\n\n"
+                   f"Write and read of one record of {n_samples} samples x {n_channels + 1} columns "
+                   f"(`flightid.io.records`); CSV/HDF5 read time ratio "
+                   f"{figures['csv'][1] / figures['hdf5'][1]:.0f}. Machine: {machine()}.\n\n"
+                   + table(("format", "size (MB)", "write (s)", "read (s)", "read (MB/s)"), rows))
 
 
 if __name__ == "__main__":

@@ -43,6 +43,17 @@ def main(quick: bool = False) -> None:
     print(f"{'total (wall)':22s} {total:9.2f}   target < 60 s -> ratio {total / 60.0:.2f}")
     print(f"point models {len(results['point_models'])}, failures {len(results['failures'])}, "
           f"stitched {'yes' if results.get('stitched') else 'no'}, results.json {size:.2f} MB")
+    from _report import machine, table, write_fragment
+
+    rows = [(stage, f"{t:.2f}") for stage, t in results["timings_s"].items()]
+    rows.append(("**total (wall)**", f"**{total:.2f}**"))
+    kind = "quick" if quick else "full"
+    write_fragment("bench_pipeline", f"## Campaign pipeline ({kind} campaign)\n\n"
+                   f"`run_pipeline` on the {kind} synthetic campaign (seed 0): "
+                   f"{len(results['point_models'])} point models, {len(results['failures'])} "
+                   f"failures, results.json {size:.1f} MB; total {total:.1f} s against the 60 s "
+                   f"target (ratio {total / 60.0:.2f}). Machine: {machine()}.\n\n"
+                   + table(("stage", "time (s)"), rows))
 
 
 if __name__ == "__main__":

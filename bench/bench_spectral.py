@@ -197,4 +197,9 @@ if __name__ == "__main__":
     if sys.argv[1:] == ["--cold"]:
         cold()
     else:
-        main(int(sys.argv[1]) if len(sys.argv) > 1 else 3)
+        from _report import printed_fragment
+
+        with printed_fragment("bench_spectral", "Frequency responses of one test point",
+                              "All frequency responses of the quick campaign's TP3 against a "
+                              "per-window scipy.signal.csd baseline (wall (cpu) s)."):
+            main(int(sys.argv[1]) if len(sys.argv) > 1 else 3)

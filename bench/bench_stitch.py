@@ -14,6 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
+from _report import machine, table, write_fragment
+
 from flightid.aircraft import HEAVY, LIGHT
 from flightid.flightsim import Airframe
 from flightid.stitch.baseline import PointModel
@@ -52,12 +54,15 @@ def truth_model() -> tuple[StitchedModel, float]:
 def main() -> None:
     model, t_build = truth_model()
     print(f"build_tables (5 anchors, 13 trim shots, LSS grids, fits): {t_build * 1e3:7.1f} ms")
+    rows = [("build_tables (5 anchors, 13 trim shots)", f"{t_build * 1e3:.1f} ms", "")]
     for kias, lo in ((300.0, HEAVY), (330.0, LIGHT)):
         t = best_of(lambda: model.trim(kias=kias, loading=lo), number=5)
         print(f"trim {kias:.0f} KIAS {lo.name:5s}: {t * 1e3:7.2f} ms")
+        rows.append((f"trim {kias:.0f} KIAS {lo.name}", f"{t * 1e3:.2f} ms", ""))
     tr = model.trim(kias=330.0, loading=LIGHT)
     t = best_of(lambda: model.linearize(tr), number=5)
     print(f"linearize (12 states + 6 inputs, central differences, one batch): {t * 1e3:7.2f} ms")
+    rows.append(("linearize (12 states + 6 inputs)", f"{t * 1e3:.2f} ms", ""))
     dt = 0.01
     for dur, batch in ((60.0, 1), (60.0, 10), (60.0, 100)):
         time_s = np.arange(0.0, dur + dt / 2, dt)
@@ -73,8 +78,19 @@ def main() -> None:
             print(f"simulate {dur:.0f} s at 100 Hz, batch {batch:3d}, {label:9s}: "
                   f"{t:6.3f} s wall, real-time factor {rtf:8.0f}x per aircraft "
                   f"({rtf / TARGET_RTF:5.1f} x the {TARGET_RTF:.0f}x target)")
-    if "--no-campaign" in sys.argv:
-        return
+            rows.append((f"simulate {dur:.0f} s at 100 Hz, batch {batch}, {label}", f"{t:.3f} s",
+                         f"real-time factor {rtf:.0f}x per aircraft ({rtf / TARGET_RTF:.1f} x the "
+                         f"{TARGET_RTF:.0f}x target)"))
+    if "--no-campaign" not in sys.argv:
+        rows += stitch_quick_campaign()
+    write_fragment("bench_stitch", "## Stitched model: tables, trim, linearization, simulation\n\n"
+                   "Best wall time of the stitched model's calls (truth point models of the "
+                   "synthetic airframe, 20,000 ft) and `stitch_campaign` on the quick campaign. "
+                   f"Machine: {machine()}.\n\n" + table(("call", "wall time", "note"), rows))
+
+
+def stitch_quick_campaign() -> list[tuple[str, str, str]]:
+    """``stitch_campaign`` and ``export_all`` on the quick campaign's truth point models."""
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
     from conftest import campaign_dir  # noqa: E402
 
@@ -101,6 +117,8 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         t = best_of(lambda: export_all(res, tmp), repeat=2)
     print(f"export_all (json, hdf5, csv): {t * 1e3:.0f} ms")
+    return [("stitch_campaign (quick campaign, truth point models)", f"{total:.2f} s", ""),
+            ("export_all (json, hdf5, csv)", f"{t * 1e3:.0f} ms", "")]
 
 
 if __name__ == "__main__":
