@@ -2,7 +2,7 @@
 
 Table-2 model (300 KIAS heavy, Eq. 7, 14 responses q/alpha/ax/az/udot/wdot/theta for de and
 df). Each seed perturbs the exact responses with the statistics the coherence implies through the
-random-error formula of methods.md 2.7: eps_r = sqrt(1 - g2)/(|g| sqrt(2 n_d)),
+random-error formula of docs/method.md §2.7: eps_r = sqrt(1 - g2)/(|g| sqrt(2 n_d)),
 |H| -> |H| (1 + eps_r n1), phase -> phase + eps_r n2 (rad), n1, n2 ~ N(0, 1) independent per
 point. The data sit on the 20-point fit grid (no interpolation between correlated points), the
 coherence varies 0.70-0.98 along frequency. For each free parameter it prints the Monte-Carlo

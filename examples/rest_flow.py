@@ -8,7 +8,7 @@
 2. queue the ``pipeline`` job (202 + ``Location``; 200 when the same inputs were processed
    before) and poll it, honouring ``Retry-After``, printing stage and progress;
 3. review every newest point model still provisional: GET it (``ETag``), then POST the decision with ``If-Match``:
-   accept when its ``J_ave`` meets the guideline (methods.md 8.6: J_ave <= 100), else reject;
+   accept when its ``J_ave`` meets the guideline (docs/method.md §8.6: J_ave <= 100), else reject;
 4. build the stitched model from the accepted point models (a ``stitch`` job) and poll it;
 5. download the stitched model in every export format (csv zip, json, hdf5) into ``--out``.
 

@@ -1,6 +1,6 @@
 """Engine units, axes and sign conventions, stated once for the whole project.
 
-Units (engine units, ``../shared/record-format.md``)
+Units (engine units, ``docs/formats.md`` §1)
     length ft, time s, mass slug, force lbf; angles in deg wherever people see them (records, API,
     reports) and rad inside the math; rates deg/s in records, rad/s inside the math.
 

@@ -1,4 +1,4 @@
-"""Unit conversion of flight-record channels into engine units (``record-format.md``, "Units").
+"""Unit conversion of flight-record channels into engine units (``docs/formats.md`` §1-3).
 
 One explicit table, no unit algebra: each accepted spelling maps to a dimension and a scale to
 that dimension's base unit (``value_base = value * scale``). The engine unit of each canonical
@@ -94,7 +94,7 @@ CHANNEL_UNITS: dict[str, tuple[str, ...]] = {
     "u": ("ft/s",), "v": ("ft/s",), "w": ("ft/s",),
     "udot": ("ft/s^2",), "vdot": ("ft/s^2",), "wdot": ("ft/s^2",),
 }
-"""Canonical channel -> accepted engine unit(s) (``record-format.md``, canonical channel names)."""
+"""Canonical channel -> accepted engine unit(s) (``docs/formats.md`` §2)."""
 
 _SUFFIX = re.compile(r"^(.*?[A-Za-z_])\d+$")
 

@@ -1,7 +1,7 @@
 """A live flightid service for the browser tests and ``bench/bench_frontend.py``.
 
-uvicorn serves ``create_app`` in a daemon thread on a free port (``../shared/engineering-notes.md``,
-Browser tests); a second daemon thread drains the job queue in-process (``workers = 0``), so jobs
+uvicorn serves ``create_app`` in a daemon thread on a free port (``uvicorn.Server``,
+stopped by ``should_exit``); a second daemon thread drains the job queue in-process (``workers = 0``), so jobs
 run as they would with a worker. The quick synthetic campaign is uploaded over REST like a user
 would. Its pipeline job goes through the service's real job machinery (queue, progress, the
 ``persist_pipeline`` step that stores the point models, the kept results file); only the

@@ -2,7 +2,7 @@
 calibration, record validity, and the signal properties that make identification hard.
 
 Truth: the airframe's exact linearization (``truth.json``, recomputed here where cheap), the
-paper's Table 2/3 (``../shared/paper-reference.md``) for the calibration targets of issue 3, and
+paper's Table 2/3 (AIAA 2018-0525) for the calibration targets of issue 3, and
 ``flightid.io.campaign.validate_campaign`` for the records. Spectral properties are measured with
 ``scipy.signal`` (a test oracle, not engine code): Welch averages with Hann windows and 50 %
 overlap, auto- and cross-spectra summed over all sweeps of a point before forming the coherence

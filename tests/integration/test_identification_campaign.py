@@ -65,7 +65,7 @@ def table(pm: dict, truth_axis: dict) -> tuple[str, list[str]]:
 
 
 def flags_problems(pm: dict) -> list[str]:
-    """Guideline flags recomputed from the table (methods.md 8.6) against those reported."""
+    """Guideline flags recomputed from the table (docs/method.md §8.6) against those reported."""
     free = {k: p for k, p in pm["parameters"].items() if p["status"] == "free"}
     want_cr = sorted(k for k, p in free.items() if not (p["cr_percent"] or math.inf) <= CR_MAX)
     want_i = sorted(k for k, p in free.items()

@@ -131,7 +131,7 @@ def test_jio_within_tolerance_of_truth_wherever_coherent(quick_campaign: Path, q
     8.5 deg (TP3, 0.68 rad/s). The margin is small and the test holds for this seed, not for
     every seed: on seeds 1-3 r/da reaches 10.6, 10.0 and 10.9 deg (TP3, TP3L seed 1, TP3 seed
     3), 10.2 deg on TP3L seed 2, and r/dr 10.4 deg or 1.50-1.53 dB (TP3 seed 2, TP3L seed 1):
-    at coherence 0.6 the random error (methods.md 2.7) is about 4 deg. The systematic part:
+    at coherence 0.6 the random error (docs/method.md §2.7) is about 4 deg. The systematic part:
     without turbulence and sensor noise TP3's r/da is 5.2 deg off at 3.5 rad/s (the sweeps
     measure the nonlinear airframe's describing function, truth.json the small-signal
     linearization)."""
@@ -210,7 +210,7 @@ def _expected_check(truth: dict, tp: str, check: str, result) -> tuple[float, fl
 
 @pytest.mark.parametrize("tp", ["TP3", "TP3L"])
 def test_consistency_checks_recover_sensor_truth(quick_campaign: Path, quick_truth: dict, tp: str) -> None:
-    """Kinematic checks (methods.md 6) on the sweeps of each axis, as the pipeline runs them (rate
+    """Kinematic checks (docs/method.md §6) on the sweeps of each axis, as the pipeline runs them (rate
     checks first, each acceptable rate advanced by its tau before the vane checks): scale factors
     within 2 % of the sensor truth (gyros 1, alpha vane ``alpha_scale`` = 1.02, beta vane 1.0)
     and delays within 10 ms of it (gyro skews 15 ms; the alpha and beta vane filters, 45 ms).

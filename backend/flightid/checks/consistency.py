@@ -1,4 +1,4 @@
-"""Kinematic data-consistency checks (paper Section II.B, Eqs. 1-3; methods.md 6).
+"""Kinematic data-consistency checks (paper Section II.B, Eqs. 1-3; docs/method.md §6).
 
 Each check forms the composite frequency response between two signals that kinematics relates and
 fits ``K exp(-tau s)`` with the CIFER cost (:mod:`flightid.identify.tfit`) over the coherent band
@@ -17,10 +17,10 @@ check        response fitted                         expected
 
 with ``wdot_kin = az + U0 q - g sin(Theta0) theta - (W0/U0) (ax - W0 q - g cos(Theta0) theta)``
 and ``vdot_kin = ay - U0 r + W0 p + g cos(theta) sin(phi)`` (rad, ft/s, ft/s^2; theta and phi
-the logged total attitudes), ``V0^2 = U0^2 + W0^2``. methods.md 6 writes w = U0 alpha and
+the logged total attitudes), ``V0^2 = U0^2 + W0^2``. The textbook relations write w = U0 alpha and
 v = U0 beta and has no u term; the vanes measure alpha = atan(w/u) and beta = asin(v/V), so
 d(alpha) = (U0 dw - W0 du) / V0^2 and d(beta) = dv / V0, which is what the two checks compare.
-On noise-free data of an earlier campaign the methods.md form gave K_alpha 0.995 at 300 KIAS
+On noise-free data of an earlier campaign the textbook form gave K_alpha 0.995 at 300 KIAS
 and 0.990 at 200 KIAS (alpha0 4 and 11 deg), K_beta 0.996 and 0.973; this one K_alpha 0.999 at
 both, K_beta 0.999 and 0.992. The gravity term of vdot is kept nonlinear because the yaw
 sweeps bank the aircraft by up to 18-24 deg, where g cos(Theta0) phi overstates it: on the
@@ -53,7 +53,7 @@ from flightid.spectral.spectra import OVERLAP, WINDOW, channels_of, record_name
 TAU_BOUNDS_S: tuple[float, float] = (-0.5, 0.5)
 """A time skew may have either sign."""
 J_ACCEPTABLE: float = 100.0
-"""CIFER cost up to which a check's K and tau are trusted (methods.md 7: J <= 100 acceptable)."""
+"""CIFER cost up to which a check's K and tau are trusted (docs/method.md §7: J <= 100 acceptable)."""
 CHECKS = ("pitch", "roll", "yaw", "alpha", "beta")
 _RATE_CHECKS = {"pitch": "q", "roll": "p", "yaw": "r"}
 CHECKS_BY_AXIS: dict[str, tuple[str, ...]] = {
@@ -219,7 +219,7 @@ _PAIRS = {
 
 def advance(x: np.ndarray, dt_s: float, shift_s: float) -> np.ndarray:
     """``x`` advanced by ``shift_s`` (s): value at t is x(t + shift), cubic interpolation, the
-    ends held (undoes a skew of ``shift_s``; methods.md 6: shift the channel by tau)."""
+    ends held (undoes a skew of ``shift_s``; docs/method.md §6: shift the channel by tau)."""
     if shift_s == 0.0:
         return x
     t = np.arange(x.size) * dt_s
@@ -271,7 +271,7 @@ def kinematic_checks(
     fitted as K e^(-tau s) (CIFER cost, tau in ``TAU_BOUNDS_S``) over its longest band with
     coherence >= ``min_coherence``.
 
-    ``correct_rate_skews`` (default; methods.md 6, "shift the channel by tau"): the rate checks
+    ``correct_rate_skews`` (default; docs/method.md §6, "shift the channel by tau"): the rate checks
     of ``checks`` run first; each rate whose check is acceptable (J <= ``J_ACCEPTABLE``) is
     advanced by its tau before the alpha/beta checks, so their tau is the vane lag relative to the
     accelerometers alone (``rate_shifts_ms`` in the report). It matters: in wdot_kin az and U0 q

@@ -1,4 +1,4 @@
-"""Input cross-correlation report (paper Section II.C, Figs. 9-11; methods.md 3).
+"""Input cross-correlation report (paper Section II.C, Figs. 9-11; docs/method.md §3).
 
 For the surfaces of one record (or the records of one flowpath): composite surface-to-surface
 coherence gamma^2_ab(w) and autospectra G_aa(w), the band-average coherence of each pair (mean over
@@ -9,7 +9,7 @@ the primary (most excited) one. Recommendation, on the largest pair average avg
 * ``"direct"``       avg <= ``DIRECT_MAX`` = 0.1: SISO responses per surface are not biased by the
   other surfaces' motion enough to matter;
 * ``"conditioned"``  avg <= ``GUIDELINE`` = 0.5 (the paper's "low correlation", (gamma^2)_ave <= 0.5,
-  and the limit of reliable conditioning, methods.md 3): multi-input conditioning;
+  and the limit of reliable conditioning, docs/method.md §3): multi-input conditioning;
 * ``"jio"``          avg > 0.5 and references are available (the paper's case: the roll-sweep
   flaperons and rudder); without references the report says ``"conditioned"`` with
   ``reliable = False``.

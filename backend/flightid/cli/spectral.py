@@ -14,8 +14,8 @@ def _register_frequency_response(sub: argparse._SubParsersAction) -> None:
         "frequency-response", help="composite frequency responses from flight records",
         description="Read flight-record files (CSV or HDF5, any number of records), analyse them "
         "together (segments never cross a record joint) and compute the composite frequency "
-        "response of each --output to each --input (5 Hann windows, 80 %% overlap, methods.md "
-        "2-5). Method: direct (SISO per input), conditioned (MISO on all inputs), jio (needs "
+        "response of each --output to each --input (5 Hann windows, 80 %% overlap, docs/method.md "
+        "§2-5). Method: direct (SISO per input), conditioned (MISO on all inputs), jio (needs "
         "--reference: pilot or injected signals outside the loop), or auto (jio when there are "
         "at least as many references as inputs, else the input-correlation rule). Prints a "
         "summary per response; --json writes freq_radps, mag_db, phase_deg, coherence, "

@@ -10,7 +10,7 @@ velocity of the reference point (``v + omega x r_ref``) and moved to the cg with
 ``AeroParams.thrust_z_in``. So the aerodynamics belong to the airframe, only mass, inertia and cg
 change with the loading, and the light, forward loading is more stable than the heavy, aft one.
 Turbulence: aero from air-relative velocity and rates (wind in body axes), kinematics inertial
-(methods.md 11.4).
+(docs/method.md §11.4).
 
 The linear models are the exact Jacobians of :meth:`Airframe.state_derivative` about a trim, in
 the structures of the paper's Eqs. 7 (u, w, q, theta; de, df, dT) and 8 (v, p, r, phi; da, dh, dr)
@@ -329,7 +329,7 @@ class Airframe:
 
     def state_derivative(self, x: Any, controls: Any, wind_ftps: Any = None,
                          wind_rates_radps: Any = None) -> Any:
-        """dx/dt (...,14): rigid body (methods.md 11.4) plus the engine lag of Eq. 9,
+        """dx/dt (...,14): rigid body (docs/method.md §11.4) plus the engine lag of Eq. 9,
         ``thrust'' = omega_T^2 (T_cmd - thrust) - 2 zeta_T omega_T thrust'``, with
         ``T_cmd = dthrt * gain(Mach, density)`` (air-relative Mach)."""
         x = np.asarray(x)
@@ -401,7 +401,7 @@ class Airframe:
 
         Default: flight-path angle ``gamma_deg`` given (level), solve alpha, de and thrust
         (throttle). With ``throttle_deg`` given (fixed): solve alpha, de and gamma instead (the
-        stabilized points of the LSS test, methods.md section 10). df, da, dh, dr are held at
+        stabilized points of the LSS test, docs/method.md §10). df, da, dh, dr are held at
         ``df_deg``, 0, 0, 0. Least squares, then Newton steps with the complex-step Jacobian;
         raises FlightIdError ``trim_failed`` if the accelerations do not vanish (< 1e-6).
         """

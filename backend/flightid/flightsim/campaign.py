@@ -1,6 +1,6 @@
 """The synthetic flight-test campaign: what is flown, simulated and written (part of issue #3).
 
-Contents (Section II.A of the paper; ``paper-reference.md``):
+Contents (Section II.A of the paper, AIAA 2018-0525):
 
 * identification points TP1-TP5 at 20,000 ft (200, 250, 300, 360, 420 KIAS) heavy and TP3 light
   (``TP3L``); per point two piloted sweeps of each pilot input (dlon, dlat, dped), two automated
@@ -21,8 +21,8 @@ excursions within limits, and above it the amplitude grows with frequency (at mo
 ``SWEEP_RATE_FRACTION`` of its actuator's rate limit (which tapers the amplitude at high
 frequency). Every sweep flies its first half cycle at half amplitude, so the attitude swings
 about trim rather than about half its swing above it: at 300-420 KIAS the pitch sweeps lost up
-to 15-26 kt without it (the climb of the first cycle), at most 16 kt with it (seed 0; methods.md
-12.2 asks +-5-10 kt, and the pilot's +-15 % amplitude irregularity leaves the rest).
+to 15-26 kt without it (the climb of the first cycle), at most 16 kt with it (seed 0; docs/method.md
+§12.2 asks +-5-10 kt, and the pilot's +-15 % amplitude irregularity leaves the rest).
 Off-axis pilot corrections are band-limited noise from their own random stream; in the roll and
 yaw sweeps the pilot also holds the trim airspeed and pitch attitude with the stick (the LSS
 loop, see ``_maneuver``). Record lengths: sweeps 150 s (the paper's Fig. 4 sweep is
@@ -448,7 +448,7 @@ def _metadata(rec: PlannedRecord, seed: int, index: int) -> dict[str, str]:
             "loading": c.loading, "kias": f"{c.kias:g}", "alt_ft": f"{c.alt_ft:g}",
             "seed": f"{seed}:{index}", "condition": c.id}
     if rec.excited_input == "none":
-        # a trim shot excites nothing: no excited_input (record-format.md), not a channel "none"
+        # a trim shot excites nothing: no excited_input (docs/formats.md §7), not a channel "none"
         del meta["excited_input"]
     if c.role == "identification":
         meta["test_point"] = c.id

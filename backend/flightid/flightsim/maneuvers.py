@@ -1,4 +1,4 @@
-"""Test inputs of the synthetic flight test (``../shared/methods.md`` section 12): piloted and
+"""Test inputs of the synthetic flight test (``docs/method.md`` §12): piloted and
 automated frequency sweeps, doublets, the longitudinal static stability (LSS) and steady heading
 sideslip (SHSS) profiles, trim shots.
 
@@ -30,7 +30,7 @@ injections (deg)."""
 
 C1_SWEEP: float = 4.0
 C2_SWEEP: float = 0.0187
-"""Exponential-sweep constants of methods.md 12.1 (T&R Eq. 5.16)."""
+"""Exponential-sweep constants of docs/method.md §12.1 (T&R Eq. 5.16)."""
 
 
 @dataclass(frozen=True)
@@ -51,7 +51,7 @@ class PilotTargets:
 class Maneuver:
     """One record's inputs: ``inputs`` maps every name of :data:`INPUT_NAMES` to an (n,) array
     (perturbation from trim, record units) on ``time_s`` (s, frame grid). ``maneuver`` and
-    ``axis`` follow record-format.md; ``excited_input`` names the swept/stepped reference;
+    ``axis`` follow docs/formats.md §6; ``excited_input`` names the swept/stepped reference;
     ``extra`` carries manifest extras (e.g. LSS segments)."""
 
     name: str
@@ -99,7 +99,7 @@ def _centering(phase_rad: NDArray[np.float64]) -> NDArray[np.float64]:
     amplitude swings the attitude between 0 and twice its amplitude during the first cycle, and
     the flight path and airspeed follow that offset (a climb and a speed loss). With the first
     half cycle at half amplitude the attitude swings symmetrically about trim from the start
-    (methods.md 12.2: symmetric about trim, within +-5-10 kt)."""
+    (docs/method.md §12.2: symmetric about trim, within +-5-10 kt)."""
     return np.where(phase_rad < np.pi, 0.5, 1.0)
 
 
@@ -108,7 +108,7 @@ def piloted_sweep(duration_s: float, amplitude: float, rng: np.random.Generator,
                   trim_s: float = 3.0, low_cycles: float = 2.0, taper_from_radps: float = 3.0,
                   amplitude_profile: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
                   rate_hz: float = 64.0) -> NDArray[np.float64]:
-    """A piloted frequency sweep (methods.md 12.2): ``trim_s`` of trim, ``low_cycles`` long
+    """A piloted frequency sweep (docs/method.md §12.2): ``trim_s`` of trim, ``low_cycles`` long
     cycles near ``omega_min_radps`` (the first half cycle at half amplitude, :func:`_centering`),
     then a smooth (exponential in time) rise to
     ``omega_max_radps`` with pilot-like irregularity (+-15 % random frequency and +-15 % random
@@ -145,7 +145,7 @@ def automated_sweep(duration_s: float, amplitude: float, *, omega_min_radps: flo
                     fade_s: float = 2.0,
                     amplitude_profile: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
                     rate_hz: float = 64.0) -> NDArray[np.float64]:
-    """Computer-generated sweep of methods.md 12.1: trim, ``dwell_cycles`` periods at
+    """Computer-generated sweep of docs/method.md §12.1: trim, ``dwell_cycles`` periods at
     ``omega_min_radps``, the exponential sweep ``w = w_min + K(t) (w_max - w_min)``,
     ``K = C2 (exp(C1 t/T_rec) - 1)`` over the rest of the record, amplitude fade in/out of
     ``fade_s``, the first half cycle at half amplitude (:func:`_centering`) and ``trim_s`` of trim
@@ -175,7 +175,7 @@ def automated_sweep(duration_s: float, amplitude: float, *, omega_min_radps: flo
 
 def doublet(duration_s: float, amplitude: float, width_s: float, *, start_s: float = 2.0,
             rise_s: float = 0.1, rate_hz: float = 64.0) -> NDArray[np.float64]:
-    """Doublet (methods.md 12.3): +amplitude for ``width_s`` then -amplitude for ``width_s``
+    """Doublet (docs/method.md §12.3): +amplitude for ``width_s`` then -amplitude for ``width_s``
     from ``start_s``, with raised-cosine edges of ``rise_s`` (a pilot's finite rate)."""
     t = frame_time(duration_s, rate_hz)
     t1, t2 = start_s + width_s, start_s + 2.0 * width_s
@@ -199,7 +199,7 @@ def steps_profile(t: NDArray[np.float64], levels: list[float], hold_s: float, mo
 def off_axis(n: int, sigma: float, rng: np.random.Generator, rate_hz: float = 64.0,
              corner_radps: float = 1.5) -> NDArray[np.float64]:
     """Small off-axis pilot corrections: band-limited noise of standard deviation ``sigma``,
-    from an independent generator (uncorrelated with the sweep, methods.md 12.2)."""
+    from an independent generator (uncorrelated with the sweep, docs/method.md §12.2)."""
     return sigma * smooth_noise(n, rate_hz, corner_radps, rng)
 
 

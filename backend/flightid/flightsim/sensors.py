@@ -1,4 +1,4 @@
-"""Instrumentation of the synthetic flight test (``../shared/methods.md`` section 14.2, values
+"""Instrumentation of the synthetic flight test (``docs/method.md`` §14.2, values
 UNCONFIRMED typical ones): what the 64 Hz data system logs, given the truth signals at the frame
 instants (sample and hold of the faster simulation).
 
@@ -8,7 +8,7 @@ instants (sample and hold of the faster simulation).
   reading the FCS uses and the record logs.
 * rate gyros, attitudes, accelerometers, airspeed, surfaces: noise, constant bias and a pure time
   skew per channel (``skew_s``; logged value at ``t`` = truth at ``t - skew``, cubic
-  interpolation), so the kinematic consistency checks (methods.md section 6) have something to
+  interpolation), so the kinematic consistency checks (docs/method.md §6) have something to
   find. The main accelerometer package sits at ``accel_location_ft`` (body axes from the cg, ft),
   a second normal accelerometer ``az2`` (and ``ax2``) at ``accel2_location_ft``.
 * body velocities u, v, w from the measured airspeed and vane angles; udot, vdot, wdot
@@ -38,7 +38,7 @@ RECORD_UNITS: dict[str, str] = {
     "ax": "ft/s^2", "ay": "ft/s^2", "az": "ft/s^2", "ax2": "ft/s^2", "az2": "ft/s^2",
     "u": "ft/s", "v": "ft/s", "w": "ft/s", "udot": "ft/s^2", "vdot": "ft/s^2", "wdot": "ft/s^2",
 }
-"""Every logged channel and its unit (record-format.md), in the column order of the records."""
+"""Every logged channel and its unit (docs/formats.md §2), in the column order of the records."""
 
 
 def _default_noise() -> dict[str, float]:

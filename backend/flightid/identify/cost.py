@@ -1,4 +1,4 @@
-"""The CIFER frequency-response cost (``../shared/methods.md`` sections 7 and 8.2).
+"""The CIFER frequency-response cost (``docs/method.md`` §7 and 8.2).
 
 For one frequency response, over ``n_omega`` (default 20) log-spaced points of its fit band::
 
@@ -89,7 +89,7 @@ def sample_response(
 ) -> FitPoints:
     """Interpolate a response (dB and unwrapped phase) and its coherence onto the fit grid.
 
-    The grid is ``n_omega`` log-spaced points over ``band_radps`` (rad/s), methods.md 7.
+    The grid is ``n_omega`` log-spaced points over ``band_radps`` (rad/s), docs/method.md §7.
     """
     w = np.asarray(freq_radps, dtype=float)
     h = np.asarray(response, dtype=complex)
@@ -118,6 +118,6 @@ def residuals(model_response: ArrayLike, points: FitPoints) -> NDArray[np.float6
 
 
 def cost(model_response: ArrayLike, points: FitPoints) -> float:
-    """The CIFER cost J of one response (methods.md 7)."""
+    """The CIFER cost J of one response (docs/method.md §7)."""
     r = residuals(model_response, points)
     return float(r @ r)

@@ -1,4 +1,4 @@
-"""DERIVID-like point-model identification (``../shared/methods.md`` sections 8.2-8.6).
+"""DERIVID-like point-model identification (``docs/method.md`` §8.2-8.6).
 
 A :class:`~flightid.identify.structures.ModelStructure` with a
 :class:`~flightid.identify.structures.ParameterSet` is fitted to frequency responses by
@@ -13,7 +13,7 @@ Responses (the protocol this module consumes)
     :mod:`flightid.identify.structures`), ``coherence`` (gamma^2) and optionally ``band_radps``
     ((lo, hi) rad/s). :class:`ResponseData` is the plain form; :func:`as_response` adapts.
 
-Cramer-Rao bounds (methods.md 8.5)
+Cramer-Rao bounds (docs/method.md §8.5)
     With S_r = d r / d theta the Jacobian of the weighted residuals r (``sum r^2 = J_total``),
     ``H = 2 S_r^T S_r`` (= 2 S^T diag(w) S), ``CR_i = sqrt((H^-1)_ii)``, ``I_i = 1/sqrt(H_ii)``.
     ``cr_percent`` and ``insensitivity_percent`` REPORT this H-based (CIFER) convention, because
@@ -224,7 +224,7 @@ class ResponseCost:
 
 @dataclass(frozen=True)
 class StructureStep:
-    """One pass of structure determination (methods.md 8.6)."""
+    """One pass of structure determination (docs/method.md §8.6)."""
 
     step: int
     parameter: str
@@ -237,7 +237,7 @@ class StructureStep:
 
 @dataclass(frozen=True)
 class GuidelineFlags:
-    """Guidelines of methods.md 8.6; the tuples list what violates them."""
+    """Guidelines of docs/method.md §8.6; the tuples list what violates them."""
 
     j_ave_ok: bool
     high_cost_responses: tuple[str, ...]
@@ -330,7 +330,7 @@ def fit_point_model(structure: ModelStructure, responses: Iterable[Any],
                     min_coherence: float = cifer.MIN_COHERENCE,
                     bands: Mapping[tuple[str, str], tuple[float, float]] | None = None,
                     max_nfev: int = 4000) -> PointModelResult:
-    """Fit ``structure`` to ``responses`` (methods.md 8.2-8.5).
+    """Fit ``structure`` to ``responses`` (docs/method.md §8.2-8.5).
 
     Give either ``parameters`` or ``start`` values with a manifest-like ``config`` (see
     :func:`~flightid.identify.structures.parameter_set`). ``n_starts`` starts: the given one,
@@ -461,7 +461,7 @@ def _result(fit: _Fit, ps: ParameterSet, theta: NDArray, c: NDArray, P: NDArray,
 
 
 def _colored_covariance(fit: _Fit, r: NDArray, S: NDArray, a: NDArray) -> NDArray:
-    """Covariance of the free parameters corrected for colored residuals (methods.md 8.5):
+    """Covariance of the free parameters corrected for colored residuals (docs/method.md §8.5):
     ``(S'S)^-1 S' R S (S'S)^-1 N/(N - n_p)`` with R block-diagonal, one block per residual
     sequence (the magnitude terms of one response, its phase terms), each the Toeplitz matrix of
     that sequence's own biased autocovariance over all lags, ``R(k) = sum_i r_i r_(i+k) / n``.
@@ -498,7 +498,7 @@ def determine_structure(structure: ModelStructure, responses: Iterable[Any],
                         max_steps: int = 50,
                         fix_instead: Mapping[str, float] | None = None,
                         keep: Iterable[str] = ()) -> PointModelResult:
-    """Iterative elimination of methods.md 8.6; the returned result carries the step ``log``.
+    """Iterative elimination of docs/method.md §8.6; the returned result carries the step ``log``.
 
     Each pass eliminates the free parameter with the largest I% above 10 %, or if none, the
     largest CR% above 20 %, and re-fits from the current values. If J_ave rises by more than
@@ -552,7 +552,7 @@ def model_responses(model: StateSpaceModel, freq_radps: ArrayLike,
                     pairs: Sequence[tuple[str, str]], coherence: float = 1.0
                     ) -> list[ResponseData]:
     """Exact responses of ``model`` for (output, input) ``pairs`` as :class:`ResponseData`
-    with a constant ``coherence`` (synthetic studies, methods.md 13)."""
+    with a constant ``coherence`` (synthetic studies, docs/method.md §13)."""
     w = np.asarray(freq_radps, dtype=float)
     T = model.frequency_response(w)
     return [ResponseData(o, i, w, T[:, model.output_index(o), model.input_index(i)],

@@ -1,5 +1,5 @@
 """Longitudinal static stability (LSS): trim gradients and the speed derivatives
-(``../shared/methods.md`` section 10, Eqs. 10-11 and Fig. 15 of the paper).
+(``docs/method.md`` §10, Eqs. 10-11 and Fig. 15 of the paper).
 
 At neighbouring trim points (xdot = 0) the Eq. 7 equilibrium gives, per unit change of the
 body-x velocity u (ft/s)::

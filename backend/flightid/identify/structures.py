@@ -1,7 +1,7 @@
 """Model structures for DERIVID-like identification: Eqs. 7 and 8 of the paper, declaratively.
 
 A :class:`ModelStructure` says where each named parameter enters the general model of
-methods.md 8.1 (``M xdot = F x + G u(t - tau)``, ``y = H0 x + H1 xdot``, Pade sensor delays) and
+docs/method.md §8.1 (``M xdot = F x + G u(t - tau)``, ``y = H0 x + H1 xdot``, Pade sensor delays) and
 which entries are fixed numbers (kinematics and gravity from the trim). Every matrix entry is
 ``fixed + sum_i coef * theta_i``: the model is linear in its parameters except the delays.
 Users may declare their own structure with :class:`Entry` lists; :func:`longitudinal_structure`
@@ -19,7 +19,7 @@ Outputs (perturbations about the trim U0, W0, Theta0; g = 32.174 ft/s^2)
     ``az = wdot - U0 q + g sin(Theta0) theta``, ``ay = vdot - W0 p + U0 r - g cos(Theta0) phi``,
     ``alpha = (U0 w - W0 u)/V0^2`` (the exact linearization of atan(w/u); the paper's 1/U0 is
     its W0 = 0 form), ``beta = v/V0``. A sensor at ``(x, y, z)`` ft from the cg (x forward,
-    z down) adds the linear lever-arm terms of methods.md 1.3: ``ax_s = ax + z qdot``,
+    z down) adds the linear lever-arm terms of docs/method.md §1 item 3: ``ax_s = ax + z qdot``,
     ``az_s = az - x qdot``, ``ay_s = ay + x rdot - z pdot``; vanes see ``u + z q``, ``w - x q``,
     ``v + x r - z p``. Duplicate sensors (``az2``, ``ax2``) are outputs with their own
     :class:`Sensor`.
@@ -363,7 +363,7 @@ def lateral_structure(trim: Any, inputs: Sequence[str] = ("da", "dh", "dr"),
 # --------------------------------------------------------------------------- parameter status
 @dataclass(frozen=True)
 class Constraint:
-    """``parameter = c0 + sum_i coefficients[i] * theta_i`` (methods.md 8.3)."""
+    """``parameter = c0 + sum_i coefficients[i] * theta_i`` (docs/method.md §8.3)."""
 
     parameter: str
     c0: float

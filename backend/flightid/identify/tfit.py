@@ -1,4 +1,4 @@
-"""NAVFIT-like transfer-function fitting with the CIFER cost (methods.md 7 and 8.5).
+"""NAVFIT-like transfer-function fitting with the CIFER cost (docs/method.md §7 and 8.5).
 
 Model::
 
@@ -7,7 +7,7 @@ Model::
 fitted with scipy.optimize.least_squares on :func:`flightid.identify.cost.residuals` over the
 n_omega = 20 fit points (:func:`flightid.identify.cost.sample_response` on the coherent band),
 from several deterministic starting points (a log-spread of pole/zero guesses plus seeded random
-perturbations), tau bounded (default tau >= 0). Cramer-Rao bounds (methods.md 8.5): with S the
+perturbations), tau bounded (default tau >= 0). Cramer-Rao bounds (docs/method.md §8.5): with S the
 Jacobian of the cost residual vector r (sum r^2 = J), H = 2 S^T S (= 2 S_e^T diag(w) S_e),
 CR_i = sqrt((H^-1)_ii), insensitivity I_i = 1/sqrt(H_ii).
 """
@@ -188,7 +188,7 @@ def fit_transfer_function(
 
 
 def _jacobian(fun, theta: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Central-difference Jacobian, relative step 1e-6 (methods.md 8.5)."""
+    """Central-difference Jacobian, relative step 1e-6 (docs/method.md §8.5)."""
     cols = []
     for i in range(theta.size):
         h = 1e-6 * max(abs(theta[i]), 1e-3)

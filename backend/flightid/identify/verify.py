@@ -1,4 +1,4 @@
-"""VERIFY: time-domain verification of an identified model (``../shared/methods.md`` section 9).
+"""VERIFY: time-domain verification of an identified model (``docs/method.md`` §9).
 
 The model is driven from trim (zero perturbation) by the measured surfaces of a dissimilar
 maneuver (a doublet). The only unknowns are constant input biases b (one per input) and output

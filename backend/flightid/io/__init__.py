@@ -1,4 +1,4 @@
-"""Flight records (CSV, HDF5) and the campaign manifest: ``record-format.md``."""
+"""Flight records (CSV, HDF5) and the campaign manifest: ``docs/formats.md``."""
 
 from flightid.io.campaign import (
     Aircraft,

@@ -1,6 +1,6 @@
 """The campaign manifest ``campaign.toml``: aircraft, loadings, test points, records, structures.
 
-Format: ``record-format.md`` (Campaign manifest), plus optional ``[[identification]]`` tables, one
+Format: ``docs/formats.md`` (§7, campaign manifest), plus optional ``[[identification]]`` tables, one
 per test point and axis (``longitudinal`` or ``lateral``)::
 
     [[identification]]
@@ -15,7 +15,7 @@ per test point and axis (``longitudinal`` or ``lateral``)::
     ]
 
 Constraints are validated here (keys, types) and interpreted by the identification
-(``methods.md`` section 8.3, parameter classes: free, fixed, eliminated, constrained
+(``docs/method.md`` §8.3, parameter classes: free, fixed, eliminated, constrained
 ``theta_dep = c0 + sum(c_i theta_i)``). Loading inertias are ``*_slugft2``; ``*_lbft2``
 keys (Table 4 of the paper) are accepted and divided by g = 32.174 ft/s^2. A ``[[record]]`` whose
 ``file`` is an HDF5 file holding several records selects one with ``name``; keys other than the

@@ -1,6 +1,6 @@
 """Flight records: the :class:`Record` type, CSV and HDF5 reading and writing, validation.
 
-Implements ``record-format.md`` (sections CSV and HDF5). Every reader converts channels into
+Implements ``docs/formats.md`` (§4 CSV and §5 HDF5). Every reader converts channels into
 engine units (:mod:`flightid.units`) and rejects bad input with a :class:`FlightIdError` whose
 ``code`` is one of :class:`Code` and whose place names the file, the row (1-based line number of
 a CSV file, 1-based sample number in HDF5), the column and the channel. No other exception
@@ -509,7 +509,7 @@ def _canonical_columns(csvt: _CsvText, names_units: list[tuple[str, str | None]]
 def read_csv(path: str | os.PathLike[str], mapping: Mapping[str, str] | None = None,
              units: Mapping[str, str] | None = None, *, max_bytes: int = DEFAULT_MAX_BYTES,
              name: str | None = None, metadata: Mapping[str, Any] | None = None) -> Record:
-    """Read one CSV record (``record-format.md``, CSV) and convert it into engine units.
+    """Read one CSV record (``docs/formats.md`` §4) and convert it into engine units.
 
     Header cells ``name [unit]``, ``name (unit)``, or a second header row of units; ``# key:
     value`` lines are metadata, ``metadata`` (manifest, request) wins over them. ``mapping``
@@ -695,7 +695,7 @@ def _resample(bases: list[_Base], file: str) -> tuple[NDArray[np.float64],
                                                       dict[str, str], str]:
     """Linear interpolation of every base onto the fastest one, over their common time span.
 
-    ``methods.md`` section 1, item 1: one uniform time base, linear interpolation (enough when
+    ``docs/method.md`` §1, item 1: one uniform time base, linear interpolation (enough when
     logging rates are well above the analysis band); no extrapolation beyond any group's span.
     """
     fast = min(bases, key=lambda b: (b.time[-1] - b.time[0]) / (b.time.size - 1))
@@ -726,7 +726,7 @@ def _resample(bases: list[_Base], file: str) -> tuple[NDArray[np.float64],
 def read_hdf5(path: str | os.PathLike[str], mapping: Mapping[str, str] | None = None,
               units: Mapping[str, str] | None = None, *, max_bytes: int = DEFAULT_MAX_BYTES,
               name: str | None = None, metadata: Mapping[str, Any] | None = None) -> list[Record]:
-    """Records of an HDF5 file (``record-format.md``, HDF5), channels in engine units.
+    """Records of an HDF5 file (``docs/formats.md`` §5), channels in engine units.
 
     A flightid file holds ``/records/<name>`` groups; a recorder's file without ``/records`` is
     read as one record from the root and its subgroups with their own ``time`` vectors,
@@ -847,7 +847,7 @@ def file_columns(path: str | os.PathLike[str], n_rows: int = 5) -> FileColumns:
 
 
 def write_hdf5(records: Sequence[Record], path: str | os.PathLike[str]) -> None:
-    """Write records as ``/records/<name>`` groups (``record-format.md``, HDF5), atomically."""
+    """Write records as ``/records/<name>`` groups (``docs/formats.md`` §5), atomically."""
     import h5py
 
     path = Path(path)

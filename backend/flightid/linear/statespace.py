@@ -1,4 +1,4 @@
-"""The general linear model of DERIVID (``../shared/methods.md`` section 8.1)::
+"""The general linear model of DERIVID (``docs/method.md`` §8.1)::
 
     M xdot = F x + G u(t - tau)
     y      = P(s) [H0 x + H1 xdot]

@@ -1,4 +1,4 @@
-"""Flat-Earth six-degree-of-freedom rigid-body equations in body axes (methods.md section 11.4).
+"""Flat-Earth six-degree-of-freedom rigid-body equations in body axes (docs/method.md §11.4).
 
 State (last axis, 12 entries, :data:`RB_STATE_NAMES`): body velocities u, v, w (ft/s), body rates
 p, q, r (rad/s), Euler angles phi, theta, psi (rad), position north, east (ft) and altitude h (ft,
@@ -55,7 +55,7 @@ def gravity_body(phi: Any, theta: Any, g_ftps2: float = G_FTPS2) -> Any:
 def rigid_body_derivative(x: Any, force_body_lbf: Any, moment_cg_ftlbf: Any, mass_slug: Any,
                           inertia_slugft2: Any, g_ftps2: float = G_FTPS2,
                           inertia_inv: Any = None) -> Any:
-    """Time derivative of the 12-state rigid body (methods.md 11.4), shape ``(..., 12)``.
+    """Time derivative of the 12-state rigid body (docs/method.md §11.4), shape ``(..., 12)``.
 
     ``m (v_dot + omega x v) = F + m g_body``; ``J omega_dot + omega x (J omega) = M``;
     Euler-angle kinematics; ``p_ned_dot = C_bn v``, ``h_dot = -down_dot``. ``inertia_inv``
@@ -103,7 +103,7 @@ def rigid_body_derivative(x: Any, force_body_lbf: Any, moment_cg_ftlbf: Any, mas
 def acceleration_at_point(a_cg_ftps2: Any, omega_radps: Any, omega_dot_radps2: Any,
                           r_point_ft: Any) -> Any:
     """Specific force (or acceleration) at a point ``r_point_ft`` (body axes, ft from the cg):
-    ``a_s = a_cg + omega_dot x r + omega x (omega x r)`` (methods.md 1.3), shape ``(..., 3)``."""
+    ``a_s = a_cg + omega_dot x r + omega x (omega x r)`` (docs/method.md §1 item 3), shape ``(..., 3)``."""
     r = np.broadcast_to(np.asarray(r_point_ft, dtype=float), np.shape(a_cg_ftps2))
     return (np.asarray(a_cg_ftps2) + cross(omega_dot_radps2, r)
             + cross(omega_radps, cross(omega_radps, r)))

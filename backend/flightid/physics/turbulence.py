@@ -1,4 +1,4 @@
-"""Dryden turbulence, MIL-F-8785C form (``../shared/methods.md`` section 14.1).
+"""Dryden turbulence, MIL-F-8785C form (``docs/method.md`` §14.1).
 
 Gust velocities ``u_g, v_g, w_g`` (ft/s, body axes, frozen field flown through at the true airspeed
 V) and gust rates ``p_g, q_g, r_g`` (rad/s) come from white noise through the shaping filters::

@@ -1,4 +1,4 @@
-"""Pipeline stages: kinematic consistency checks and input cross-correlation (methods.md 3, 6).
+"""Pipeline stages: kinematic consistency checks and input cross-correlation (docs/method.md §3, 6).
 
 Per sweep record, the checks of :mod:`flightid.checks.consistency` (K, tau, J with the data and
 fit curves) and the surface cross-correlation report of :mod:`flightid.checks.correlation`. Per

@@ -1,10 +1,10 @@
-"""Pipeline stage: point models per (test point, loading, axis) (methods.md 7-8, paper Sec. III).
+"""Pipeline stage: point models per (test point, loading, axis) (docs/method.md §7-8, paper Sec. III).
 
 For each axis the structure is Eq. 7 or Eq. 8 with the surfaces the sweeps moved and the outputs of
 :data:`flightid.pipeline.common.LON_OUTPUTS` / ``LAT_OUTPUTS`` the records hold (a duplicate
 sensor such as ``az2`` only when the manifest's ``[sensors]`` table gives its location). The
 responses are corrected for the sensor errors the consistency checks found
-(:class:`flightid.pipeline.checks.SensorCorrections`). Fit band of a response (methods.md 7,
+(:class:`flightid.pipeline.checks.SensorCorrections`). Fit band of a response (docs/method.md §7,
 "where the coherence is good"): from the first to the last stretch of at least
 :data:`MIN_RUN_POINTS` grid points with gamma^2 >= 0.6; inside it, points below 0.6 get zero
 weight (the coherence passed to the cost is set to 0 there), so a coherence dip near a lightly
@@ -24,7 +24,7 @@ Default parameter status (a manifest ``[[identification]]`` table overrides it):
   vane's Pade delay ``tau_alpha`` free (start: the alpha-check lag), all other derivatives free;
 * lateral: the same with ``tau_beta``.
 
-Then the structure determination of methods.md 8.6 (:func:`flightid.identify.derivid.
+Then the structure determination of docs/method.md §8.6 (:func:`flightid.identify.derivid.
 determine_structure`) removes what the data do not support, with its log.
 """
 

@@ -1,4 +1,4 @@
-"""Pipeline stage: longitudinal static stability (LSS) trim gradients (methods.md 10, Fig. 15).
+"""Pipeline stage: longitudinal static stability (LSS) trim gradients (docs/method.md §10, Fig. 15).
 
 Stabilized segments come from the manifest (``lss_windows_s`` of the LSS record) or, without
 them, from :func:`flightid.identify.lss.find_stabilized_segments`. Each segment is averaged (the

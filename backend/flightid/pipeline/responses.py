@@ -1,4 +1,4 @@
-"""Pipeline stage: bare-airframe frequency responses per test point and axis (methods.md 2-5).
+"""Pipeline stage: bare-airframe frequency responses per test point and axis (docs/method.md §2-5).
 
 All sweeps of one test point that excite an axis are one flowpath (their spectra are pooled, so
 every reference has power). The method (:func:`choose_method`): ``jio`` (T_yu = T_yr T_ur^-1 with

@@ -1,4 +1,4 @@
-"""Pipeline stage: the stitched model (methods.md 11) via
+"""Pipeline stage: the stitched model (docs/method.md §11) via
 :func:`flightid.stitch.campaign.stitch_campaign`, and its exports.
 
 Point models go in as results.json dicts. Sensor delays (``tau_alpha``, ``tau_beta``) are

@@ -1,4 +1,4 @@
-"""Pipeline stage: time-domain verification of each point model on its doublets (methods.md 9).
+"""Pipeline stage: time-domain verification of each point model on its doublets (docs/method.md §9).
 
 The doublets of the same test point and loading that excite the model's axis (pitch for
 longitudinal; roll and yaw for lateral) are dissimilar to the sweeps used in the fit. Inputs are

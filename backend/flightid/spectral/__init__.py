@@ -1,4 +1,4 @@
-"""The frequency-response engine: FRESPID -> MISOSA -> COMPOSITE -> JIO (methods.md 1-5).
+"""The frequency-response engine: FRESPID -> MISOSA -> COMPOSITE -> JIO (docs/method.md §1-5).
 
 Pure numpy/scipy. Records come in as ``flightid.io.records.Record`` objects (anything with a
 ``channels`` mapping), dicts of 1-D channel arrays, or 2-D arrays with ``channels`` naming the
@@ -78,7 +78,7 @@ def records_dt_s(records: Records, dt_s: float | None = None) -> float:
         if abs(float(d) - d0) > DT_REL_TOL * d0:
             raise FlightIdError("mixed_sample_time",
                                 f"record {getattr(r, 'name', '?')} has dt {d} s, the first {d0} s:"
-                                " resample to one rate first (methods.md 1)", field="dt_s")
+                                " resample to one rate first (docs/method.md §1)", field="dt_s")
     return d0
 
 
@@ -103,8 +103,8 @@ def _n_samples(record: object, first: str) -> int:
 
 
 def at_trim_ends(records: Records) -> bool:
-    """True when every record is a sweep by its metadata (``maneuver = sweep``, record-format.md):
-    sweeps start and end with about 3 s of trim (methods.md 12), so padding their ends with the
+    """True when every record is a sweep by its metadata (``maneuver = sweep``, docs/formats.md §6):
+    sweeps start and end with about 3 s of trim (docs/method.md §12), so padding their ends with the
     trim values adds no information and no step, and the windows may slide past the ends."""
     return bool(records) and all(
         str((getattr(r, "metadata", None) or {}).get("maneuver", "")) == "sweep" for r in records)
@@ -124,7 +124,7 @@ def flowpath_spectra(
     pad_ends: bool | None = None,
 ) -> list[SpectralMatrix]:
     """Spectral matrices of ``channels`` for the n_w window lengths chosen from the records'
-    lengths and the band (methods.md 2.3): the FRESPID step for a set of records analysed together.
+    lengths and the band (docs/method.md §2.3): the FRESPID step for a set of records analysed together.
 
     ``column_names``: the column names when records are 2-D arrays. ``pad_ends``: the records
     start and end at trim, so they are held at their end values half a window past each end and
@@ -151,7 +151,7 @@ def auto_method(spectra: Sequence[SpectralMatrix], inputs: Sequence[str],
     """(method, reason) chosen by ``auto``.
 
     With at least as many references as inputs: ``jio`` (closed-loop data: only JIO is unbiased by
-    noise and turbulence fed back to the surfaces, methods.md 5). Otherwise one input -> ``direct``;
+    noise and turbulence fed back to the surfaces, docs/method.md §5). Otherwise one input -> ``direct``;
     several -> :func:`flightid.spectral.conditioning.recommend_method` on the largest band-average
     composite coherence between the inputs (the correlation report's rule; ``jio`` is then
     impossible, so above the guideline it says ``conditioned``, unreliable)."""
@@ -241,15 +241,15 @@ def frequency_responses(
 
     ``method``:
 
-    * ``direct``: SISO H1 per input (ordinary coherence), methods.md 2.6;
-    * ``conditioned``: MISO on all inputs, partial coherence, methods.md 3;
+    * ``direct``: SISO H1 per input (ordinary coherence), docs/method.md §2.6;
+    * ``conditioned``: MISO on all inputs, partial coherence, docs/method.md §3;
     * ``jio``: T_yu = T_yr T_ur^-1 (pseudo-inverse if more references than inputs), the coherence
-      of ``coherence_method`` (error-propagation, product, multiple), methods.md 5;
+      of ``coherence_method`` (error-propagation, product, multiple), docs/method.md §5;
     * ``auto``: jio when there are at least as many references as inputs; otherwise direct for
       one input and, for several, the correlation rule (band-average input coherence <= 0.1
       direct, else conditioned), see :func:`auto_method`.
 
-    Every result is the composite of ``n_windows`` windows (methods.md 4) on the union of their
+    Every result is the composite of ``n_windows`` windows (docs/method.md §4) on the union of their
     valid bands inside ``band_radps``; its ``method`` field says what was used, ``windows_s`` the
     window lengths; ``keep_windows`` also attaches the window-wise responses; ``pad_ends``:
     records that start and end at trim (:func:`flowpath_spectra`; ``None``: sweeps by their

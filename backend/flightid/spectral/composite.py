@@ -1,4 +1,4 @@
-"""COMPOSITE: one response from n_w window lengths (methods.md 2.3, 4.1, closed form, p = 2).
+"""COMPOSITE: one response from n_w window lengths (docs/method.md §2.3, 4.1, closed form, p = 2).
 
 At each frequency, over the windows valid there (4 pi / T_win <= w <= w_max)::
 
@@ -34,7 +34,7 @@ def window_lengths(
     record_lengths_s: Sequence[float], band_radps: tuple[float, float], n_windows: int = N_WINDOWS,
     *, padded: bool = False,
 ) -> tuple[float, ...]:
-    """The n_w window lengths (s), log-spaced from T_min to T_max (methods.md 2.3).
+    """The n_w window lengths (s), log-spaced from T_min to T_max (docs/method.md §2.3).
 
     T_max = min(shortest record / 2, 4 pi / w_min): just long enough to reach w_min when the
     records allow it. ``padded`` (records held at their trim values half a window past each end,
@@ -66,7 +66,7 @@ def combine(
     valid: NDArray[np.bool_],
     p: float = WEIGHT_EXPONENT,
 ) -> tuple[NDArray, NDArray, NDArray, NDArray, NDArray, NDArray]:
-    """Closed-form composite (methods.md 4.1) over axis 0 (windows) of arrays (n_w, n_f, ...).
+    """Closed-form composite (docs/method.md §4.1) over axis 0 (windows) of arrays (n_w, n_f, ...).
 
     ``valid`` is (n_w, n_f). Returns (G_xx,c, G_yy,c, G_xy,c, H_c, gamma^2_c, eps_c); entries
     where no window is valid are NaN.
@@ -142,7 +142,7 @@ def composite_responses(
     """Composite responses (output, input) -> FrequencyResponse over the windows of ``spectra``.
 
     One input: SISO spectra, method ``direct``, ordinary coherence. Several inputs: each window is
-    conditioned on all inputs first (methods.md 3) and the conditioned spectra G_ii.r, G_yy.r,
+    conditioned on all inputs first (docs/method.md §3) and the conditioned spectra G_ii.r, G_yy.r,
     G_iy.r are composited; method ``conditioned``, partial coherence, n_d reduced by n_c - 1.
     The result holds only the union of the windows' valid bands.
     """

@@ -1,4 +1,4 @@
-"""MISOSA-like multi-input conditioning, window by window (methods.md 3, Bendat & Piersol).
+"""MISOSA-like multi-input conditioning, window by window (docs/method.md §3, Bendat & Piersol).
 
 For n_c inputs x and each output y at one window and frequency:
 
@@ -22,7 +22,7 @@ Schur complements.
 The condition number is that of the input COHERENCE matrix (G_xx scaled to unit diagonal), so it
 does not depend on units: for two inputs cond = (1 + |gamma|)/(1 - |gamma|). It is flagged above
 ``COND_MAX`` = 10, which for two inputs is gamma^2_x1x2 = 0.67, just above the 0.5 guideline
-beyond which conditioning stops being reliable (methods.md 3).
+beyond which conditioning stops being reliable (docs/method.md §3).
 """
 
 from __future__ import annotations
@@ -40,7 +40,7 @@ COND_MAX: float = 10.0
 DIRECT_MAX: float = 0.1
 """Band-average input-to-input coherence up to which SISO (direct) responses are used."""
 GUIDELINE: float = 0.5
-"""Band-average input-to-input coherence up to which conditioning is reliable (methods.md 3, the
+"""Band-average input-to-input coherence up to which conditioning is reliable (docs/method.md §3, the
 paper's "low correlation" (gamma^2)_ave <= 0.5)."""
 
 
@@ -67,7 +67,7 @@ class ConditionedSpectra:
     """Conditioned quantities of one window: arrays indexed (freq, output, input).
 
     ``Gii_r``, ``Gyy_r``, ``Giy_r``: conditioned spectra of input i and output y with all other
-    inputs removed (per Hz, methods.md 2.5); ``H`` = Giy_r / Gii_r; ``partial_coherence``;
+    inputs removed (per Hz, docs/method.md §2.5); ``H`` = Giy_r / Gii_r; ``partial_coherence``;
     ``random_error`` with n_d = ``n_d``; ``multiple_coherence`` (freq, output); ``cond`` (freq,) and
     ``ill_conditioned`` = cond > cond_max.
     """
@@ -96,7 +96,7 @@ def condition(
     *,
     cond_max: float = COND_MAX,
 ) -> ConditionedSpectra:
-    """Condition every output on all ``inputs`` for one window (methods.md 3)."""
+    """Condition every output on all ``inputs`` for one window (docs/method.md §3)."""
     ix, iy = spec.index(inputs), spec.index(outputs)
     n_c, n_y = len(ix), len(iy)
     gxx = spec.G[:, ix][:, :, ix]  # (f, c, c)

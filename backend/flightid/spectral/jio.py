@@ -1,4 +1,4 @@
-"""Joint Input/Output (JIO): bare-airframe responses from closed-loop data (methods.md 5; paper Eq. 5).
+"""Joint Input/Output (JIO): bare-airframe responses from closed-loop data (docs/method.md §5; paper Eq. 5).
 
 With r the references outside the loop (pilot inceptors or injected excitations), u the measured
 surfaces and y the aircraft outputs, the closed-loop composite responses from the references
@@ -11,7 +11,7 @@ give, frequency by frequency::
 SISO: T_yu = T_yr / T_ur = G_ry / G_ru, unbiased by noise fed back through the controller because
 only the parts of y and u correlated with r enter.
 
-Coherence attached to T_yu (``coherence_method``, methods.md 5.2):
+Coherence attached to T_yu (``coherence_method``, docs/method.md §5.2):
 
 * ``"error-propagation"`` (default): with A = T_yr, B = T_ur, B^+ its inverse, first-order
   propagation of independent errors::
@@ -58,7 +58,7 @@ def jio_responses(
     units: dict[str, str] | None = None,
     p: float = WEIGHT_EXPONENT,
 ) -> dict[tuple[str, str], FrequencyResponse]:
-    """Bare-airframe responses (output, surface) -> FrequencyResponse by JIO (methods.md 5.1-5.2).
+    """Bare-airframe responses (output, surface) -> FrequencyResponse by JIO (docs/method.md §5.1-5.2).
 
     ``spectra``: the window spectral matrices of one flowpath (or several flowpaths' records
     together) holding references, surfaces and outputs.
@@ -103,8 +103,8 @@ def jio_responses(
     else:
         g2 = np.repeat(c["multiple_coherence"][:, :n_y, None], n_u, axis=2)
     Bn = B / np.linalg.norm(B, axis=2, keepdims=True)
-    # T_ur ill-conditioned, or the references themselves too coherent to be separated (methods.md
-    # 5.1 item 3: the conditioning on the references flags cond > conditioning.COND_MAX)
+    # T_ur ill-conditioned, or the references themselves too coherent to be separated (docs/method.md
+    # §5.1: the conditioning on the references flags cond > conditioning.COND_MAX)
     flagged = (np.linalg.cond(Bn) > cond_max) | c["flagged"]
     windows = tuple(s.window_s for s in spectra)
     out = {}

@@ -3,7 +3,7 @@
 A :class:`FrequencyResponse` is one output/input pair on a frequency grid (rad/s): the complex
 response, its coherence (magnitude-squared, the one that goes with the method: ordinary for
 ``direct``, partial for ``conditioned``, the one named by ``coherence_method`` for ``jio``), and
-the normalized random error eps_r (methods.md 2.7: sigma_|H| ~ eps_r |H|, sigma_phase ~ eps_r rad).
+the normalized random error eps_r (docs/method.md §2.7: sigma_|H| ~ eps_r |H|, sigma_phase ~ eps_r rad).
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ METHODS = ("direct", "conditioned", "jio")
 
 @dataclass(frozen=True)
 class FrequencyResponse:
-    """One frequency response ``output/input`` on ``freq_radps`` (methods.md 2.6, 3, 4, 5).
+    """One frequency response ``output/input`` on ``freq_radps`` (docs/method.md §2.6, 3, 4, 5).
 
     ``method``: ``direct`` (SISO H1 = G_xy/G_xx), ``conditioned`` (MISO, other inputs removed,
     ``conditioned_on`` lists them), ``jio`` (T_yr T_ur^-1, ``conditioned_on`` lists the references).

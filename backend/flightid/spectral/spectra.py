@@ -1,6 +1,6 @@
-"""FRESPID-like spectral matrices, one per window length (methods.md 2.1-2.9).
+"""FRESPID-like spectral matrices, one per window length (docs/method.md §2.1-2.9).
 
-For a window of L = T_win/dt samples (Hann by default, methods.md 2.1), segments step by
+For a window of L = T_win/dt samples (Hann by default, docs/method.md §2.1), segments step by
 S = round((1 - overlap) L) samples inside each record (never across a record joint, 2.8); each
 segment has its mean removed, is windowed and transformed by a DFT matrix on one common
 log-spaced grid (2.4)::
@@ -32,7 +32,7 @@ from flightid.errors import FlightIdError
 from flightid.spectral.response import FrequencyResponse
 
 N_FREQ: int = 300
-"""Default number of points of the common log-spaced grid (methods.md 2.4: dw/w = 1.4 % over
+"""Default number of points of the common log-spaced grid (docs/method.md §2.4: dw/w = 1.4 % over
 0.3-20 rad/s)."""
 OVERLAP: float = 0.8
 WINDOW: str = "hann"
@@ -44,7 +44,7 @@ MIN_COHERENCE_FLOOR: float = 1e-12
 
 
 def log_grid(band_radps: tuple[float, float], n_freq: int = N_FREQ) -> NDArray[np.float64]:
-    """The common log-spaced frequency grid (rad/s), methods.md 2.4."""
+    """The common log-spaced frequency grid (rad/s), docs/method.md §2.4."""
     lo, hi = band_radps
     if not (0 < lo < hi):
         raise FlightIdError("bad_band", f"band must satisfy 0 < lo < hi rad/s, got {band_radps}")
@@ -52,7 +52,7 @@ def log_grid(band_radps: tuple[float, float], n_freq: int = N_FREQ) -> NDArray[n
 
 
 def window_samples(window: str | tuple, n: int) -> NDArray[np.float64]:
-    """Window of ``n`` samples by scipy.signal.get_window name, SYMMETRIC form (methods.md 2.1:
+    """Window of ``n`` samples by scipy.signal.get_window name, SYMMETRIC form (docs/method.md §2.1:
     Hann w[m] = 0.5 (1 - cos(2 pi m/(L-1))))."""
     try:
         return np.asarray(get_window(window, n, fftbins=False), dtype=float)
@@ -62,7 +62,7 @@ def window_samples(window: str | tuple, n: int) -> NDArray[np.float64]:
 
 def welch_equivalent_averages(w: NDArray[np.float64], step: int, n_segments: int) -> float:
     """K_eq = K / (1 + 2 sum_{m=1}^{K-1} (1 - m/K) c_m^2), c_m = sum w[n]w[n+mS] / sum w^2
-    (methods.md 2.7 item 3): the n_d of the random error for one record."""
+    (docs/method.md §2.7): the n_d of the random error for one record."""
     if n_segments <= 0:
         return 0.0
     e = float(w @ w)
@@ -78,7 +78,7 @@ def welch_equivalent_averages(w: NDArray[np.float64], step: int, n_segments: int
 
 @dataclass(frozen=True)
 class SpectralMatrix:
-    """Spectral matrix of all channels for ONE window length (methods.md 2.9).
+    """Spectral matrix of all channels for ONE window length (docs/method.md §2.9).
 
     ``G[f, i, j]`` = one-sided cross-spectral density per Hz of channel i (conjugated) with channel
     j at ``freq_radps[f]`` (only where ``valid``, unless computed with ``compute_invalid``), so G_xy = G[:, x, y] and H1 = G_xy / G_xx. ``K`` is the total number of
@@ -309,13 +309,13 @@ def data_fraction(w: NDArray[np.float64], step: int, n_segments: int, n_pad: int
 
 
 def random_error(coherence: ArrayLike, n_d: ArrayLike) -> NDArray[np.float64]:
-    """eps_r = sqrt(1 - gamma^2) / (|gamma| sqrt(2 n_d)), methods.md 2.7 (gamma^2 floored at 1e-12)."""
+    """eps_r = sqrt(1 - gamma^2) / (|gamma| sqrt(2 n_d)), docs/method.md §2.7 (gamma^2 floored at 1e-12)."""
     g2 = np.clip(np.asarray(coherence, dtype=float), MIN_COHERENCE_FLOOR, 1.0)
     return np.sqrt(1.0 - g2) / (np.sqrt(g2) * np.sqrt(2.0 * np.maximum(np.asarray(n_d, float), 1.0)))
 
 
 def coherence(gxx: ArrayLike, gyy: ArrayLike, gxy: ArrayLike) -> NDArray[np.float64]:
-    """gamma^2 = |G_xy|^2 / (G_xx G_yy), clipped to [0, 1] (methods.md 2.6)."""
+    """gamma^2 = |G_xy|^2 / (G_xx G_yy), clipped to [0, 1] (docs/method.md §2.6)."""
     den = np.real(gxx) * np.real(gyy)
     g2 = np.abs(gxy) ** 2 / np.where(den > 0, den, np.inf)
     return np.clip(g2, 0.0, 1.0)
@@ -323,7 +323,7 @@ def coherence(gxx: ArrayLike, gyy: ArrayLike, gxy: ArrayLike) -> NDArray[np.floa
 
 def siso_response(spec: SpectralMatrix, input: str, output: str, *, valid_only: bool = True,
                   input_unit: str = "", output_unit: str = "") -> FrequencyResponse:
-    """Window-wise SISO H1 response, ordinary coherence and random error (methods.md 2.6-2.7)."""
+    """Window-wise SISO H1 response, ordinary coherence and random error (docs/method.md §2.6-2.7)."""
     i, j = spec.index([input, output])
     gxx, gyy, gxy = spec.G[:, i, i].real, spec.G[:, j, j].real, spec.G[:, i, j]
     g2 = coherence(gxx, gyy, gxy)

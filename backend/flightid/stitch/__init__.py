@@ -1,4 +1,4 @@
-"""Model stitching: point models + trim data -> one continuous full-envelope model (methods.md 11).
+"""Model stitching: point models + trim data -> one continuous full-envelope model (docs/method.md §11).
 
 Pipeline entry points::
 

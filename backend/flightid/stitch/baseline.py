@@ -1,4 +1,4 @@
-"""Point models and their baselining to one reference loading (``methods.md`` 11.1-11.2).
+"""Point models and their baselining to one reference loading (``docs/method.md`` §11.1-11.2).
 
 A :class:`PointModel` is an identified (or exact) point model in the paper's form: Eq. 7
 (longitudinal: per-mass derivatives, ``Xq``/``Zq`` aerodynamic parts only) and Eq. 8

@@ -1,5 +1,5 @@
 """Stitch a whole campaign: point models + the campaign's trim data -> stitched model, its
-validation against the campaign's validation records, trends and exports (issue 6, methods.md 11).
+validation against the campaign's validation records, trends and exports (issue 6, docs/method.md §11).
 
 The one entry point the offline pipeline (:mod:`flightid.pipeline`) calls::
 
@@ -89,7 +89,7 @@ BIAS_INPUTS_BY_AXIS: dict[str, tuple[str, ...]] = {
     "pitch": ("de",), "flaperon": ("df",), "throttle": ("dT",), "roll": ("da",), "yaw": ("dr",),
 }
 """Inputs whose constant bias is estimated in a validation record (with one shift per output,
-methods.md 9): the surface the maneuver moves. Why not every input: the surfaces the FCS moves
+docs/method.md §9): the surface the maneuver moves. Why not every input: the surfaces the FCS moves
 together (da with dh, de with df) and the quiet ones have near-collinear or null bias
 sensitivities, and the least-squares solve then trades huge opposite biases for a few percent
 of JRMS (seen: 17,000 lbf of thrust and 50 deg of dh in a yaw doublet)."""

@@ -1,6 +1,6 @@
 """Compiled core of the stitched model: forces, state derivative and the RK4 loop (numba).
 
-The equations are those of :mod:`flightid.stitch.model` (module docstring; methods.md 11.4):
+The equations are those of :mod:`flightid.stitch.model` (module docstring; docs/method.md §11.4):
 table look-up at the scheduling speed (linear between grid points, ends held), aero + thrust
 force and moment about the cg ``sigma(h) (F0a + A dx + B_s dd) + B_T T``, and the rigid-body
 equations of :func:`flightid.physics.rigidbody.rigid_body_derivative` (gravity and kinematics

@@ -1,4 +1,4 @@
-"""The stitched nonlinear model: simulation, trim, linearization, validation (``methods.md`` 11.4).
+"""The stitched nonlinear model: simulation, trim, linearization, validation (``docs/method.md`` §11.4).
 
 Total aerodynamic + propulsive force and moment about the reference cg (paper Fig. 18)::
 
@@ -434,7 +434,7 @@ class StitchedModel:
 
 @dataclass(frozen=True, eq=False)
 class ValidationResult:
-    """J_rms (methods.md 9), RMS error per output (record units), input biases (deg, lbf),
+    """J_rms (docs/method.md §9), RMS error per output (record units), input biases (deg, lbf),
     output shifts (record units), the simulated outputs and the trim used."""
 
     jrms: float
@@ -455,7 +455,7 @@ VALIDATION_OUTPUTS: tuple[str, ...] = ("q", "alpha", "theta", "az", "ax", "p", "
 
 
 def jrms(measured: NDArray[np.float64], simulated: NDArray[np.float64]) -> float:
-    """J_rms = sqrt(mean over time and outputs of the squared error), W = identity (methods.md 9;
+    """J_rms = sqrt(mean over time and outputs of the squared error), W = identity (docs/method.md §9;
     outputs in deg, deg/s, ft/s, ft/s^2). Same formula as :mod:`flightid.identify.verify`, which
     works on linear state-space models only."""
     return float(np.sqrt(np.mean((np.asarray(measured) - np.asarray(simulated)) ** 2)))
@@ -472,7 +472,7 @@ def validate_record(model: StitchedModel, time_s: ArrayLike, inputs: Mapping[str
     their mean over the first ``settle_s`` seconds, added to the model's trim (the record starts
     in trim). ``outputs``: any of :data:`VALIDATION_OUTPUTS` in record units. With
     ``estimate_bias``: constant input biases (of ``bias_inputs``, default the inputs given) and
-    output shifts that minimize JRMS, as VERIFY does (methods.md 9): Gauss-Newton, at most
+    output shifts that minimize JRMS, as VERIFY does (docs/method.md §9): Gauss-Newton, at most
     ``bias_iterations`` steps, each a linear least-squares solve on bias sensitivities from a
     batch run with each bias stepped by 0.01 deg (1 lbf), then a re-simulation with the new
     biases (step halved while it does not lower JRMS). ``simulated`` is that re-simulated

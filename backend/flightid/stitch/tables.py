@@ -1,11 +1,11 @@
-"""Stitched-model tables over true airspeed (``methods.md`` 11.3; paper Figs. 19, 22-24).
+"""Stitched-model tables over true airspeed (``docs/method.md`` §11.3; paper Figs. 19, 22-24).
 
 Derivative table
     every force/moment-form entry (rows X Y Z L M N; columns u v w p q r de df da dh dr dT, named
     ``"M_w"``, ``"L_da"``, ``"X_dT"``...; lbf or ft*lbf per ft/s, rad/s, deg, lbf) and the input
     delays ``tau_de``.. (s) of the baselined anchors (:func:`flightid.stitch.baseline.baseline`),
     keyed on the anchors' true airspeed at the reference altitude. Interpolation is LINEAR between
-    anchors (methods.md 11.3 default): it reproduces every anchor exactly, never overshoots between
+    anchors (docs/method.md §11.3 default): it reproduces every anchor exactly, never overshoots between
     sparse anchors (PCHIP would add slope information the five point models do not carry), and
     makes the per-step look-up one index and one multiply-add. Outside the anchor range the end
     values are HELD. Optional smoothing (``smooth_order``) replaces each entry by a least-squares
@@ -20,7 +20,7 @@ Trim table
     Each trim value is fitted by least squares with a piecewise-cubic polynomial (Fig. 24: a
     cubic regression spline, C2-continuous, interior knots midway between neighbouring anchors).
     Why piecewise and cubic: the stitched model's slow speed response takes its speed derivatives
-    from the trim-table gradients (methods.md 10, 11.5), so the fit must keep each anchor's local
+    from the trim-table gradients (docs/method.md §10, 11.5), so the fit must keep each anchor's local
     LSS gradients. Global polynomials of order 3-6 over 200-440 KIAS (tested against the truth
     airframe) leave 0.05-0.4 deg on alpha and miss the local gradients by 40-70 % in Xu and Mu
     terms; the cubic pieces keep alpha and de within 0.03 deg of the truth trims and the
@@ -33,7 +33,7 @@ Trim table
     reference loading and altitude with the derivatives at its airspeed.
 
 Altitude is not a table axis: aero derivatives and the aero part of the trim force scale with
-``sigma = rho(h)/rho_ref`` at a fixed true airspeed (methods.md 11.3); the thrust column is not
+``sigma = rho(h)/rho_ref`` at a fixed true airspeed (docs/method.md §11.3); the thrust column is not
 scaled (lbf input). Trim at another altitude or loading: numerical retrim of the stitched model.
 """
 
@@ -140,7 +140,7 @@ def fit_trim(points: Sequence[Mapping[str, float]], anchor_vtas_ftps: Sequence[f
     ``through``: points the fit passes through exactly; ``slopes``: exact gradients (per ft/s)
     at ``vtas_ftps``. Both are equality constraints, solved in their null space. Why: each
     anchor's derivatives are a linearization about its own trim, and its Xu, Zu, Mu imply the
-    local trim gradients (the LSS relation, methods.md 10). A fit residual at an anchor would
+    local trim gradients (the LSS relation, docs/method.md §10). A fit residual at an anchor would
     move the stitched trim (U0, W0, Theta0, hence the phugoid) away from the point model's; a
     gradient error would make the quasi-static speed derivatives (trim-table path, 11.5)
     disagree with the point model's, so the result would depend on the filter constant.
@@ -329,7 +329,7 @@ def _trim_shot_at_reference(shot: Mapping[str, Any], tables_vtas: NDArray[np.flo
         # Move the shot to level flight at the reference loading and altitude with the stitched
         # derivatives at its airspeed (Fig. 19): the measured balance F0 holds at the shot's
         # attitude, cg and density; the aero part is brought to the reference density
-        # (equivalent weight m g / sigma, methods.md 11.3), thrust (lbf) is not scaled.
+        # (equivalent weight m g / sigma, docs/method.md §11.3), thrust (lbf) is not scaled.
         row = _interp_rows(v, tables_vtas, rows)[0, :len(DERIVATIVE_NAMES)].reshape(6, 12)
         th = t["theta_deg"] * DEG
         w = loading.mass_slug * G_FTPS2

@@ -109,7 +109,7 @@ def test_kinematic_checks_recover_scale_and_delay() -> None:
     assert p.acceptable and a.acceptable
     d = json.loads(json.dumps(rep.to_dict()))
     assert d["checks"]["pitch"]["K"] == p.K and "fit_response" in d["checks"]["pitch"]
-    # the correction of methods.md 6: advancing q by the pitch check's tau before the alpha check
+    # the correction of docs/method.md §6: advancing q by the pitch check's tau before the alpha check
     # (q late by 20 ms, scale exact: a q scale error would go straight into wdot_kin)
     late_q = [_kinematic_record(s, U0, th0 * DEG, q_skew=0.020, q_scale=1.0, alpha_delay=0.045,
                                 alpha_scale=1.02) for s in range(2)]

@@ -210,7 +210,7 @@ def _table2_monte_carlo(n_seeds: int, noise) -> tuple[list[str], np.ndarray, np.
 
 
 def test_monte_carlo_scatter_matches_scaled_bounds() -> None:
-    """methods.md 16.4: over noise seeds with the coherence's random-error statistics (n_d = 10),
+    """docs/method.md §16: over noise seeds with the coherence's random-error statistics (n_d = 10),
     the estimates scatter like the residual-scaled bound and like the colored-residual one, which
     white residuals leave close to it (bench/bench_identify.py: 30 seeds)."""
     free, truth_v, est, crs, col = _table2_monte_carlo(12, lambda rng, n: rng.standard_normal(n))
@@ -239,7 +239,7 @@ def test_colored_residual_bound_follows_errors_correlated_along_frequency() -> N
     """Errors correlated between neighbouring fit points (first-order autoregressive along the
     grid, rho = 0.8, the random-error level of n_d = 10): over 40 seeds the residual-scaled bound,
     which takes the points as independent, is too small by more than a factor 2 for some
-    parameters; the colored-residual bound (methods.md 8.5) is within a factor 2 of the scatter
+    parameters; the colored-residual bound (docs/method.md §8.5) is within a factor 2 of the scatter
     for every one (measured 1.02-1.88 against 1.66-2.77)."""
     free, _, est, scaled, colored = _table2_monte_carlo(40, lambda rng, n: _ar1(rng, n, 0.8))
     sd = est.std(axis=0, ddof=1)

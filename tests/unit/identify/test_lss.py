@@ -1,4 +1,4 @@
-"""LSS trim gradients and the speed derivatives of Eq. 11 (methods.md 10)."""
+"""LSS trim gradients and the speed derivatives of Eq. 11 (docs/method.md §10)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Specific-force form of Eq. 11 and the density referral of LSS data (methods.md 10)."""
+"""Specific-force form of Eq. 11 and the density referral of LSS data (docs/method.md §10)."""
 
 from __future__ import annotations
 

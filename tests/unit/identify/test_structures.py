@@ -1,4 +1,4 @@
-"""Eq. 7 / Eq. 8 structures, sensors and parameter status (methods.md 8.1, 8.3, 1.3)."""
+"""Eq. 7 / Eq. 8 structures, sensors and parameter status (docs/method.md §8.1, 8.3, 1 item 3)."""
 
 from __future__ import annotations
 

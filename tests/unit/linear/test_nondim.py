@@ -30,7 +30,7 @@ def test_round_trip() -> None:
 def test_paper_magnitudes() -> None:
     c = nondimensional(TABLE2_LONGITUDINAL, COND)
     print({k: round(v, 4) for k, v in c.items()})
-    assert -0.8 < c["Cm_de"] < -0.55  # paper-reference: Cm_de about -0.7 per rad
+    assert -0.8 < c["Cm_de"] < -0.55  # the paper's Table 2: Cm_de about -0.7 per rad
     assert c["Cm_alpha"] == 0.0  # Mw = 0: no static margin
     assert c["Cm_q"] < 0 and c["Cz_alpha"] < 0
     lat = nondimensional(LATERAL, COND)

@@ -1,4 +1,4 @@
-"""StateSpaceModel against independent evaluations (methods.md 8.1)."""
+"""StateSpaceModel against independent evaluations (docs/method.md §8.1)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Dryden turbulence (methods.md 14.1): simulated sigma equals the requested sigma."""
+"""Dryden turbulence (docs/method.md §14.1): simulated sigma equals the requested sigma."""
 
 from __future__ import annotations
 

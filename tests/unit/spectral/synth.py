@@ -1,4 +1,4 @@
-"""Synthetic sweep records with known truth for the spectral tests (methods.md 12.1)."""
+"""Synthetic sweep records with known truth for the spectral tests (docs/method.md §12.1)."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ DT_S = 1.0 / 64.0
 def sweep(duration_s: float, w_min_radps: float = 0.3, w_max_radps: float = 25.0, *,
           dt_s: float = DT_S, trim_s: float = 3.0, dwell_periods: float = 0.0,
           noise_ratio: float = 0.1, seed: int = 0) -> np.ndarray:
-    """Exponential sweep of methods.md 12.1 (C1 = 4, C2 = 0.0187) between trim pieces, unit
+    """Exponential sweep of docs/method.md §12.1 (C1 = 4, C2 = 0.0187) between trim pieces, unit
     amplitude, after ``dwell_periods`` periods at w_min, plus first-order filtered noise of
     ``noise_ratio`` amplitude (corner w_max)."""
     t = np.arange(0.0, duration_s, dt_s)

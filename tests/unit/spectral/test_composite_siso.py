@@ -1,4 +1,4 @@
-"""SISO composite on a known 2nd-order system with output noise (methods.md 2, 4; 16.1)."""
+"""SISO composite on a known 2nd-order system with output noise (docs/method.md §2, 4; 16)."""
 
 from __future__ import annotations
 
@@ -29,7 +29,7 @@ SPECTRA = _spectra()
 
 
 def test_second_order_composite_within_half_db_three_deg_where_coherent() -> None:
-    """8 sweeps of 150 s (methods.md 12.1, 2 dwell periods) through 16/(s^2+4s+16), white output
+    """8 sweeps of 150 s (docs/method.md §12.1, 2 dwell periods) through 16/(s^2+4s+16), white output
     noise: composite within 0.5 dB and 3 deg of truth wherever coherence >= 0.8.
 
     Measured over 10 independent seed sets: max 0.43 dB, 2.9 deg (mean of maxima 0.31 dB, 1.9 deg).

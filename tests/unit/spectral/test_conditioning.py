@@ -1,4 +1,4 @@
-"""Multi-input conditioning with two partially correlated inputs (methods.md 3; 16.2)."""
+"""Multi-input conditioning with two partially correlated inputs (docs/method.md §3; 16)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""JIO on an unstable plant under feedback with noise inside the loop (methods.md 5; 16.3)."""
+"""JIO on an unstable plant under feedback with noise inside the loop (docs/method.md §5; 16)."""
 
 from __future__ import annotations
 
@@ -87,7 +87,7 @@ def _exact_spectra(T_ur: np.ndarray, T_yu: np.ndarray, w: np.ndarray, noise: flo
                    ) -> SpectralMatrix:
     """Spectral matrix of z = [r; u; y] with u = T_ur r, y = T_yu u (+ independent noise on u and
     y), references of unit density, mutually uncorrelated: G = conj(A) G_rr A^T, A = [I; T_ur;
-    T_yu T_ur] (G[i, j] = E[Z_i* Z_j], methods.md 2.5)."""
+    T_yu T_ur] (G[i, j] = E[Z_i* Z_j], docs/method.md §2.5)."""
     n_r = T_ur.shape[2]
     A = np.concatenate([np.broadcast_to(np.eye(n_r), (w.size, n_r, n_r)), T_ur, T_yu @ T_ur], axis=1)
     G = np.conj(A) @ np.swapaxes(A, 1, 2)
@@ -131,7 +131,7 @@ def test_mimo_jio_and_pseudo_inverse() -> None:
     goes through the pseudo-inverse and gives the same answer.
 
     As in flight, each reference is swept in its own record (120 s, 1 dwell period), so the
-    references are uncorrelated (methods.md 5.1 item 3). Measured: 0.20 dB / 1.42 deg max over the
+    references are uncorrelated (docs/method.md §5.1). Measured: 0.20 dB / 1.42 deg max over the
     four cases. Two designs that do NOT meet 0.3 dB / 2 deg, for the spectral estimate and not for
     the JIO algebra (which the test above checks exactly): a forward and a time-reversed sweep in
     one record cross at 3.2 rad/s, where the references are coherent (gamma^2 up to 0.95 in the

@@ -1,4 +1,4 @@
-"""Window-wise spectra against scipy.signal and basic invariants (methods.md 2)."""
+"""Window-wise spectra against scipy.signal and basic invariants (docs/method.md §2)."""
 
 from __future__ import annotations
 
@@ -50,7 +50,7 @@ def test_matches_scipy_csd_and_coherence_at_fft_bins() -> None:
 
 
 def test_records_are_averaged_without_crossing_joints() -> None:
-    """Two records give the segment-count weighted mean of their separate spectra (methods.md 2.8)."""
+    """Two records give the segment-count weighted mean of their separate spectra (docs/method.md §2.8)."""
     x1, y1 = _signals(64 * 60, seed=2)
     x2, y2 = _signals(64 * 90, seed=3)
     r1, r2 = np.stack([x1, y1], 1), np.stack([x2, y2], 1)
@@ -64,7 +64,7 @@ def test_records_are_averaged_without_crossing_joints() -> None:
 
 
 def test_welch_equivalent_number_for_hann_80_percent() -> None:
-    """K_eq ~ 2.05 T_rec/T_win for Hann at 80 % overlap on long records (methods.md 2.7)."""
+    """K_eq ~ 2.05 T_rec/T_win for Hann at 80 % overlap on long records (docs/method.md §2.7)."""
     L = 640
     S = int(round(0.2 * L))
     K = 500

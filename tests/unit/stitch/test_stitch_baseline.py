@@ -1,4 +1,4 @@
-"""Baselining (methods.md 11.1-11.2) against the truth airframe's exact linearizations."""
+"""Baselining (docs/method.md §11.1-11.2) against the truth airframe's exact linearizations."""
 
 from __future__ import annotations
 

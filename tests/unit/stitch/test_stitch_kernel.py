@@ -1,5 +1,5 @@
 """The compiled stitched-model kernel against independent numpy statements of the same equations:
-the force model of methods.md 11.4 written with numpy here, and the project's rigid-body
+the force model of docs/method.md §11.4 written with numpy here, and the project's rigid-body
 equations (:func:`flightid.physics.rigidbody.rigid_body_derivative`)."""
 
 from __future__ import annotations

@@ -69,7 +69,7 @@ def test_trim_fits_and_table_rules(model: StitchedModel, truth_heavy: Airframe) 
 def test_speed_derivatives_quasi_static(model: StitchedModel,
                                         heavy_points: list[PointModel]) -> None:
     """With the schedule following the airspeed (tau_f -> 0) the speed derivatives come from the
-    trim-table gradients (methods.md 10, 11.5). The trim fit is constrained to each anchor's
+    trim-table gradients (docs/method.md §10, 11.5). The trim fit is constrained to each anchor's
     LSS gradients, so they agree with the point models' Xu, Zu, Mu; what is left (< 1.5 % on the
     truth anchors) is the 2-kt tabulation: the look-up is linear between grid points, and its
     chord slopes either side of an anchor differ slightly from the spline's tangent."""

@@ -17,7 +17,7 @@ router = APIRouter(prefix="/api/records", tags=["records"])
 @router.post("", status_code=201, response_model=RecordUploadOut,
              responses={200: {"model": RecordUploadOut, "description": "the same file was stored before"}})
 def upload_record(request: Request, state: State, db: WriteDb,
-                  file: Annotated[UploadFile, File(description="a CSV or HDF5 record file (record-format.md)")],
+                  file: Annotated[UploadFile, File(description="a CSV or HDF5 record file (docs/formats.md)")],
                   mapping: Annotated[str | None, Form(description='JSON {"file column": "canonical name"}')] = None,
                   units: Annotated[str | None, Form(description='JSON {"channel": "unit"} for columns without one')] = None,
                   metadata: Annotated[str | None, Form(description="JSON metadata, wins over the file's header")] = None,

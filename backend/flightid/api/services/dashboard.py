@@ -35,7 +35,7 @@ STATUS_ORDER = ("accepted", "provisional", "rejected", "none")
 provisional, some rejected, no point model yet."""
 PREVIEW_ROWS = 5
 JRMS_MAX = 2.0
-"""Time-domain verification guideline (methods.md 9: J_rms <= 1-2 acceptable)."""
+"""Time-domain verification guideline (docs/method.md §9: J_rms <= 1-2 acceptable)."""
 GUIDELINES = {"cr_percent": CR_MAX_PERCENT, "insensitivity_percent": INSENSITIVITY_MAX_PERCENT,
               "j_ave": J_AVE_MAX, "j_response": J_RESPONSE_MAX, "jrms": JRMS_MAX}
 DATA, MODEL, STITCHED = "flight data", "identified model", "stitched model"
