@@ -64,7 +64,11 @@ _TABLE: tuple[Unit, ...] = (
     Unit("N", "force", N_TO_LBF),
     Unit("lbf/ft^2", "pressure", 1.0),
     Unit("Pa", "pressure", N_TO_LBF / M_TO_FT**2),
+    Unit("hPa", "pressure", 100.0 * N_TO_LBF / M_TO_FT**2),
+    Unit("kPa", "pressure", 1000.0 * N_TO_LBF / M_TO_FT**2),
+    Unit("psi", "pressure", 144.0),
     Unit("-", "dimensionless", 1.0),
+    Unit("%", "dimensionless", 0.01),
 )
 UNITS: dict[str, Unit] = {u.symbol: u for u in _TABLE}
 """Canonical spelling -> unit."""
@@ -76,6 +80,13 @@ _ALIASES: dict[str, str] = {
     "kts": "kt", "knot": "kt", "knots": "kt", "kn": "kt", "kph": "km/h", "feet": "ft",
     "inch": "in", "inches": "in", "lbs": "lb", "psf": "lbf/ft^2", "lb/ft^2": "lbf/ft^2",
     "lbf/ft2": "lbf/ft^2", "lb/ft2": "lbf/ft^2", "1": "-", "": "-", "none": "-",
+    # spellings of real flight-test files
+    "dps": "deg/s", "degps": "deg/s", "deg/second": "deg/s", "°/s": "deg/s", "°": "deg",
+    "rps": "rad/s", "radps": "rad/s", "rad/second": "rad/s",
+    "fps2": "ft/s^2", "ft/sec2": "ft/s^2", "ft/sec/sec": "ft/s^2", "ft/s/s": "ft/s^2",
+    "mps": "m/s", "m/sec": "m/s", "mps2": "m/s^2", "m/sec^2": "m/s^2", "m/sec2": "m/s^2",
+    "gs": "g", "g's": "g", "pct": "%", "percent": "%", "lbf/in^2": "psi", "lb/in^2": "psi",
+    "knts": "kt", "mbar": "hPa",
 }
 _LOWER: dict[str, str] = {**{k.lower(): k for k in UNITS}, **_ALIASES}
 
@@ -95,6 +106,13 @@ CHANNEL_UNITS: dict[str, tuple[str, ...]] = {
     "udot": ("ft/s^2",), "vdot": ("ft/s^2",), "wdot": ("ft/s^2",),
 }
 """Canonical channel -> accepted engine unit(s) (``record-format.md``, canonical channel names)."""
+
+REFERENCE_CHANNELS: frozenset[str] = frozenset({"dlon", "dlat", "dped", "dthrt"})
+"""Pilot or reference channels. Fly-by-wire tests log the control law's command (g, deg/s, %, 1)
+rather than inceptor travel; a reference serves the identification only through its shape (the
+joint input-output estimate is invariant to its scale), so a unit of any known dimension is
+accepted. One of the dimensions in ``CHANNEL_UNITS`` is converted to its engine unit as before;
+any other is kept as logged."""
 
 _SUFFIX = re.compile(r"^(.*?[A-Za-z_])\d+$")
 
@@ -142,6 +160,8 @@ def engine_unit(channel: str, unit: str, /, **where: object) -> str:
     for target in CHANNEL_UNITS[base]:
         if UNITS[target].dimension == dim:
             return target
+    if base in REFERENCE_CHANNELS:
+        return symbol
     wanted = " or ".join(CHANNEL_UNITS[base])
     raise FlightIdError(UNIT_MISMATCH, f"channel {channel!r} in {symbol} ({dim}); expected a unit "
                         f"convertible to {wanted}", **where)

@@ -49,8 +49,8 @@ CASES = {
     "not_csv": ("i.csv", b"\x00\x01\x02binary\x00garbage", 422, "not_csv", {"file": "i.csv"}),
     "not_hdf5": ("j.h5", csv("time [s],q [deg/s]", rows()), 422, "not_hdf5", {"file": "j.h5"}),
     "hdf5_missing_group": ("m.h5", hdf5_without_records(), 422, "hdf5_missing_group", {"file": "m.h5"}),
-    "record_too_short": ("n.csv", csv("# maneuver: sweep\ntime [s],q [deg/s]", rows()), 422, "record_too_short",
-                         {"file": "n.csv", "field": "maneuver"}),
+    "record_too_short": ("n.csv", csv("# maneuver: sweep\ntime [s],q [deg/s]", ["0.0,1.0"]), 422,
+                         "record_too_short", {"file": "n.csv", "row": 3}),
     "file_too_large": ("k.csv", b"time [s],q [deg/s]\n" + b"0.0,1.0\n" * (MAX_UPLOAD // 8 + 10), 413, "file_too_large", {}),
 }
 

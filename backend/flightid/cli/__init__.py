@@ -39,7 +39,35 @@ def command(register: Callable[[argparse._SubParsersAction], None]) -> Callable[
     return register
 
 
+def add_read_options(p: argparse.ArgumentParser) -> None:
+    """``--mapping COLUMN=CHANNEL`` and ``--units NAME=UNIT`` (repeatable), as the upload takes
+    them: for files whose column names or units are not the canonical ones."""
+    p.add_argument("--mapping", action="append", default=[], metavar="COLUMN=CHANNEL",
+                   help="read file column COLUMN as canonical channel CHANNEL (repeat)")
+    p.add_argument("--units", action="append", default=[], metavar="NAME=UNIT",
+                   help="unit of a column or channel whose header has none or a wrong one "
+                   "(repeat)")
+
+
+def read_options(args: argparse.Namespace) -> dict[str, dict[str, str]]:
+    """``{"mapping": ..., "units": ...}`` from :func:`add_read_options`' flags
+    (``bad_option`` naming the flag on a pair without ``=``)."""
+    out: dict[str, dict[str, str]] = {}
+    for flag in ("mapping", "units"):
+        pairs: dict[str, str] = {}
+        for item in getattr(args, flag):
+            key, sep, value = item.partition("=")
+            if not sep or not key.strip() or not value.strip():
+                raise FlightIdError("bad_option", f"--{flag} takes NAME=VALUE, got {item!r}",
+                                    field=flag)
+            pairs[key.strip()] = value.strip()
+        out[flag] = pairs
+    return out
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run one subcommand; exit codes 0 success, 2 bad input (every problem on stderr), 130
+    interrupted. A closed standard output (``flightid inspect ... | head``) ends quietly."""
     parser = build_parser()
     args = parser.parse_args(argv)
     handler: Handler = args.handler
@@ -52,6 +80,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # the reader went away: point stdout at devnull so the interpreter's final flush is quiet
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
 
 
 # Each area registers its subcommands in its own module (``@command``); the handlers import the

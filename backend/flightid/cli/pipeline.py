@@ -20,7 +20,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from flightid.cli import command
+from flightid.cli import add_read_options, command, read_options
 
 
 def _read(path: str, loads: Callable[[str], Any], bad: type[Exception], code: str,
@@ -72,7 +72,8 @@ def cmd_pipeline(args: argparse.Namespace) -> int:
         print(f"  {message}", file=sys.stderr, flush=True)
 
     results = run_pipeline(args.campaign, args.out, only_approved=approved,
-                           identification=overrides, progress=progress, log=log)
+                           identification=overrides, progress=progress, log=log,
+                           read_options=read_options(args))
     print(summary(results))
     print(f"results: {Path(args.out) / 'results.json'}")
     return 1 if results.get("failures") else 0
@@ -89,4 +90,5 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--identification", metavar="FILE",
                    help="TOML file of [[identification]] tables replacing the manifest's for "
                    "this run")
+    add_read_options(p)
     p.set_defaults(handler=cmd_pipeline)

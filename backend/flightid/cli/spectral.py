@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from flightid.cli import command
+from flightid.cli import add_read_options, command, read_options
 
 
 @command
@@ -36,6 +36,7 @@ def _register_frequency_response(sub: argparse._SubParsersAction) -> None:
                         "use the whole record as the longest window (default: when every record "
                         "is a sweep by its metadata)")
     p.add_argument("--json", metavar="OUT", help="write the responses as JSON to OUT ('-': stdout)")
+    add_read_options(p)
     p.set_defaults(handler=cmd_frequency_response)
 
 
@@ -63,9 +64,10 @@ def cmd_frequency_response(args: argparse.Namespace) -> int:
     from flightid.spectral import frequency_responses
 
     band = _band(args.band)
+    opts = read_options(args)
     records, names = [], []
     for file in args.files:
-        for rec in read_records(file):
+        for rec in read_records(file, **opts):
             records.append(rec)
             names.append((file, rec.name))
     needed = list(dict.fromkeys(args.input + args.output + args.reference))

@@ -43,6 +43,7 @@ from flightid.conventions import LBFT2_TO_SLUGFT2
 from flightid.errors import FlightIdError, Problem
 from flightid.io.records import (
     AXES,
+    FREQUENCY_RESPONSE_MANEUVERS,
     MANEUVERS,
     Code,
     Record,
@@ -60,8 +61,8 @@ _AXIS_CHANNELS: dict[str, tuple[str, ...]] = {
     "throttle": ("vtas",), "flaperon": ("df", "q", "az"), "none": (),
 }
 REQUIRED_CHANNELS: dict[str, dict[str, tuple[str, ...]]] = {
-    "sweep": _AXIS_CHANNELS,
-    "doublet": _AXIS_CHANNELS,
+    **{maneuver: _AXIS_CHANNELS for maneuver in ("sweep", "multisine", "doublet", "3211",
+                                                 "multistep", "pulse")},
     "lss": {axis: ("vtas", "alpha", "de") for axis in AXES},
     "shss": {axis: ("beta", "da", "dr") for axis in AXES},
     "trim": {axis: () for axis in AXES},
@@ -475,7 +476,17 @@ def _parse_doc(doc: Mapping[str, Any], path: Path) -> tuple[Campaign | None, lis
     return campaign, p.problems
 
 
-def _read_manifest(path: Path) -> tuple[Campaign | None, list[Problem]]:
+def _read_manifest(path: Path, mapping: Mapping[str, str] | None = None,
+                   units: Mapping[str, str] | None = None) -> tuple[Campaign | None, list[Problem]]:
+    campaign, problems = _parse_manifest(path)
+    if campaign is not None and (mapping or units):
+        campaign.records = [replace(e, mapping={**(mapping or {}), **(e.mapping or {})} or None,
+                                    units={**(units or {}), **(e.units or {})} or None)
+                            for e in campaign.records]
+    return campaign, problems
+
+
+def _parse_manifest(path: Path) -> tuple[Campaign | None, list[Problem]]:
     try:
         doc = tomllib.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
@@ -499,13 +510,17 @@ def _file_problems(campaign: Campaign) -> list[Problem]:
     return problems
 
 
-def load_campaign(path: str | os.PathLike[str], *, check_files: bool = True) -> Campaign:
+def load_campaign(path: str | os.PathLike[str], *, check_files: bool = True,
+                  mapping: Mapping[str, str] | None = None,
+                  units: Mapping[str, str] | None = None) -> Campaign:
     """Load ``campaign.toml``; every problem of the manifest is raised at once.
 
     ``check_files`` also checks that each record file exists (it does not read them; see
-    :func:`validate_campaign`).
+    :func:`validate_campaign`). ``mapping`` ({file column: channel}) and ``units`` ({column or
+    channel: unit}) apply to every record; a record's own ``mapping`` and ``units`` in the
+    manifest win.
     """
-    campaign, problems = _read_manifest(Path(path))
+    campaign, problems = _read_manifest(Path(path), mapping, units)
     if campaign is not None and check_files:
         problems += _file_problems(campaign)
     if problems or campaign is None:
@@ -524,17 +539,20 @@ def _record_problems(campaign: Campaign, index: int, entry: RecordEntry) -> list
     excited = entry.excited_input or record.metadata.get("excited_input")
     if excited:
         need.insert(0, excited)
-    elif entry.maneuver == "sweep":
-        return [Problem(Code.MISSING_FIELD, "a sweep needs its excited_input", file=entry.file,
+    elif entry.maneuver in FREQUENCY_RESPONSE_MANEUVERS:
+        return [Problem(Code.MISSING_FIELD, f"a {entry.maneuver} needs its excited_input",
+                        file=entry.file,
                         field=f"{where}.excited_input")]
     return [Problem(Code.MISSING_CHANNEL, f"a {entry.axis} {entry.maneuver} needs channel {ch!r} "
                     f"(has {', '.join(record.channels)})", file=entry.file, channel=ch,
                     field=where) for ch in dict.fromkeys(need) if ch not in record]
 
 
-def validate_campaign(path: str | os.PathLike[str]) -> list[Problem]:
-    """Every problem of a campaign at once: manifest, files, unreadable records, channels."""
-    campaign, problems = _read_manifest(Path(path))
+def validate_campaign(path: str | os.PathLike[str], *, mapping: Mapping[str, str] | None = None,
+                      units: Mapping[str, str] | None = None) -> list[Problem]:
+    """Every problem of a campaign at once: manifest, files, unreadable records, channels.
+    ``mapping`` and ``units`` as in :func:`load_campaign`."""
+    campaign, problems = _read_manifest(Path(path), mapping, units)
     if campaign is None:
         return problems
     missing = _file_problems(campaign)

@@ -31,12 +31,22 @@ FORMAT_VERSION = "1"
 DEFAULT_MAX_BYTES = 200 * 1024 * 1024
 JITTER_TOL = 0.01
 """Accepted deviation of one sample step from the mean step, as a fraction of the step."""
-MANEUVERS = ("sweep", "doublet", "lss", "shss", "trim", "other")
+MANEUVERS = ("sweep", "multisine", "doublet", "3211", "multistep", "pulse", "lss", "shss", "trim",
+             "other")
+"""Maneuver vocabulary (``docs/formats.md``). ``3211`` is the 3-2-1-1; ``multistep`` any other
+multistep. Sweeps and multisines feed the frequency-response path; every other excitation the
+transient path."""
+FREQUENCY_RESPONSE_MANEUVERS = ("sweep", "multisine")
 AXES = ("pitch", "roll", "yaw", "throttle", "flaperon", "none")
-MIN_DURATION_S: dict[str, float] = {
-    "sweep": 20.0, "doublet": 3.0, "lss": 10.0, "shss": 5.0, "trim": 1.0, "other": 0.0,
+SHORT_FOR_METHOD_S: dict[str, float] = {
+    "sweep": 20.0, "multisine": 20.0, "doublet": 3.0, "3211": 5.0, "multistep": 5.0, "pulse": 2.0,
+    "lss": 10.0, "shss": 5.0, "trim": 1.0,
 }
-"""Shortest record (s) usable for each maneuver; a shorter one is ``record_too_short``."""
+"""Record length (s) below which a maneuver is short for its method: a warning, never an error.
+A sweep or multisine shorter than 20 s resolves too few decades for composite windows (lowest
+window about 10 s) and goes to the transient path instead; the transient lengths are those
+below which the modes of a fighter (short period, Dutch roll, roll subsidence) are not excited
+for a full cycle. Only a record that can determine nothing (fewer than 2 samples) is an error."""
 HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
 TIME = "time"
 
@@ -216,25 +226,27 @@ def _check_metadata(metadata: Mapping[str, str], file: str | None) -> None:
                                 f"{', '.join(allowed)}", file=file, field=key)
 
 
-def check_duration(record: Record, file: str | None = None) -> None:
-    """``record_too_short`` if the record is shorter than its maneuver's ``MIN_DURATION_S``."""
+def record_warnings(record: Record) -> list[str]:
+    """Warnings about a readable record: shorter than its maneuver's method wants
+    (:data:`SHORT_FOR_METHOD_S`). Empty when there is nothing to say."""
     maneuver = record.metadata.get("maneuver", "other")
-    need = MIN_DURATION_S.get(maneuver, 0.0)
-    if record.duration_s < need:
-        raise FlightIdError(Code.RECORD_TOO_SHORT, f"a {maneuver} record needs at least {need:g} "
-                            f"s, this one lasts {record.duration_s:g} s", file=file,
-                            field="maneuver")
+    need = SHORT_FOR_METHOD_S.get(maneuver, 0.0)
+    if record.duration_s >= need:
+        return []
+    if maneuver in FREQUENCY_RESPONSE_MANEUVERS:
+        return [f"{record.name}: a {record.duration_s:.3g} s {maneuver} is short for frequency "
+                f"responses (at least {need:g} s); it goes to the transient path"]
+    return [f"{record.name}: a {record.duration_s:.3g} s {maneuver} is short for its method "
+            f"(at least {need:g} s wanted); results may be poorly determined"]
 
 
 def _checked(name: str, time: NDArray[np.float64], channels: dict[str, NDArray[np.float64]],
              units: dict[str, str], metadata: dict[str, str], file: str,
              rows: NDArray[np.int64] | None = None,
              columns: Mapping[str, str] | None = None) -> Record:
-    """Validate with the place known to the reader, build the record, check its duration."""
+    """Validate with the place known to the reader and build the record."""
     _validate(name, time, channels, units, metadata, file=file, rows=rows, columns=columns)
-    record = Record(name, time, channels, units, metadata)
-    check_duration(record, file)
-    return record
+    return Record(name, time, channels, units, metadata)
 
 
 def _merge_metadata(file_meta: dict[str, str], override: Mapping[str, Any] | None,

@@ -105,16 +105,19 @@ __all__ = ["SCHEMA_VERSION", "run_pipeline", "summary", "run_frequency_responses
 
 def _open(campaign_path: str | Path, out_dir: str | Path, progress: Progress | None,
           cancel: Cancel | None, log: Any = None,
-          identification: Sequence[Mapping[str, Any]] | None = None) -> tuple[Run, dict[str, Any]]:
+          identification: Sequence[Mapping[str, Any]] | None = None,
+          read_options: Mapping[str, Mapping[str, str]] | None = None) -> tuple[Run, dict[str, Any]]:
     from flightid.pipeline.stages import start_run
-    return start_run(Path(campaign_path), Path(out_dir), progress, cancel, log, identification)
+    return start_run(Path(campaign_path), Path(out_dir), progress, cancel, log, identification,
+                     read_options)
 
 
 def run_pipeline(campaign_path: str | Path, out_dir: str | Path, *,
                  only_approved: Sequence[Mapping[str, Any]] | None = None,
                  identification: Sequence[Mapping[str, Any]] | None = None,
                  progress: Progress | None = None, cancel: Cancel | None = None,
-                 log: Any = None) -> dict[str, Any]:
+                 log: Any = None,
+                 read_options: Mapping[str, Mapping[str, str]] | None = None) -> dict[str, Any]:
     """Run every stage (module docstring) and write ``out_dir/results.json``; returns the dict.
 
     ``identification``: ``[[identification]]``-like tables (dicts with the manifest's keys:
@@ -122,11 +125,13 @@ def run_pipeline(campaign_path: str | Path, out_dir: str | Path, *,
     of the same test point and axis for this run. ``progress(fraction, stage)`` is called at
     each stage start, ``cancel()`` is polled between stages and point models (a cancelled run
     returns what it has, ``cancelled = True``, and writes nothing), ``log(message)`` receives
-    warnings as they happen.
+    warnings as they happen. ``read_options`` ``{"mapping": {column: channel}, "units": {column:
+    unit}}`` apply to every record under the manifest's own.
     """
     from flightid.pipeline import stages
     try:
-        run, results = _open(campaign_path, out_dir, progress, cancel, log, identification)
+        run, results = _open(campaign_path, out_dir, progress, cancel, log, identification,
+                             read_options)
     except Cancelled:
         return {"schema_version": SCHEMA_VERSION, "cancelled": True, "point_models": [],
                 "failures": [], "stitched": None}

@@ -223,7 +223,7 @@ def checks_stage(run: Run, test_points: Sequence[str], trims: Mapping[str, Mappi
     corrections: dict[str, SensorCorrections] = {}
     for tp in test_points:
         run.check_cancel()
-        names = run.select(test_point=tp, maneuver="sweep")
+        names = run.sweeps(tp)
         recs = [run.records[n] for n in names]
         if not recs or tp not in trims:
             continue

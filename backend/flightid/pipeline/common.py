@@ -21,7 +21,12 @@ from numpy.typing import NDArray
 from flightid.errors import FlightIdError
 from flightid.jsonutil import jsonable  # noqa: F401 - re-exported for the pipeline modules
 from flightid.io.campaign import Campaign, RecordEntry
-from flightid.io.records import Record
+from flightid.io.records import (
+    FREQUENCY_RESPONSE_MANEUVERS,
+    SHORT_FOR_METHOD_S,
+    Record,
+    record_warnings,
+)
 
 Progress = Callable[[float, str], None]
 Cancel = Callable[[], bool]
@@ -96,6 +101,15 @@ class Run:
                 rec.name = f"{rec.name}@{entry.file}"
             self.records[rec.name] = rec
             self.entries[rec.name] = entry
+            for warning in record_warnings(rec.with_metadata(maneuver=entry.maneuver)):
+                self.note(warning)
+
+    def sweeps(self, test_point: str | None = None) -> list[str]:
+        """Records of ``test_point`` for the frequency-response path: sweeps and multisines long
+        enough for composite windows (``io.records.SHORT_FOR_METHOD_S``)."""
+        return [n for n in self.entries if self.entries[n].maneuver in FREQUENCY_RESPONSE_MANEUVERS
+                and (test_point is None or self.entries[n].test_point == test_point)
+                and self.records[n].duration_s >= SHORT_FOR_METHOD_S[self.entries[n].maneuver]]
 
     def select(self, test_point: str | None = None, maneuver: str | None = None,
                axes: Sequence[str] | None = None, loading: str | None = None,

@@ -75,7 +75,7 @@ def choose_method(recommendation: str | None, reason: str, surfaces: Sequence[st
 def axis_responses(run: Run, test_point: str, axis: str, outputs: Sequence[str]
                    ) -> AxisResponses | None:
     """Composite responses of ``outputs`` to the axis surfaces (None without sweeps)."""
-    names = [n for n in run.select(test_point=test_point, maneuver="sweep")
+    names = [n for n in run.sweeps(test_point)
              if run.entries[n].axis in SWEEP_AXES[axis]]
     recs = [run.records[n] for n in names]
     if not recs:

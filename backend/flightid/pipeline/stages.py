@@ -29,12 +29,15 @@ AXES = ("longitudinal", "lateral")
 
 
 def start_run(campaign_path: Path, out_dir: Path, progress: Progress | None, cancel: Any,
-              log: Any = None, identification: Sequence[Mapping[str, Any]] | None = None
+              log: Any = None, identification: Sequence[Mapping[str, Any]] | None = None,
+              read_options: Mapping[str, Mapping[str, str]] | None = None
               ) -> tuple[Run, dict[str, Any]]:
     """Validate and load the campaign; the results skeleton. ``identification``: tables with
     the keys of the manifest's ``[[identification]]`` that replace its tables of the same test
     point and axis for this run (checked as the manifest's are; recorded in
-    ``results["identification_overrides"]``)."""
+    ``results["identification_overrides"]``). ``read_options``: ``{"mapping": ..., "units": ...}``
+    for every record, under the manifest's own (:func:`flightid.io.campaign.load_campaign`)."""
+    opts = {k: dict(v) for k, v in (read_options or {}).items() if k in ("mapping", "units")}
     results: dict[str, Any] = {
         "schema_version": SCHEMA_VERSION, "software_version": __version__,
         "campaign_file": str(campaign_path),
@@ -43,11 +46,11 @@ def start_run(campaign_path: Path, out_dir: Path, progress: Progress | None, can
     }
     if progress is not None:
         progress(0.0, "validate")
-    problems = validate_campaign(campaign_path)
+    problems = validate_campaign(campaign_path, **opts)
     results["validation"] = {"problems": [p.as_dict() for p in problems]}
     if problems:
         raise FlightIdError.from_problems(problems)
-    campaign = load_campaign(campaign_path)
+    campaign = load_campaign(campaign_path, **opts)
     if identification is not None:
         specs = identification_specs(identification, campaign.test_points)
         campaign = campaign.with_identification(specs)
@@ -70,7 +73,7 @@ def point_trims(run: Run) -> dict[str, dict[str, float]]:
             a, b = run.entries[lss[0]].extra["lss_windows_s"][0]
             means, src = window_mean(run.records[lss[0]], float(a), float(b)), lss[0]
         else:
-            names = run.select(test_point=tp_id, maneuver="sweep") or run.select(test_point=tp_id)
+            names = run.sweeps(tp_id) or run.select(test_point=tp_id)
             if not names:
                 continue
             rec = run.records[names[0]]

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from flightid.errors import FlightIdError
-from flightid.io.records import Code, read_csv, read_hdf5, read_records
+from flightid.io.records import Code, read_csv, read_hdf5, read_records, record_warnings
 
 HEAD = "# flightid-record: 1\n# maneuver: other\ntime [s],dlon [in],q [deg/s]\n"  # header: line 3
 
@@ -129,19 +129,29 @@ def test_hdf5_missing_group(tmp_path: Path) -> None:
     assert exc.value.code == Code.HDF5_MISSING_GROUP and "records/b" in str(exc.value)
 
 
-@pytest.mark.parametrize("maneuver,duration_s,ok", [("sweep", 19.9, False), ("sweep", 20.0, True),
-                                                   ("doublet", 2.0, False), ("lss", 9.0, False),
-                                                   ("shss", 4.0, False), ("trim", 0.5, False),
-                                                   ("trim", 1.0, True), ("other", 0.1, True)])
-def test_record_too_short(tmp_path: Path, maneuver: str, duration_s: float, ok: bool) -> None:
+@pytest.mark.parametrize("maneuver,duration_s,short", [
+    ("sweep", 8.0, True), ("sweep", 19.9, True), ("sweep", 20.0, False), ("multisine", 12.0, True),
+    ("doublet", 2.0, True), ("3211", 4.0, True), ("multistep", 8.0, False), ("pulse", 1.0, True),
+    ("lss", 9.0, True), ("shss", 4.0, True), ("trim", 0.5, True), ("trim", 1.0, False),
+    ("other", 0.1, False)])
+def test_short_record_reads_with_a_warning(tmp_path: Path, maneuver: str, duration_s: float,
+                                           short: bool) -> None:
+    """No maneuver has a minimum length: a record short for its method reads, with a warning."""
     n = int(round(duration_s / 0.1)) + 1
     p = write(tmp_path, f"# maneuver: {maneuver}\ntime [s],q [deg/s]\n"
               + "".join(f"{i * 0.1!r},0\n" for i in range(n)))
-    if ok:
-        assert read_csv(p).duration_s == pytest.approx(duration_s)
-        return
+    rec = read_csv(p)
+    assert rec.duration_s == pytest.approx(duration_s)
+    warnings = record_warnings(rec)
+    assert bool(warnings) == short
+    if short:
+        assert maneuver in warnings[0] and "short" in warnings[0]
+
+
+def test_one_sample_determines_nothing(tmp_path: Path) -> None:
+    p = write(tmp_path, "# maneuver: doublet\ntime [s],q [deg/s]\n0.0,1.0\n")
     err = fail(p)
-    assert err.code == Code.RECORD_TOO_SHORT and "rec.csv" in str(err) and maneuver in str(err)
+    assert err.code == Code.RECORD_TOO_SHORT and "rec.csv" in str(err)
 
 
 def test_file_too_large(tmp_path: Path) -> None:

@@ -51,6 +51,18 @@ CASES = [
     ("dthrt", "deg", 1.0, "deg"),
     ("phi", "rad", 57.29577951308232, "deg"),
     ("nz_extra", "g", 1.0, "g"),  # non-canonical channel: kept as is
+    ("qbar", "hPa", 2.0885434233150127, "lbf/ft^2"),
+    ("qbar", "kPa", 20.885434233150127, "lbf/ft^2"),
+    ("qbar", "psi", 144.0, "lbf/ft^2"),
+    ("mach", "%", 0.01, "-"),
+    # references: a unit of the channel's own dimension converts, any other known one is kept
+    ("dlon", "g", 1.0, "g"),
+    ("dlon", "lbf", 1.0, "lbf"),
+    ("dlat", "deg/s", 1.0, "deg/s"),
+    ("dlat", "rad/s", 1.0, "rad/s"),
+    ("dped", "deg", 1.0, "deg"),
+    ("dthrt", "%", 1.0, "%"),
+    ("dthrt", "1", 1.0, "-"),
 ]
 
 
@@ -74,9 +86,16 @@ def test_identity_conversion_is_bit_exact() -> None:
     assert values.tobytes() == x.tobytes()
 
 
-@pytest.mark.parametrize("spelling,canonical", [("rad/sec", "rad/s"), ("Deg", "deg"), ("kts", "kt"),
-                                                ("ft/s2", "ft/s^2"), ("m/s²", "m/s^2"),
-                                                ("lb/ft^2", "lbf/ft^2"), (" N ", "N")])
+@pytest.mark.parametrize("spelling,canonical", [
+    ("rad/sec", "rad/s"), ("Deg", "deg"), ("kts", "kt"), ("ft/s2", "ft/s^2"), ("m/s²", "m/s^2"),
+    ("lb/ft^2", "lbf/ft^2"), (" N ", "N"),
+    # spellings of real flight-test files (docs/formats.md, units)
+    ("dps", "deg/s"), ("DPS", "deg/s"), ("deg/sec", "deg/s"), ("°/s", "deg/s"), ("rps", "rad/s"),
+    ("fps", "ft/s"), ("ft/sec", "ft/s"), ("fps2", "ft/s^2"), ("ft/sec^2", "ft/s^2"),
+    ("ft/sec2", "ft/s^2"), ("ft/s/s", "ft/s^2"), ("knots", "kt"), ("psf", "lbf/ft^2"),
+    ("g", "g"), ("G", "g"), ("gs", "g"), ("pct", "%"), ("%", "%"), ("percent", "%"),
+    ("mbar", "hPa"), ("mps", "m/s"), ("m/sec^2", "m/s^2"), ("lb/in^2", "psi"),
+])
 def test_aliases(spelling: str, canonical: str) -> None:
     assert U.normalize_unit(spelling) == canonical
 
@@ -84,7 +103,8 @@ def test_aliases(spelling: str, canonical: str) -> None:
 @pytest.mark.parametrize("channel,unit,code", [("q", "furlong/s", "unknown_unit"),
                                                ("q", "deg", "unit_mismatch"),
                                                ("alpha", "-", "unit_mismatch"),
-                                               ("dlon", "lb", "unit_mismatch"),
+                                               ("de", "in", "unit_mismatch"),
+                                               ("dlon", "fathom", "unknown_unit"),
                                                ("dT", "in", "unit_mismatch"),
                                                ("az3", "ft/s", "unit_mismatch"),
                                                ("time", "deg", "unit_mismatch"),
