@@ -11,6 +11,7 @@ import pytest
 
 from flightid.cli import main
 from flightid.errors import FlightIdError
+from flightid.identify.structures import TABLE2_LONGITUDINAL
 from flightid.pipeline import SCHEMA_VERSION, run_identify, summary
 
 PM_KEYS = ("id", "test_point", "loading", "axis", "trim", "parameters", "costs", "j_ave",
@@ -111,7 +112,9 @@ def test_identification_override_refits_a_given_structure(quick_campaign: Path,
     """``identification`` tables given to the run (the API's job parameter) replace the
     manifest's: TP3L longitudinal told the pipeline's own final structure (every status and
     fixed value) comes back with that structure and the pipeline's J_ave and values. From the
-    former stability-axis start values this fit ended at J_ave 1516 instead of 3.0."""
+    former stability-axis start values this fit ended at J_ave 1516 instead of 3.0. The table
+    also fixes the throttle derivatives as Table 2 of the paper does, with no thrust channel in
+    the data: they are kept, reported as fixed and not excited, and change nothing else."""
     pm = next(m for m in quick_results["point_models"]
               if m["test_point"] == "TP3L" and m["axis"] == "longitudinal")
     status = {k: p["status"] for k, p in pm["parameters"].items()
@@ -120,13 +123,18 @@ def test_identification_override_refits_a_given_structure(quick_campaign: Path,
             "fixed": {k: pm["parameters"][k]["value"] for k, st in status.items()
                       if st == "fixed"},
             "eliminated": [k for k, st in status.items() if st == "eliminated"]}
+    table2 = {k: TABLE2_LONGITUDINAL[k] for k in ("Xdt", "Zdt", "Mdt", "tau_dt")}
+    spec["fixed"] |= table2
     got = run_identify(quick_campaign, tmp_path, test_points=["TP3L"], axes=["longitudinal"],
                        identification=[spec])
     new = next(m for m in got["point_models"] if m["axis"] == "longitudinal")
     print(f"\nTP3L longitudinal, override: J_ave {new['j_ave']:.4f} (pipeline {pm['j_ave']:.4f})")
-    assert {k: p["status"] for k, p in new["parameters"].items()} == \
-        {k: p["status"] for k, p in pm["parameters"].items()}
+    assert {k: p["status"] for k, p in new["parameters"].items() if k not in table2} == \
+        {k: p["status"] for k, p in pm["parameters"].items() if k not in table2}
     assert new["j_ave"] == pytest.approx(pm["j_ave"], rel=1e-4)
+    for k, v in table2.items():
+        assert new["parameters"][k]["value"] == v and new["parameters"][k]["status"] == "fixed"
+        assert "not excited" in new["parameters"][k]["note"]
     for k, p in pm["parameters"].items():
         if p["status"] == "free":
             assert new["parameters"][k]["value"] == pytest.approx(p["value"], rel=1e-3,

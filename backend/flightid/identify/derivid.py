@@ -202,14 +202,20 @@ class ParameterEstimate:
     insensitivity_percent: float | None = None
     cr: float | None = None
     insensitivity: float | None = None
+    note: str | None = None
+    """Why a parameter is where it is when its status does not say it (e.g. not excited)."""
 
     @property
     def unit(self) -> str:
         return parameter_unit(self.name)
 
     def to_dict(self) -> dict[str, Any]:
-        """Every field and the ``unit`` (the results.json and ``PointModelResult.to_dict`` row)."""
-        return {**self.__dict__, "unit": self.unit}
+        """Every field and the ``unit`` (the results.json and ``PointModelResult.to_dict`` row);
+        ``note`` only when there is one."""
+        row = {**self.__dict__, "unit": self.unit}
+        if row["note"] is None:
+            del row["note"]
+        return row
 
 
 @dataclass(frozen=True)
@@ -441,6 +447,8 @@ def _result(fit: _Fit, ps: ParameterSet, theta: NDArray, c: NDArray, P: NDArray,
                                           colored(j, value), None, cr, None))
         else:
             rows.append(ParameterEstimate(k, value, st))
+    rows += [ParameterEstimate(k, v, "fixed", note="fixed, not excited: the data has no input "
+                               "for it") for k, v in ps.not_excited.items()]
     response_costs = tuple(ResponseCost(o, i, b, float(j)) for (o, i), b, j in
                            zip(fit.names, fit.bands, costs))
     j_ave = j_total / len(costs)

@@ -32,7 +32,7 @@ Parameter names: axis letter + the input name in lower case (``Xde``, ``Zdf``, `
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 from typing import Any, Literal
 
@@ -382,12 +382,16 @@ class ParameterSet:
 
     ``values`` holds the start value of free parameters and the value of fixed ones (eliminated
     are 0, constrained are computed). :meth:`expand` turns the free vector into all values.
+    ``not_excited``: parameters fixed by the configuration that belong to an input the
+    structure does not have (Table 2's throttle derivatives with the throttle held and no
+    thrust channel): kept at their value and reported, never part of the fit.
     """
 
     names: tuple[str, ...]
     values: Mapping[str, float]
     status: Mapping[str, Status]
     constraints: Mapping[str, Constraint]
+    not_excited: Mapping[str, float] = field(default_factory=dict)
 
     @property
     def free(self) -> tuple[str, ...]:
@@ -416,7 +420,7 @@ class ParameterSet:
         if value is not None:
             vals[name] = float(value)
         cons = {k: c for k, c in self.constraints.items() if k != name}
-        return ParameterSet(self.names, vals, st, cons)
+        return ParameterSet(self.names, vals, st, cons, self.not_excited)
 
 
 def parameter_set(structure: ModelStructure, start: Mapping[str, float] | None = None,
@@ -429,7 +433,10 @@ def parameter_set(structure: ModelStructure, start: Mapping[str, float] | None =
     ``constraints = [{parameter = "Mu", equation = {c0 = ..., Mw = ..., Mde = ...}}]``.
     Without ``free``, every parameter not otherwise named is free except the delays
     (``tau_*``), which stay fixed at their start value (0 unless given); with ``free``, only
-    those are free and the others stay fixed at their start values.
+    those are free and the others stay fixed at their start values. A ``fixed`` derivative or
+    delay of an input of the structure's axis that the structure does not have (``Xdt`` without
+    ``dT``) goes to :attr:`ParameterSet.not_excited`; any other unknown name is
+    ``unknown_parameter``.
     """
     names = structure.parameter_names
     config = dict(config or {})
@@ -456,7 +463,12 @@ def parameter_set(structure: ModelStructure, start: Mapping[str, float] | None =
                                 f"{status[name]} and {st}", field=where)
         status[name] = st
 
+    absent = _absent_input_parameters(structure)
+    not_excited: dict[str, float] = {}
     for k, v in dict(config.get("fixed", {})).items():
+        if k in absent:
+            not_excited[k] = float(v)
+            continue
         assign(k, "fixed", "fixed")
         vals[k] = float(v)
     for k in config.get("eliminated", []):
@@ -483,7 +495,22 @@ def parameter_set(structure: ModelStructure, start: Mapping[str, float] | None =
         if bad:
             raise FlightIdError("constraint_chain", f"constraint of {dep!r} uses constrained "
                                 f"parameters {bad}", field="constraints")
-    return ParameterSet(names, vals, status, constraints)
+    return ParameterSet(names, vals, status, constraints, not_excited)
+
+
+AXIS_INPUTS: Mapping[str, tuple[str, ...]] = {"longitudinal": ("de", "df", "dT"),
+                                              "lateral": ("da", "dh", "dr")}
+"""Every input of Eq. 7 and Eq. 8; a structure may hold any subset."""
+_AXIS_LETTERS = {"longitudinal": ("X", "Z", "M"), "lateral": ("Y", "L", "N")}
+
+
+def _absent_input_parameters(structure: ModelStructure) -> set[str]:
+    """Derivative and delay names of the axis' inputs that ``structure`` does not have."""
+    if structure.axis not in AXIS_INPUTS:
+        return set()
+    missing = [i for i in AXIS_INPUTS[structure.axis] if i not in structure.inputs]
+    return ({derivative_name(a, i) for a in _AXIS_LETTERS[structure.axis] for i in missing}
+            | {"tau_" + i.lower() for i in missing})
 
 
 # --------------------------------------------------------------------------- paper reference

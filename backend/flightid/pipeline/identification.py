@@ -226,13 +226,14 @@ def point_model_dict(run: Run, ar: AxisResponses, loading: str, trim: Mapping[st
         return {k: v for k, v in p.to_dict().items() if k != "name"}
 
     params = {p.name: row(p) for p in result.parameters}
-    if ar.axis == "longitudinal" and "Xdt" not in params:
+    if ar.axis == "longitudinal":
         # thrust is not an identified input (sweeps at fixed throttle): along body x through
-        # the cg, Xdt = 1/m, Zdt = Mdt = 0 (flightid.conventions), as the LSS equations use
+        # the cg, Xdt = 1/m, Zdt = Mdt = 0 (flightid.conventions), as the LSS equations use,
+        # unless the manifest fixes them
         m = run.campaign.loadings[loading].mass_slug
         for k, v in (("Xdt", 1.0 / m), ("Zdt", 0.0), ("Mdt", 0.0)):
-            params[k] = {**row(ParameterEstimate(k, v, "fixed")),
-                         "note": "thrust along body x through the cg"}
+            params.setdefault(k, row(ParameterEstimate(k, v, "fixed",
+                                                       note="thrust along body x through the cg")))
     costs = {f"{c.output}/{c.input}": c.cost for c in result.costs}
     bands = {f"{c.output}/{c.input}": list(c.band_radps) for c in result.costs}
     responses = []

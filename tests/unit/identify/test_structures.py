@@ -205,3 +205,18 @@ def test_parameter_units_follow_the_table2_convention() -> None:
     lon = longitudinal_structure(TABLE2_TRIM, inputs=("de", "df", "dT"))
     lat = lateral_structure(TABLE2_TRIM, inputs=("da", "dh", "dr"))
     assert all(parameter_unit(n) for n in lon.parameter_names + lat.parameter_names)
+
+
+def test_fixed_parameter_of_an_absent_input_is_kept_not_excited() -> None:
+    """Table 2 fixes the throttle derivatives; data without a thrust channel builds a structure
+    without dT: the fixed values are kept (not excited), a typo is still an error."""
+    s = longitudinal_structure(TABLE2_TRIM, inputs=("de", "df"))
+    ps = parameter_set(s, TABLE2_LONGITUDINAL, {"fixed": {"Xdt": 0.1441, "Zdt": 0.01515,
+                                                          "tau_dt": 0.0, "Mde": -0.1638}})
+    assert dict(ps.not_excited) == {"Xdt": 0.1441, "Zdt": 0.01515, "tau_dt": 0.0}
+    assert "Xdt" not in ps.names and ps.status["Mde"] == "fixed"
+    with pytest.raises(FlightIdError) as err:
+        parameter_set(s, TABLE2_LONGITUDINAL, {"fixed": {"Xdx": 1.0}})
+    assert err.value.code == "unknown_parameter"
+    with pytest.raises(FlightIdError):  # a lateral name on a longitudinal structure
+        parameter_set(s, TABLE2_LONGITUDINAL, {"fixed": {"Lda": 1.0}})
