@@ -185,6 +185,10 @@ class Campaign:
                                         file=path.name, field="name")
                 return read_hdf5(path, entry.mapping, entry.units, name=entry.name,
                                  metadata=meta)[0]
+            if sniff_format(path) == "mat":
+                from flightid.io.matlab import read_mat
+
+                return read_mat(path, entry.mapping, entry.units, name=entry.name, metadata=meta)
             return read_csv(path, entry.mapping, entry.units, name=entry.name, metadata=meta)
         except FlightIdError as err:
             for p in err.problems:  # name the file as the manifest does

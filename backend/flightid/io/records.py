@@ -306,28 +306,38 @@ def atomic_write(path: Path, write: Callable[[Path], None]) -> None:
 
 
 def sniff_format(path: str | os.PathLike[str]) -> str:
-    """``"hdf5"`` when the file starts with the HDF5 signature, else ``"csv"`` (not by name)."""
+    """``"hdf5"`` when the file starts with the HDF5 signature, ``"mat"`` with a MATLAB MAT-file
+    header (v5 or v7.3, :mod:`flightid.io.matlab`), else ``"csv"`` (by content, not by name)."""
     path = Path(path)
     try:
         with path.open("rb") as f:
-            head = f.read(8)
+            head = f.read(128)
     except FileNotFoundError:
         raise FlightIdError(Code.MISSING_FILE, "file not found", file=path.name) from None
     except OSError as e:
         raise FlightIdError(Code.UNREADABLE_FILE, f"cannot read: {e.strerror or e}",
                             file=path.name) from None
-    return "hdf5" if head == HDF5_SIGNATURE else "csv"
+    if head.startswith(b"MATLAB 5.0 MAT-file") or head.startswith(b"MATLAB 7.3 MAT-file"):
+        return "mat"
+    return "hdf5" if head[:8] == HDF5_SIGNATURE else "csv"
 
 
 def read_records(path: str | os.PathLike[str], **kw: Any) -> list[Record]:
-    """All records of a CSV or HDF5 file, told apart by content (HDF5 signature) not extension.
+    """All records of a CSV, HDF5 or MAT file, told apart by content (:func:`sniff_format`), not
+    by extension.
 
-    Keyword arguments go to :func:`read_csv` or :func:`read_hdf5`. A file named ``.h5``/``.hdf5``
-    without the signature is ``not_hdf5``.
+    Keyword arguments go to :func:`read_csv`, :func:`read_hdf5` or
+    :func:`flightid.io.matlab.read_mat`. A file named ``.h5``/``.hdf5`` without the signature is
+    ``not_hdf5``.
     """
     path = Path(path)
-    if sniff_format(path) == "hdf5":
+    fmt = sniff_format(path)
+    if fmt == "hdf5":
         return read_hdf5(path, **kw)
+    if fmt == "mat":
+        from flightid.io.matlab import read_mat
+
+        return [read_mat(path, **kw)]
     if path.suffix.lower() in (".h5", ".hdf5"):
         _check_size(path, kw.get("max_bytes", DEFAULT_MAX_BYTES))
         raise FlightIdError(Code.NOT_HDF5, "named like HDF5 but has no HDF5 signature",

@@ -22,7 +22,7 @@ from flightid.db.store import BlobStore, ensure_file_row, sha256_file
 from flightid.errors import FlightIdError
 from flightid.io.records import Record, read_records, sniff_format
 
-MEDIA_TYPES = {"hdf5": "application/x-hdf5", "csv": "text/csv"}
+MEDIA_TYPES = {"hdf5": "application/x-hdf5", "csv": "text/csv", "mat": "application/x-matlab-data"}
 
 
 def record_out(row: models.Record) -> RecordOut:
