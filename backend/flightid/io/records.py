@@ -31,12 +31,22 @@ FORMAT_VERSION = "1"
 DEFAULT_MAX_BYTES = 200 * 1024 * 1024
 JITTER_TOL = 0.01
 """Accepted deviation of one sample step from the mean step, as a fraction of the step."""
-MANEUVERS = ("sweep", "doublet", "lss", "shss", "trim", "other")
+MANEUVERS = ("sweep", "multisine", "doublet", "3211", "multistep", "pulse", "lss", "shss", "trim",
+             "other")
+"""Maneuver vocabulary (``docs/formats.md``). ``3211`` is the 3-2-1-1; ``multistep`` any other
+multistep. Sweeps and multisines feed the frequency-response path; every other excitation the
+transient path."""
+FREQUENCY_RESPONSE_MANEUVERS = ("sweep", "multisine")
 AXES = ("pitch", "roll", "yaw", "throttle", "flaperon", "none")
-MIN_DURATION_S: dict[str, float] = {
-    "sweep": 20.0, "doublet": 3.0, "lss": 10.0, "shss": 5.0, "trim": 1.0, "other": 0.0,
+SHORT_FOR_METHOD_S: dict[str, float] = {
+    "sweep": 20.0, "multisine": 20.0, "doublet": 3.0, "3211": 5.0, "multistep": 5.0, "pulse": 2.0,
+    "lss": 10.0, "shss": 5.0, "trim": 1.0,
 }
-"""Shortest record (s) usable for each maneuver; a shorter one is ``record_too_short``."""
+"""Record length (s) below which a maneuver is short for its method: a warning, never an error.
+A sweep or multisine shorter than 20 s resolves too few decades for composite windows (lowest
+window about 10 s) and goes to the transient path instead; the transient lengths are those
+below which the modes of a fighter (short period, Dutch roll, roll subsidence) are not excited
+for a full cycle. Only a record that can determine nothing (fewer than 2 samples) is an error."""
 HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
 TIME = "time"
 
@@ -216,25 +226,27 @@ def _check_metadata(metadata: Mapping[str, str], file: str | None) -> None:
                                 f"{', '.join(allowed)}", file=file, field=key)
 
 
-def check_duration(record: Record, file: str | None = None) -> None:
-    """``record_too_short`` if the record is shorter than its maneuver's ``MIN_DURATION_S``."""
+def record_warnings(record: Record) -> list[str]:
+    """Warnings about a readable record: shorter than its maneuver's method wants
+    (:data:`SHORT_FOR_METHOD_S`). Empty when there is nothing to say."""
     maneuver = record.metadata.get("maneuver", "other")
-    need = MIN_DURATION_S.get(maneuver, 0.0)
-    if record.duration_s < need:
-        raise FlightIdError(Code.RECORD_TOO_SHORT, f"a {maneuver} record needs at least {need:g} "
-                            f"s, this one lasts {record.duration_s:g} s", file=file,
-                            field="maneuver")
+    need = SHORT_FOR_METHOD_S.get(maneuver, 0.0)
+    if record.duration_s >= need:
+        return []
+    if maneuver in FREQUENCY_RESPONSE_MANEUVERS:
+        return [f"{record.name}: a {record.duration_s:.3g} s {maneuver} is short for frequency "
+                f"responses (at least {need:g} s); it goes to the transient path"]
+    return [f"{record.name}: a {record.duration_s:.3g} s {maneuver} is short for its method "
+            f"(at least {need:g} s wanted); results may be poorly determined"]
 
 
 def _checked(name: str, time: NDArray[np.float64], channels: dict[str, NDArray[np.float64]],
              units: dict[str, str], metadata: dict[str, str], file: str,
              rows: NDArray[np.int64] | None = None,
              columns: Mapping[str, str] | None = None) -> Record:
-    """Validate with the place known to the reader, build the record, check its duration."""
+    """Validate with the place known to the reader and build the record."""
     _validate(name, time, channels, units, metadata, file=file, rows=rows, columns=columns)
-    record = Record(name, time, channels, units, metadata)
-    check_duration(record, file)
-    return record
+    return Record(name, time, channels, units, metadata)
 
 
 def _merge_metadata(file_meta: dict[str, str], override: Mapping[str, Any] | None,
@@ -294,28 +306,38 @@ def atomic_write(path: Path, write: Callable[[Path], None]) -> None:
 
 
 def sniff_format(path: str | os.PathLike[str]) -> str:
-    """``"hdf5"`` when the file starts with the HDF5 signature, else ``"csv"`` (not by name)."""
+    """``"hdf5"`` when the file starts with the HDF5 signature, ``"mat"`` with a MATLAB MAT-file
+    header (v5 or v7.3, :mod:`flightid.io.matlab`), else ``"csv"`` (by content, not by name)."""
     path = Path(path)
     try:
         with path.open("rb") as f:
-            head = f.read(8)
+            head = f.read(128)
     except FileNotFoundError:
         raise FlightIdError(Code.MISSING_FILE, "file not found", file=path.name) from None
     except OSError as e:
         raise FlightIdError(Code.UNREADABLE_FILE, f"cannot read: {e.strerror or e}",
                             file=path.name) from None
-    return "hdf5" if head == HDF5_SIGNATURE else "csv"
+    if head.startswith(b"MATLAB 5.0 MAT-file") or head.startswith(b"MATLAB 7.3 MAT-file"):
+        return "mat"
+    return "hdf5" if head[:8] == HDF5_SIGNATURE else "csv"
 
 
 def read_records(path: str | os.PathLike[str], **kw: Any) -> list[Record]:
-    """All records of a CSV or HDF5 file, told apart by content (HDF5 signature) not extension.
+    """All records of a CSV, HDF5 or MAT file, told apart by content (:func:`sniff_format`), not
+    by extension.
 
-    Keyword arguments go to :func:`read_csv` or :func:`read_hdf5`. A file named ``.h5``/``.hdf5``
-    without the signature is ``not_hdf5``.
+    Keyword arguments go to :func:`read_csv`, :func:`read_hdf5` or
+    :func:`flightid.io.matlab.read_mat`. A file named ``.h5``/``.hdf5`` without the signature is
+    ``not_hdf5``.
     """
     path = Path(path)
-    if sniff_format(path) == "hdf5":
+    fmt = sniff_format(path)
+    if fmt == "hdf5":
         return read_hdf5(path, **kw)
+    if fmt == "mat":
+        from flightid.io.matlab import read_mat
+
+        return [read_mat(path, **kw)]
     if path.suffix.lower() in (".h5", ".hdf5"):
         _check_size(path, kw.get("max_bytes", DEFAULT_MAX_BYTES))
         raise FlightIdError(Code.NOT_HDF5, "named like HDF5 but has no HDF5 signature",
