@@ -40,6 +40,7 @@ import tomli_w
 from flightid import units as U
 from flightid.aircraft import Geometry, Loading
 from flightid.conventions import LBFT2_TO_SLUGFT2
+from flightid.physics.atmosphere import isa, vtas_to_kias
 from flightid.errors import FlightIdError, Problem
 from flightid.io.records import (
     AXES,
@@ -74,7 +75,7 @@ _AIRCRAFT_KEYS = {"name", "wing_area_ft2", "span_ft", "chord_ft", "xref_in", "zr
 _INERTIAS = ("ixx", "iyy", "izz", "ixz")
 _LOADING_KEYS = ({"name", "weight_lb", "xcg_in", "zcg_in", "fuel_lb"}
                  | {f"{i}_slugft2" for i in _INERTIAS} | {f"{i}_lbft2" for i in _INERTIAS})
-_TEST_POINT_KEYS = {"id", "alt_ft", "kias", "loading"}
+_TEST_POINT_KEYS = {"id", "alt_ft", "kias", "vtas_ftps", "qbar_psf", "loading"}
 _RECORD_KEYS = {"file", "test_point", "maneuver", "axis", "excited_input", "loading", "name",
                 "mapping", "units"}
 _ID_KEYS = {"test_point", "axis", "fixed", "eliminated", "free", "constraints"}
@@ -442,7 +443,7 @@ def _parse_doc(doc: Mapping[str, Any], path: Path) -> tuple[Campaign | None, lis
         p.unknown(t, _TEST_POINT_KEYS, where)
         tid = p.string(t, "id", where)
         alt = p.number(t, "alt_ft", where)
-        kias = p.number(t, "kias", where, positive=True)
+        kias = _test_point_kias(p, t, where, alt)
         loading = p.string(t, "loading", where)
         if loading is not None and loading not in loading_names:
             p.add(Code.UNKNOWN_LOADING, f"loading {loading!r} is not defined", f"{where}.loading")
@@ -478,6 +479,35 @@ def _parse_doc(doc: Mapping[str, Any], path: Path) -> tuple[Campaign | None, lis
     campaign = Campaign(path, path.parent, aircraft, loadings, test_points, records,
                         identification, extra)
     return campaign, p.problems
+
+
+def _test_point_kias(p: _Parser, t: Mapping[str, Any], where: str,
+                     alt_ft: float | None) -> float | None:
+    """``kias`` of a test point, or derived from ``vtas_ftps`` or ``qbar_psf`` and ``alt_ft``
+    (ISA, calibrated = indicated airspeed, subsonic): test cards of real flights often give
+    those instead. Given together, they must agree within 1 %."""
+    kias = p.number(t, "kias", where, positive=True, required=False)
+    vtas = p.number(t, "vtas_ftps", where, positive=True, required=False)
+    qbar = p.number(t, "qbar_psf", where, positive=True, required=False)
+    if kias is None and vtas is None and qbar is None:
+        p.add(Code.MISSING_FIELD, "kias is required (or vtas_ftps or qbar_psf, with alt_ft)",
+              f"{where}.kias")
+        return None
+    if alt_ft is None:
+        return kias
+    atm = isa(alt_ft)
+    derived = {"vtas_ftps": vtas,
+               "qbar_psf": None if qbar is None else math.sqrt(2.0 * qbar / float(atm.density_slugft3))}
+    for key, v in derived.items():
+        if v is None:
+            continue
+        implied = float(vtas_to_kias(v, alt_ft))
+        if kias is None:
+            kias = implied
+        elif abs(implied / kias - 1.0) > 0.01:
+            p.add(Code.BAD_VALUE, f"kias {kias:g} disagrees with {key} {t[key]:g} (which gives "
+                  f"{implied:.1f} kt at {alt_ft:g} ft)", f"{where}.{key}")
+    return kias
 
 
 def _read_manifest(path: Path, mapping: Mapping[str, str] | None = None,

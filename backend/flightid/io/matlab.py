@@ -128,7 +128,7 @@ def _load_v5(path: Path, file: str) -> dict[str, Any]:
 
     try:
         raw = scipy.io.loadmat(path, simplify_cells=True)
-    except (ValueError, TypeError, OSError, NotImplementedError) as err:
+    except Exception as err:  # scipy's reader raises many types on corrupt input; none may escape
         raise FlightIdError(Code.UNREADABLE_FILE, f"cannot read the MAT file: {err}",
                             file=file) from None
     return {k: v for k, v in raw.items() if not k.startswith("__")}
@@ -137,9 +137,20 @@ def _load_v5(path: Path, file: str) -> dict[str, Any]:
 def _load_v73(path: Path, file: str) -> dict[str, Any]:
     import h5py
 
+    def members(group: Any) -> dict[str, Any]:
+        for k in group:
+            if not isinstance(group.get(k, getlink=True), (h5py.HardLink, h5py.SoftLink)):
+                # an external link would read another file of the server
+                raise FlightIdError("unsafe_hdf5", f"{group.name}/{k} is an external link",
+                                    file=file)
+        return {k: load(group[k]) for k in group if not k.startswith("#")}
+
     def load(obj: Any) -> Any:
         if isinstance(obj, h5py.Group):
-            return {k: load(obj[k]) for k in obj}
+            return members(obj)
+        if obj.external or obj.is_virtual:
+            raise FlightIdError("unsafe_hdf5", f"{obj.name} stores its data in another file",
+                                file=file)
         cls = obj.attrs.get("MATLAB_class", b"")
         cls = cls.decode() if isinstance(cls, bytes) else str(cls)
         if obj.dtype.kind not in "fiub" or obj.size > 10**8:
@@ -151,8 +162,10 @@ def _load_v73(path: Path, file: str) -> dict[str, Any]:
 
     try:
         with h5py.File(path, "r") as h5:
-            return {k: load(h5[k]) for k in h5 if not k.startswith("#")}
-    except (OSError, KeyError, ValueError) as err:
+            return members(h5)
+    except FlightIdError:
+        raise
+    except Exception as err:  # as in _load_v5: a corrupt file is a problem, never a crash
         raise FlightIdError(Code.UNREADABLE_FILE, f"cannot read the MAT 7.3 file: {err}",
                             file=file) from None
 

@@ -310,3 +310,26 @@ def test_hdf5_entry_needs_a_name_and_extra_tables_are_kept(tmp_path: Path) -> No
     print(*problems, sep="\n")
     assert [(p.code, p.file, p.field) for p in problems] == [(Code.BAD_MANIFEST, "all.h5", "name")]
     assert load_campaign(path).extra == {"notes": {"flown_by": "sim"}}
+
+
+@pytest.mark.parametrize("given", ["vtas_ftps = 675.0", "qbar_psf = 288.5"])
+def test_kias_derived_from_vtas_or_qbar(tmp_path: Path, given: str) -> None:
+    """A test card giving true airspeed or dynamic pressure (with altitude) instead of KIAS:
+    the ISA calibrated airspeed of the paper's 300 KIAS / 20 kft point (V0 675 ft/s)."""
+    from flightid.physics.atmosphere import kias_to_vtas, qbar_psf
+
+    assert float(kias_to_vtas(300.0, 20000.0)) == pytest.approx(675.0, abs=1.0)
+    assert float(qbar_psf(675.0, 20000.0)) == pytest.approx(288.5, abs=0.1)
+    c = load_campaign(make_campaign(tmp_path / "c", MANIFEST.replace("kias = 300", given)))
+    assert c.test_points["TP3"].kias == pytest.approx(300.0, abs=0.5)
+
+
+def test_kias_and_vtas_must_agree(tmp_path: Path) -> None:
+    path = make_campaign(tmp_path / "c", MANIFEST.replace("kias = 300", "kias = 300\nvtas_ftps = 800.0"))
+    with pytest.raises(FlightIdError) as err:
+        load_campaign(path)
+    assert [p.field for p in err.value.problems] == ["test_point[1].vtas_ftps"]
+    path = make_campaign(tmp_path / "d", MANIFEST.replace("kias = 300\n", ""))
+    with pytest.raises(FlightIdError) as err:
+        load_campaign(path)
+    assert err.value.code == "missing_field" and "vtas_ftps or qbar_psf" in str(err.value)

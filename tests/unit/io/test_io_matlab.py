@@ -116,3 +116,15 @@ mapping = { Q_B = "q", DE_POS = "de", NZ_CMD = "dlon", AZ_CG = "az", t = "time" 
     c = load_campaign(tmp_path / "campaign.toml")
     rec = c.load_record(c.records[0])
     assert rec.units["dlon"] == "g" and rec.metadata["maneuver"] == "3211"
+
+
+def test_mat73_external_link_is_refused(tmp_path: Path) -> None:
+    with h5py.File(tmp_path / "secret.h5", "w") as h5:
+        h5["q"] = np.ones(T.size)
+    path = tmp_path / "link.mat"
+    _write_v73(path, {"time": T})
+    with h5py.File(path, "a") as h5:
+        h5["q"] = h5py.ExternalLink(str(tmp_path / "secret.h5"), "q")
+    with pytest.raises(FlightIdError) as err:
+        read_records(path, units={"time": "s", "q": "deg/s"})
+    assert err.value.code == "unsafe_hdf5"
