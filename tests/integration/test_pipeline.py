@@ -275,3 +275,27 @@ def test_stage_functions_on_a_campaign_without_sweeps_or_lss(quick_campaign: Pat
     assert lss["lss"] == {}
     fr = run_frequency_responses(tmp_path / "campaign.toml", tmp_path / "out")
     assert fr["frequency_responses"] == {}
+
+
+def test_doublets_only_say_why_there_is_no_point_model(quick_campaign: Path, tmp_path: Path,
+                                                       capsys) -> None:
+    """Honest labels on data without sweeps: the run says per axis why the frequency-response
+    path made no point model, and exits 1 (not a silent success)."""
+    import shutil
+    import tomllib
+
+    import tomli_w
+
+    doc = tomllib.loads(quick_campaign.read_text())
+    doc["record"] = [r for r in doc["record"]
+                     if r.get("test_point") == "TP3" and r["maneuver"] == "doublet"]
+    assert len(doc["record"]) == 3
+    for r in doc["record"]:
+        shutil.copy(quick_campaign.parent / r["file"], tmp_path / r["file"])
+    (tmp_path / "campaign.toml").write_text(tomli_w.dumps(doc))
+    code = main(["pipeline", str(tmp_path / "campaign.toml"), "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert code == 1
+    for axis, has in (("longitudinal", "doublet x1"), ("lateral", "doublet x2")):
+        assert f"TP3 {axis}: no point model by frequency responses: no sweep or multisine of at " \
+            f"least 20 s (records: {has})" in err, err

@@ -6,7 +6,8 @@ on stderr, and the summary of the results on stdout. ``--only-approved FILE``: a
 approved point models (or ``{"point_models": [...]}``, e.g. a results.json) to stitch instead of
 identifying. ``--identification FILE``: a TOML file of ``[[identification]]`` tables (the
 manifest's keys) that replace the manifest's tables of the same test point and axis for this
-run, as a job's ``params.identification`` does.
+run, as a job's ``params.identification`` does. Exit 0 with point models and no failure, 1
+when a point model failed or none could be made (the reasons on stderr), 2 on bad input.
 """
 
 from __future__ import annotations
@@ -76,7 +77,7 @@ def cmd_pipeline(args: argparse.Namespace) -> int:
                            read_options=read_options(args))
     print(summary(results))
     print(f"results: {Path(args.out) / 'results.json'}")
-    return 1 if results.get("failures") else 0
+    return 1 if results.get("failures") or not results.get("point_models") else 0
 
 
 @command

@@ -9,6 +9,7 @@ from __future__ import annotations
 import hashlib
 import math
 import time
+from collections import Counter
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -103,6 +104,18 @@ class Run:
             self.entries[rec.name] = entry
             for warning in record_warnings(rec.with_metadata(maneuver=entry.maneuver)):
                 self.note(warning)
+
+    def why_no_sweeps(self, test_point: str, axis: str) -> str | None:
+        """Why ``test_point`` has no frequency-response data for model ``axis`` when it has
+        records of that axis (None when it has none at all, or has sweeps)."""
+        mine = [n for n in self.entries if self.entries[n].test_point == test_point
+                and self.entries[n].axis in SWEEP_AXES[axis]]
+        if not mine or any(n in self.sweeps(test_point) for n in mine):
+            return None
+        kinds = Counter(self.entries[n].maneuver for n in mine)
+        has = ", ".join(f"{k} x{v}" for k, v in sorted(kinds.items()))
+        return (f"{test_point} {axis}: no point model by frequency responses: no sweep or "
+                f"multisine of at least {SHORT_FOR_METHOD_S['sweep']:g} s (records: {has})")
 
     def sweeps(self, test_point: str | None = None) -> list[str]:
         """Records of ``test_point`` for the frequency-response path: sweeps and multisines long

@@ -192,6 +192,9 @@ def run_until(run: Run, results: dict[str, Any], last: str, params: Mapping[str,
                                  "frequency_responses", err)
                         continue
                     if ar is None:
+                        why = run.why_no_sweeps(tp, axis)
+                        if why:
+                            run.note(why)
                         continue
                     st.responses[(tp, axis)] = ar
                     fr.setdefault(tp, {})[axis] = responses_dict(run, ar)
