@@ -1,8 +1,8 @@
 """The FastAPI application: ``create_app(settings)`` builds one per process.
 
 Start-up order: data folders, engine, ``alembic upgrade head``, recovery of jobs whose worker
-died with the previous process (one ``flightid serve`` per database), then (in the lifespan)
-the worker processes. Run it with ``flightid serve`` or ``uvicorn --factory flightid.api.app:create_app``.
+died with the previous process (one ``flightid serve`` per database), removal of stored files a
+crash left without their row, then (in the lifespan) the worker processes and their supervisor. Run it with ``flightid serve`` or ``uvicorn --factory flightid.api.app:create_app``.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from flightid.api.deps import AppState
 from flightid.api.routes import campaigns, dashboard, frontend, jobs, point_models, records, stitched
 from flightid.api.settings import Settings
 from flightid.db.session import make_engine, make_sessionmaker, upgrade
-from flightid.db.store import BlobStore
+from flightid.db.store import BlobStore, sweep_orphans
 from flightid.jobs import queue
 from flightid.jobs.executors import load_registry
 from flightid.jobs.worker import WorkerPool, drain, run_one
@@ -56,10 +56,12 @@ def build_state(settings: Settings) -> AppState:
     store = BlobStore(settings.data_dir.resolve())
     shutil.rmtree(store.tmp_dir, ignore_errors=True)  # leftovers of uploads cut off by a crash
     store.tmp_dir.mkdir(parents=True)
-    engine = make_engine(settings.db_url)
+    engine = make_engine(settings.db_url, settings.db_busy_timeout_s)
     upgrade(engine)
     factory = make_sessionmaker(engine)
     queue.recover(factory)
+    with factory.begin() as session:  # files a crash left without their row
+        sweep_orphans(session, store)
     return AppState(settings=settings, engine=engine, factory=factory, store=store,
                     registry=load_registry(settings.extra_executors))
 
@@ -71,9 +73,11 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     @asynccontextmanager
     async def lifespan(_app: FastAPI) -> AsyncIterator[None]:
         pool = WorkerPool(settings.workers, settings.db_url, state.store.data_dir, settings.extra_executors,
-                          heartbeat_s=settings.heartbeat_s, stale_after_s=settings.stale_after_s)
+                          heartbeat_s=settings.heartbeat_s, stale_after_s=settings.stale_after_s,
+                          busy_timeout_s=settings.db_busy_timeout_s)
         state.engine.dispose()  # no connection crosses into the workers
-        pool.start()
+        pool.start(state.factory)  # with its supervisor: a dead worker is replaced
+        state.pool = pool
         try:
             yield
         finally:
@@ -84,14 +88,16 @@ def create_app(settings: Settings | None = None) -> FastAPI:
                   description="Closed-loop flight-test identification as a service: records, campaigns, "
                   "jobs, point models with review, stitched models. Errors are RFC 9457 problem documents.")
     app.state.flightid = state
-    problems.install(app)
+    problems.install(app, settings.busy_retry_after_s)
     for module in (campaigns, records, jobs, point_models, stitched, dashboard):
         app.include_router(module.router)
 
     @app.get("/api/health", tags=["service"])
     def health() -> dict[str, object]:
-        return {"status": "ok", "version": __version__, "workers": settings.workers,
-                "job_kinds": sorted(state.registry)}
+        """``workers``: the worker processes alive now (``degraded`` while one is being replaced)."""
+        alive = state.pool.alive() if state.pool is not None else 0
+        return {"status": "ok" if alive >= settings.workers else "degraded", "version": __version__,
+                "workers": alive, "workers_configured": settings.workers, "job_kinds": sorted(state.registry)}
 
     frontend.install(app, settings.frontend_dir)  # last: "/" must not shadow the API
     app.add_middleware(UploadLimit, max_bytes=settings.max_upload_bytes, max_campaign_bytes=settings.max_campaign_bytes)

@@ -17,6 +17,7 @@ from flightid.api.settings import Settings
 from flightid.db.session import read_session
 from flightid.db.store import BlobStore
 from flightid.jobs.executors import Executor
+from flightid.jobs.worker import WorkerPool
 
 
 @dataclass
@@ -28,6 +29,7 @@ class AppState:
     factory: sessionmaker[Session]
     store: BlobStore
     registry: dict[str, Executor]
+    pool: WorkerPool | None = None  # the lifespan's worker processes (None before it starts)
 
 
 def get_state(request: Request) -> AppState:

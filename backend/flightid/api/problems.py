@@ -4,14 +4,17 @@ with ``type``, ``title``, ``status``, ``detail``, our ``code``, the place (``fil
 
 from __future__ import annotations
 
+import logging
 from http import HTTPStatus
 from typing import Any
 
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
+from sqlalchemy.exc import OperationalError
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
+from flightid.db.session import is_busy
 from flightid.errors import FlightIdError, Problem
 
 MEDIA_TYPE = "application/problem+json"
@@ -46,8 +49,18 @@ def from_flightid_error(err: FlightIdError) -> JSONResponse:
     return problem(status, err.code, detail, problems=err.problems)
 
 
-def install(app: FastAPI) -> None:
+def install(app: FastAPI, busy_retry_after_s: int = 2) -> None:
     """Register the exception handlers that turn every error into a problem document."""
+
+    @app.exception_handler(OperationalError)
+    async def _database(_request: Request, err: OperationalError) -> JSONResponse:
+        # another writer held the lock for the whole busy timeout: transient, the client retries;
+        # other database failures are the service's own (500), and their SQL stays in the log
+        if is_busy(err):
+            return problem(503, "database_busy", "the database is busy with another writer: retry later",
+                           headers={"Retry-After": str(busy_retry_after_s)})
+        logging.getLogger("flightid.api").error("database error", exc_info=err)
+        return problem(500, "database_error", "the database failed to answer this request")
 
     @app.exception_handler(FlightIdError)
     async def _flightid(_request: Request, err: FlightIdError) -> JSONResponse:

@@ -31,6 +31,9 @@ class Settings(BaseSettings):
     stale_after_s: float = Field(30.0, gt=0, description="a running job silent this long is re-queued (s)")
     frontend_dir: Path = Field(REPO_FRONTEND, description="the dashboard's static files, served at /")
     retry_after_s: int = Field(1, ge=0, description="Retry-After sent with 202 Accepted (s)")
+    db_busy_timeout_s: float = Field(5.0, gt=0, description="how long a write waits for the database lock held "
+                                     "by another writer before it is answered 503 database_busy (s)")
+    busy_retry_after_s: int = Field(2, ge=0, description="Retry-After sent with 503 database_busy (s)")
 
     @property
     def db_url(self) -> str:

@@ -3,7 +3,10 @@
 SQLite rules (engineering notes, "SQLite under concurrent writers"): the driver's own transaction
 handling is switched off (``isolation_level = None``) and every write transaction starts with
 ``BEGIN IMMEDIATE``; read-only sessions (:func:`read_session`) start a deferred ``BEGIN`` so that
-readers never wait for the write lock in WAL mode. Other databases get plain SQLAlchemy behaviour.
+readers never wait for the write lock in WAL mode. A writer waits up to the busy timeout for the
+lock held by another connection or process, then fails with "database is locked" (:func:`is_busy`),
+which the API answers with 503 and ``Retry-After`` and the workers retry. Other databases get
+plain SQLAlchemy behaviour.
 """
 
 from __future__ import annotations
@@ -15,18 +18,27 @@ from pathlib import Path
 from alembic import command
 from alembic.config import Config
 from sqlalchemy import Engine, create_engine, event
+from sqlalchemy.exc import OperationalError
 from sqlalchemy.orm import Session, sessionmaker
 
 MIGRATIONS_DIR = Path(__file__).with_name("migrations")
 READONLY = "flightid_readonly"
-BUSY_TIMEOUT_MS = 5000
+BUSY_TIMEOUT_S = 5.0
+BUSY_MESSAGES = ("database is locked", "database is busy", "database table is locked")
 
 
-def make_engine(url: str) -> Engine:
-    """An engine for ``url``; for SQLite, WAL mode, foreign keys and ``BEGIN IMMEDIATE``."""
+def is_busy(err: BaseException) -> bool:
+    """True for the error of a write that waited the whole busy timeout for another writer."""
+    return isinstance(err, OperationalError) and any(m in str(err.orig) for m in BUSY_MESSAGES)
+
+
+def make_engine(url: str, busy_timeout_s: float = BUSY_TIMEOUT_S) -> Engine:
+    """An engine for ``url``; for SQLite, WAL mode, foreign keys, ``BEGIN IMMEDIATE`` and a write
+    that waits at most ``busy_timeout_s`` for the lock."""
     if not url.startswith("sqlite"):
         return create_engine(url, pool_pre_ping=True)
-    engine = create_engine(url, connect_args={"check_same_thread": False, "timeout": BUSY_TIMEOUT_MS / 1000})
+    busy_ms = int(busy_timeout_s * 1000)
+    engine = create_engine(url, connect_args={"check_same_thread": False, "timeout": busy_timeout_s})
 
     @event.listens_for(engine, "connect")
     def _connect(dbapi_conn, _record) -> None:  # type: ignore[no-untyped-def]
@@ -36,7 +48,7 @@ def make_engine(url: str) -> Engine:
             cur.execute("PRAGMA journal_mode=WAL")
         cur.execute("PRAGMA foreign_keys=ON")
         cur.execute("PRAGMA synchronous=NORMAL")
-        cur.execute(f"PRAGMA busy_timeout={BUSY_TIMEOUT_MS}")
+        cur.execute(f"PRAGMA busy_timeout={busy_ms}")
         cur.close()
 
     @event.listens_for(engine, "begin")

@@ -38,10 +38,11 @@ class BlobStore:
     def job_dir(self, job_id: int) -> Path:
         return self.data_dir / "jobs" / str(job_id)
 
-    def put(self, tmp_path: Path) -> tuple[str, int]:
-        """Move a validated temporary file into the store; returns (sha256, size in bytes).
-        An identical file already stored is kept and the temporary one removed."""
-        sha, size = sha256_file(tmp_path)
+    def put(self, tmp_path: Path, digest: tuple[str, int] | None = None) -> tuple[str, int]:
+        """Move a validated temporary file into the store; returns (sha256, size in bytes), which
+        the caller may pass as ``digest`` when it hashed the file already. An identical file
+        already stored is kept and the temporary one removed."""
+        sha, size = digest or sha256_file(tmp_path)
         dest = self.path(sha)
         if dest.exists():
             tmp_path.unlink()
@@ -126,3 +127,17 @@ def store_stitched(session: Session, campaign_id: int, job_id: int | None, stitc
     session.add(row)
     session.flush()
     return row
+
+
+def sweep_orphans(session: Session, store: BlobStore) -> list[str]:
+    """Remove the stored files no ``file`` row names (a crash between moving an upload in and its
+    commit, or between a delete's commit and its unlink); returns their sha256. Only names the
+    store gives (``ab/`` + 62 hex digits) are considered. Run at start-up, before any upload."""
+    known = set(session.scalars(select(models.File.sha256)))
+    removed = []
+    for path in sorted((store.data_dir / "files").glob("??/*")):
+        sha = path.parent.name + path.name
+        if len(sha) == 64 and all(c in "0123456789abcdef" for c in sha) and sha not in known and path.is_file():
+            path.unlink()
+            removed.append(sha)
+    return removed

@@ -148,22 +148,23 @@ def upload_campaign(state: AppState, session: Session, parts: list[tuple[str | N
         campaign = load_campaign(manifest)
         rel_files = {manifest.relative_to(campaign.root).as_posix(): manifest}
         rel_files |= {entry.file: campaign.record_path(entry) for entry in campaign.records}
-        wanted = {rel: sha256_file(p)[0] for rel, p in rel_files.items()}
+        digests = {p: sha256_file(p) for p in rel_files.values()}
+        wanted = {rel: digests[p][0] for rel, p in rel_files.items()}
         with read_session(state.factory) as reader:  # stored before? then no need to read the records
             same = _stored(reader, wanted)
         if same is not None:
             return 200, same
         loaded = [(entry, campaign.load_record(entry)) for entry in campaign.records]
         summary = _summary(campaign) | {"manifest": manifest.relative_to(campaign.root).as_posix()}
-        # everything is valid: the write transaction starts here
+        paths = {p.resolve(): p for p in rel_files.values()}
+        media = [(p, "application/toml" if p == manifest else MEDIA_TYPES[sniff_format(p)]) for p in paths.values()]
+        # everything is valid and hashed: the write transaction starts here and only inserts
         same = _stored(session, wanted)  # a concurrent upload of the same files may have won
         if same is not None:
             session.rollback()
             return 200, same
-        paths = {p.resolve(): p for p in rel_files.values()}
         existed = {sha for (sha,) in session.execute(select(models.File.sha256))}
-        media = [(p, "application/toml" if p == manifest else MEDIA_TYPES[sniff_format(p)]) for p in paths.values()]
-        hashes = store_files(session, state.store, media)
+        hashes = store_files(session, state.store, media, digests)
         try:
             files = {rel: hashes[paths[p.resolve()]] for rel, p in rel_files.items()}
             row = models.Campaign(name=name or campaign.aircraft.name or manifest.parent.name,

@@ -41,17 +41,18 @@ def record_row(rec: Record, sha: str, *, campaign_id: int | None, path: str | No
                          n_samples=rec.n_samples, sample_rate_hz=rec.sample_rate_hz, duration_s=rec.duration_s)
 
 
-def store_files(session: Session, store: BlobStore, files: list[tuple[Path, str]]) -> dict[Path, str]:
+def store_files(session: Session, store: BlobStore, files: list[tuple[Path, str]],
+                digests: dict[Path, tuple[str, int]] | None = None) -> dict[Path, str]:
     """Move validated temporary files into the store and add their ``file`` rows; returns
-    path -> sha256. Call right before ``commit``; :func:`discard_new` undoes it on failure."""
-    hashes = {}
+    path -> sha256. Call right before ``commit``; :func:`discard_new` undoes it on failure.
+    ``digests`` (path -> (sha256, size), hashed before the write transaction) keeps the hashing
+    of large uploads out of the transaction, which holds the database's write lock."""
+    digests = {path: (digests or {}).get(path) or sha256_file(path) for path, _ in files}
     for path, media_type in files:
-        sha, size = sha256_file(path)
-        ensure_file_row(session, sha, size, path.name, media_type)
-        hashes[path] = sha
+        ensure_file_row(session, *digests[path], path.name, media_type)
     for path, _ in files:
-        store.put(path)
-    return hashes
+        store.put(path, digests[path])
+    return {path: sha for path, (sha, _) in digests.items()}
 
 
 def discard_new(store: BlobStore, hashes: dict[Path, str], existed: set[str]) -> None:
@@ -172,5 +173,6 @@ def delete_record(state: AppState, session: Session, record_id: int) -> None:
     if remove_file:
         session.delete(session.get(models.File, sha))
     session.commit()
-    if remove_file:
+    if remove_file and session.get(models.File, sha) is None:  # under the write lock: no upload re-adds it meanwhile
         state.store.path(sha).unlink(missing_ok=True)
+    session.rollback()
