@@ -66,6 +66,10 @@ class BlobStore:
         return dest
 
 
+def is_sha256(name: str) -> bool:
+    return len(name) == 64 and set(name) <= set("0123456789abcdef")
+
+
 def sha256_file(path: Path) -> tuple[str, int]:
     h = hashlib.sha256()
     size = 0
@@ -137,7 +141,7 @@ def sweep_orphans(session: Session, store: BlobStore) -> list[str]:
     removed = []
     for path in sorted((store.data_dir / "files").glob("??/*")):
         sha = path.parent.name + path.name
-        if len(sha) == 64 and all(c in "0123456789abcdef" for c in sha) and sha not in known and path.is_file():
+        if is_sha256(sha) and sha not in known and path.is_file():
             path.unlink()
             removed.append(sha)
     return removed
