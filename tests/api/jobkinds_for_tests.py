@@ -6,7 +6,7 @@ from __future__ import annotations
 import time
 from typing import Any
 
-from flightid.jobs.executors import JobContext
+from flightid.jobs.executors import Executor, JobContext, persist_pipeline
 
 
 def sleep(ctx: JobContext) -> dict[str, Any]:
@@ -24,4 +24,13 @@ def count(ctx: JobContext) -> dict[str, Any]:
     return {"n": ctx.params.get("n", 0)}
 
 
-EXECUTORS = {"sleep": sleep, "count": count}
+def point_models(ctx: JobContext) -> dict[str, Any]:
+    """Sleep like :func:`sleep`, then return one made-up point model per ``axes`` entry, stored
+    by the pipeline's own persist step (provisional rows to review, in seconds, not minutes)."""
+    result = sleep(ctx)
+    axes = ctx.params.get("axes", ["longitudinal", "lateral"])
+    return result | {"point_models": [{"test_point": "TP3", "loading": "heavy", "axis": a, "parameters": {},
+                                       "j_ave": 1.0 + i} for i, a in enumerate(axes)]}
+
+
+EXECUTORS = {"sleep": sleep, "count": count, "point_models": Executor(point_models, persist_pipeline)}

@@ -7,6 +7,7 @@ crash left without their row, then (in the lifespan) the worker processes and th
 
 from __future__ import annotations
 
+import logging
 import shutil
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
@@ -61,7 +62,8 @@ def build_state(settings: Settings) -> AppState:
     factory = make_sessionmaker(engine)
     queue.recover(factory)
     with factory.begin() as session:  # files a crash left without their row
-        sweep_orphans(session, store)
+        for sha in sweep_orphans(session, store):
+            logging.getLogger("flightid.api").warning("start-up: removed a stored file without its row: %s", sha)
     return AppState(settings=settings, engine=engine, factory=factory, store=store,
                     registry=load_registry(settings.extra_executors))
 
