@@ -59,11 +59,11 @@ def main() -> int:
     OUT.parent.mkdir(parents=True, exist_ok=True)
     OUT.write_text("\n".join([
         "## Fault injection (kill -9)", "",
-        f"Measured {datetime.now():%Y-%m-%d} on {platform.node()} ({os.cpu_count()} CPUs, Python "
+        (f"Measured {datetime.now():%Y-%m-%d} on {platform.node()} ({os.cpu_count()} CPUs, Python "
         f"{platform.python_version()}): `python bench/bench_faults.py --injections {args.injections} --seed {args.seed}`, "
         "a live `flightid serve` with one worker on a temporary data directory; after each kill the server is "
         "restarted if needed and, once every job is final, integrity_check, every stored file against its "
-        "row's sha256, orphans both ways, jobs left running and every committed upload, review and job are checked.",
+        "row's sha256, orphans both ways, jobs left running and every committed upload, review and job are checked."),
         "", *lines, "", summary + ".", *([""] + failures if failures else []), ""]), encoding="utf-8")
     print(f"wrote {OUT}")
     return 0 if survived == tried else 1

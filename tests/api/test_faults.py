@@ -131,9 +131,9 @@ def test_dead_worker_is_replaced_and_its_job_not_left_running(app_factory):
             victim = pool.processes[0].pid
             os.kill(victim, signal.SIGKILL)
             t0 = time.monotonic()
-            wait_for(lambda: not faultharness.alive(victim), 5, "the worker to die")
-            health = wait_for(lambda: (h := client.get("/api/health").json())["workers"] == 1
-                              and pool.processes[0].pid != victim and h, 10, "a new worker")
+            wait_for(lambda v=victim: not faultharness.alive(v), 5, "the worker to die")
+            health = wait_for(lambda v=victim: (h := client.get("/api/health").json())["workers"] == 1
+                              and pool.processes[0].pid != v and h, 10, "a new worker")
             replaced_s = time.monotonic() - t0
             print(f"death {death}: replaced in {replaced_s:.2f} s, health {health}")
             assert replaced_s < 8 and health["status"] == "ok" and pool.replaced == death

@@ -63,7 +63,7 @@ def populated(tmp_path):
 
 
 def test_backup_restore_into_a_fresh_directory_is_identical(populated, tmp_path, capsys):
-    data, client, campaign, job = populated
+    data, _client, campaign, job = populated
     backup, fresh = tmp_path / "backup", tmp_path / "fresh"
     assert main(["backup", str(backup), "--data-dir", str(data)]) == 0
     print(capsys.readouterr().out)

@@ -200,7 +200,7 @@ def worker_main(database_url: str, data_dir: str, extra_executors: str, stop: An
                 if claimed is not None:
                     execute(factory, store, registry, *claimed, heartbeat_s=heartbeat_s, give_up_s=stale_after_s)
                 failures = 0
-            except Exception as err:  # never die of it: the pool would have to replace us
+            except Exception as err:  # noqa: BLE001 - never die of it: the pool would have to replace us
                 failures += 1
                 log_.warning("worker %s: %s: %s (retrying)", name, type(err).__name__, err,
                              exc_info=not isinstance(err, SQLAlchemyError))
