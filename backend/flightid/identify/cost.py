@@ -60,26 +60,6 @@ class FitPoints:
         return int(self.freq_radps.size)
 
 
-def coherent_band(
-    freq_radps: ArrayLike, coherence: ArrayLike, min_coherence: float = MIN_COHERENCE
-) -> tuple[float, float] | None:
-    """Longest contiguous band (rad/s) where ``coherence >= min_coherence``; None if there is none."""
-    w = np.asarray(freq_radps, dtype=float)
-    ok = np.asarray(coherence, dtype=float) >= min_coherence
-    best: tuple[int, int] | None = None
-    start = None
-    for i, flag in enumerate(np.append(ok, False)):
-        if flag and start is None:
-            start = i
-        elif not flag and start is not None:
-            if best is None or (i - start) > (best[1] - best[0] + 1):
-                best = (start, i - 1)
-            start = None
-    if best is None or best[1] == best[0]:
-        return None
-    return float(w[best[0]]), float(w[best[1]])
-
-
 def sample_response(
     freq_radps: ArrayLike,
     response: ArrayLike,

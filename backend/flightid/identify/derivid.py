@@ -58,6 +58,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from flightid.errors import FlightIdError
 from flightid.identify import cost as cifer
+from flightid.identify.band import band_coherence, fit_band
 from flightid.identify.structures import ModelStructure, ParameterSet, parameter_set, parameter_unit
 from flightid.jsonutil import jsonable
 from flightid.linear.modes import Mode, name_modes
@@ -163,8 +164,11 @@ def _prepare(structure: ModelStructure, responses: Iterable[Any], n_omega: int,
         if key in names:
             raise FlightIdError("response_duplicate", f"response {where} given twice",
                                 channel=where)
-        band = (bands or {}).get(key) or d.band_radps or cifer.coherent_band(
-            d.freq_radps, d.coherence, min_coherence)
+        band = (bands or {}).get(key) or d.band_radps
+        coherence = d.coherence
+        if band is None:  # the project's band rule, as run_pipeline applies it
+            band = fit_band(d.freq_radps, d.coherence, min_coherence)
+            coherence = band_coherence(d.coherence, min_coherence)
         if band is None:
             raise FlightIdError("no_coherent_band", f"response {where} has no band with "
                                 f"coherence >= {min_coherence}", channel=where)
@@ -174,7 +178,7 @@ def _prepare(structure: ModelStructure, responses: Iterable[Any], n_omega: int,
                                 "data", channel=where)
         names.append(key)
         band_list.append((float(lo), float(hi)))
-        points.append(cifer.sample_response(d.freq_radps, d.response, d.coherence, (lo, hi),
+        points.append(cifer.sample_response(d.freq_radps, d.response, coherence, (lo, hi),
                                             n_omega))
         idx_o.append(structure.outputs.index(d.output))
         idx_i.append(structure.inputs.index(d.input))

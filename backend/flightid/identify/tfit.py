@@ -21,7 +21,8 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import least_squares
 
 from flightid.errors import FlightIdError
-from flightid.identify.cost import FitPoints, coherent_band, residuals, sample_response, MIN_COHERENCE
+from flightid.identify.band import fit_band
+from flightid.identify.cost import FitPoints, residuals, sample_response, MIN_COHERENCE
 
 N_STARTS: int = 8
 
@@ -210,10 +211,10 @@ def fit_response(
     min_coherence: float = MIN_COHERENCE,
     **kwargs,
 ) -> TransferFunctionFit:
-    """Fit a measured response over ``band_radps`` (default: its longest band with
-    coherence >= ``min_coherence``), sampled at the 20 CIFER fit points."""
+    """Fit a measured response over ``band_radps`` (default: the band of
+    :func:`flightid.identify.band.fit_band`), sampled at the 20 CIFER fit points."""
     if band_radps is None:
-        band_radps = coherent_band(freq_radps, coherence, min_coherence)
+        band_radps = fit_band(freq_radps, coherence, min_coherence)
         if band_radps is None:
             raise FlightIdError("no_coherent_band", f"no band with coherence >= {min_coherence}")
     points = sample_response(freq_radps, response, coherence, band_radps)

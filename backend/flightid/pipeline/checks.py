@@ -2,12 +2,8 @@
 
 Per sweep record, the checks of :mod:`flightid.checks.consistency` (K, tau, J with the data and
 fit curves) and the surface cross-correlation report of :mod:`flightid.checks.correlation`. Per
-test point, the record checks combined (inverse-variance weighted, :func:`combine_checks`) give
-the **sensor corrections** the identification uses: the rate-gyro lags (pitch, roll, yaw
-checks) are removed from the rate responses, the vane scale factors (alpha, beta checks) divide
-the vane responses, and the vane lags start the Pade sensor delays ``tau_alpha``/``tau_beta``.
-A check is used only when its cost is at most :data:`CHECK_J_MAX` and its result is significant
-(thresholds below). Every sweep of a pilot input (:data:`CHECK_INPUTS`) gets the checks its
+test point, the record checks combined give the **sensor corrections** the identification uses
+(the rule lives in :mod:`flightid.checks.corrections`). Every sweep of a pilot input (:data:`CHECK_INPUTS`) gets the checks its
 excitation informs (:data:`AXIS_CHECKS`), so the corrections average all of them; the surface
 correlation report, display only, is made for the first sweep of each excited input.
 """
@@ -15,66 +11,24 @@ correlation report, display only, is made for the first sweep of each excited in
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from flightid.checks.consistency import CHECKS_BY_AXIS, kinematic_checks
+from flightid.checks.corrections import (CombinedCheck, SensorCorrections, combine_checks,
+                                         corrections_from)
 from flightid.checks.correlation import input_correlation
 from flightid.errors import FlightIdError
 from flightid.pipeline.common import (LAT_REFERENCES, LAT_SURFACES, LON_REFERENCES, LON_SURFACES,
                                       Run, curve)
 
-CHECK_J_MAX: float = 50.0
-LAG_SIGNIFICANCE: float = 1.5
-"""A gyro lag is removed when it exceeds this many Cramer-Rao bounds (rate-gyro skews of 10-20
-ms sit near 2 bounds on 75-s sweeps)."""
 CHECK_INPUTS: tuple[str, ...] = ("dlon", "dlat", "dped")
 """Excited inputs whose sweeps get the kinematic checks (the pilot inputs move every axis the
 checks need; the injected sweeps would double the stage's cost and, for alpha, inform nothing:
 J 18-420 on the df_inj sweeps)."""
 PER_RECORD_N_FREQ: int = 150
 """Frequency points of the per-record correlation reports (display only; half the default)."""
-SCALE_SIGNIFICANCE: float = 3.0
-SCALE_J_MAX: float = 20.0
-"""A vane scale factor is applied only when it differs from 1 by more than 3 bounds and the check
-fits well: the alpha/beta checks compare the vane (air-relative) with inertial kinematics, so
-turbulence biases K by a few percent (on the synthetic campaign K_alpha = 0.97-0.99 for a true
-1.02); a wrong scale would bias every vane response."""
-RATE_CHECKS: Mapping[str, str] = {"pitch": "q", "roll": "p", "yaw": "r"}
-VANE_CHECKS: Mapping[str, str] = {"alpha": "alpha", "beta": "beta"}
-
-
-@dataclass(frozen=True)
-class SensorCorrections:
-    """What the consistency checks found at one test point.
-
-    ``lag_s``: rate-gyro lags (s) to remove from q, p, r; ``scale``: vane scale factors of alpha,
-    beta (measured / true); ``vane_lag_s``: vane lags (s), start values of the Pade delays.
-    """
-
-    lag_s: dict[str, float] = field(default_factory=dict)
-    scale: dict[str, float] = field(default_factory=dict)
-    vane_lag_s: dict[str, float] = field(default_factory=dict)
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"lag_s": self.lag_s, "scale": self.scale, "vane_lag_s": self.vane_lag_s}
-
-    def response_factor(self, output: str, freq_radps: Any) -> np.ndarray:
-        """Multiply a measured output/input response by this to correct the sensor: e^{+j w lag}
-        for a lagging rate gyro, 1/K for a vane scale factor."""
-        w = np.asarray(freq_radps, dtype=float)
-        f = np.exp(1j * w * self.lag_s.get(output, 0.0))
-        return f / self.scale.get(output, 1.0)
-
-    def correct_signal(self, output: str, time_s: Any, x: Any) -> np.ndarray:
-        """A measured time history corrected the same way (lag removed by interpolation)."""
-        t, x = np.asarray(time_s, dtype=float), np.asarray(x, dtype=float)
-        lag = self.lag_s.get(output, 0.0)
-        if lag:
-            x = np.interp(t + lag, t, x)
-        return x / self.scale.get(output, 1.0)
 
 
 def check_dict(c: Any) -> dict[str, Any]:
@@ -105,21 +59,6 @@ def run_checks(records: Sequence[Any], dt_s: float | None, trim: Mapping[str, fl
                            Theta0_deg=trim["theta_deg"], W0_ftps=trim["W0"],
                            checks=None if checks is None else list(checks))
     return dict(getattr(rep, "checks", rep))
-
-
-def corrections_from(checks: Mapping[str, Any]) -> SensorCorrections:
-    """Sensor corrections from pooled checks (module docstring for the acceptance rule)."""
-    lag, scale, vlag = {}, {}, {}
-    for name, c in checks.items():
-        ok = np.isfinite(c.cost) and c.cost <= CHECK_J_MAX
-        if name in RATE_CHECKS and ok and abs(c.tau_ms) > LAG_SIGNIFICANCE * c.tau_cr_ms:
-            lag[RATE_CHECKS[name]] = c.tau_ms / 1e3
-        if name in VANE_CHECKS and ok:
-            if abs(c.K - 1.0) > SCALE_SIGNIFICANCE * c.K_cr and c.cost <= SCALE_J_MAX:
-                scale[VANE_CHECKS[name]] = c.K
-            if c.tau_ms > LAG_SIGNIFICANCE * c.tau_cr_ms:
-                vlag[VANE_CHECKS[name]] = c.tau_ms / 1e3
-    return SensorCorrections(lag, scale, vlag)
 
 
 def references_present(records: Sequence[Any], candidates: Sequence[str]) -> list[str]:
@@ -168,41 +107,6 @@ def correlation_dict(rep: Any) -> dict[str, Any]:
             "max_average_coherence": rep.max_average_coherence,
             "recommendation": rep.recommendation, "reliable": rep.reliable,
             "reason": rep.reason}
-
-
-@dataclass(frozen=True)
-class CombinedCheck:
-    """One check over several records: inverse-variance weighted K and tau (ms) and their
-    bounds, the worst cost, and which records went in."""
-
-    check: str
-    K: float
-    K_cr: float
-    tau_ms: float
-    tau_cr_ms: float
-    cost: float
-    records: tuple[str, ...]
-
-
-def combine_checks(per_record: Sequence[Mapping[str, tuple[str, Any]]]
-                   ) -> dict[str, CombinedCheck]:
-    """Weighted means (weights 1/CR^2) of each check over the records that ran it (the
-    per-record checks of one test point), instead of a second pass over the pooled records."""
-    groups: dict[str, list[tuple[str, Any]]] = {}
-    for res in per_record:
-        for k, (name, c) in res.items():
-            if np.isfinite(c.cost) and c.K_cr > 0 and c.tau_cr_ms > 0:
-                groups.setdefault(k, []).append((name, c))
-    out = {}
-    for k, items in groups.items():
-        wk = np.array([1.0 / c.K_cr**2 for _, c in items])
-        wt = np.array([1.0 / c.tau_cr_ms**2 for _, c in items])
-        out[k] = CombinedCheck(
-            k, float(np.sum(wk * [c.K for _, c in items]) / wk.sum()), float(wk.sum() ** -0.5),
-            float(np.sum(wt * [c.tau_ms for _, c in items]) / wt.sum()),
-            float(wt.sum() ** -0.5), float(max(c.cost for _, c in items)),
-            tuple(n for n, _ in items))
-    return out
 
 
 def combined_dict(c: CombinedCheck) -> dict[str, Any]:

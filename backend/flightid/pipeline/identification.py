@@ -4,27 +4,11 @@ For each axis the structure is Eq. 7 or Eq. 8 with the surfaces the sweeps moved
 :data:`flightid.pipeline.common.LON_OUTPUTS` / ``LAT_OUTPUTS`` the records hold (a duplicate
 sensor such as ``az2`` only when the manifest's ``[sensors]`` table gives its location). The
 responses are corrected for the sensor errors the consistency checks found
-(:class:`flightid.pipeline.checks.SensorCorrections`). Fit band of a response (docs/method.md §7,
-"where the coherence is good"): from the first to the last stretch of at least
-:data:`MIN_RUN_POINTS` grid points with gamma^2 >= 0.6; inside it, points below 0.6 get zero
-weight (the coherence passed to the cost is set to 0 there), so a coherence dip near a lightly
-damped mode (the Dutch roll notch the yaw damper puts into the rudder) neither cuts the band
-short nor biases the fit. A response is kept only if its band spans at least a factor
-:data:`MIN_BAND_RATIO`. Start values are the a priori estimates of
-:func:`flightid.identify.structures.a_priori_start`. On the synthetic lateral sweeps the longest
-contiguous coherent band ended near 2 rad/s for most responses (below the Dutch roll), which left
-Yv and Lv 35-40 % off at TP3; the band rule above brings them within 5 %.
-
-Default parameter status (a manifest ``[[identification]]`` table overrides it):
-
-* sensor delays are physics the data may not resolve: a vane delay that fails a guideline is
-  fixed at its start value, never eliminated (``fix_instead`` of the structure determination);
-* longitudinal: Xu, Zu, Mu **constrained** by Eq. 11 from the LSS gradients (without LSS data:
-  ``Zu = -2 g/U0`` fixed, Xu, Mu fixed at 0), input delays of measured surfaces fixed at 0, the
-  vane's Pade delay ``tau_alpha`` free (start: the alpha-check lag), all other derivatives free;
-* lateral: the same with ``tau_beta``.
-
-Then the structure determination of docs/method.md §8.6 (:func:`flightid.identify.derivid.
+(:class:`flightid.checks.corrections.SensorCorrections`) and fitted over the band of
+:func:`flightid.identify.band.fit_band`. Start values are the a priori estimates of
+:func:`flightid.identify.structures.a_priori_start`.
+The default parameter status is :func:`flightid.identify.defaults.default_parameters` (a
+manifest ``[[identification]]`` table overrides it). Then the structure determination of docs/method.md §8.6 (:func:`flightid.identify.derivid.
 determine_structure`) removes what the data do not support, with its log.
 """
 
@@ -35,25 +19,18 @@ from typing import Any
 
 import numpy as np
 
-from flightid.conventions import G_FTPS2
 from flightid.errors import FlightIdError
 from flightid.identify import cost as cifer
+from flightid.identify.band import band_coherence, band_problem, fit_band
 from flightid.identify.derivid import (ParameterEstimate, PointModelResult, ResponseData,
                                        determine_structure)
-from flightid.identify.structures import (ModelStructure, Sensor, a_priori_start,
-                                          lateral_structure, longitudinal_structure,
-                                          parameter_set)
-from flightid.pipeline.checks import SensorCorrections
+from flightid.identify.defaults import default_parameters
+from flightid.identify.structures import (Sensor, a_priori_start, lateral_structure,
+                                          longitudinal_structure)
+from flightid.checks.corrections import SensorCorrections
 from flightid.pipeline.common import LAT_OUTPUTS, LON_OUTPUTS, Run, curve
 from flightid.pipeline.responses import AxisResponses
 
-MIN_BAND_RATIO: float = 3.0
-"""A response is fitted only where its fit band spans at least this frequency ratio."""
-MIN_RUN_POINTS: int = 8
-"""A stretch of good coherence counts for the fit band when it holds this many grid points
-(about 12 % in frequency on the 300-point grid), so single noisy points do not stretch it."""
-SENSOR_DELAYS: Mapping[str, str] = {"longitudinal": "tau_alpha", "lateral": "tau_beta"}
-DEFAULT_VANE_LAG_S: float = 0.03
 
 
 def sensors_from_campaign(run: Run) -> dict[str, Sensor]:
@@ -78,25 +55,6 @@ def default_outputs(axis: str, available: Sequence[str], sensors: Mapping[str, S
     return [o for o in (*base, *extra) if o in available]
 
 
-def fit_band(freq_radps: np.ndarray, coherence: np.ndarray,
-             min_coherence: float = cifer.MIN_COHERENCE, min_run: int = MIN_RUN_POINTS
-             ) -> tuple[float, float] | None:
-    """(lo, hi) rad/s from the first to the last run of >= ``min_run`` points with coherence
-    >= ``min_coherence``; None when there is no such run."""
-    ok = np.append(np.asarray(coherence) >= min_coherence, False)
-    runs, start = [], None
-    for i, flag in enumerate(ok):
-        if flag and start is None:
-            start = i
-        elif not flag and start is not None:
-            if i - start >= min_run:
-                runs.append((start, i - 1))
-            start = None
-    if not runs:
-        return None
-    return float(freq_radps[runs[0][0]]), float(freq_radps[runs[-1][1]])
-
-
 def prepared_responses(ar: AxisResponses, outputs: Sequence[str], corr: SensorCorrections,
                        min_coherence: float = cifer.MIN_COHERENCE
                        ) -> tuple[list[ResponseData], list[dict[str, Any]]]:
@@ -113,51 +71,12 @@ def prepared_responses(ar: AxisResponses, outputs: Sequence[str], corr: SensorCo
         ok = np.isfinite(h) & np.isfinite(w)
         w, h, g2 = w[ok], h[ok], g2[ok]
         band = fit_band(w, g2, min_coherence) if w.size > 2 else None
-        if band is None or band[1] / band[0] < MIN_BAND_RATIO:
-            dropped.append({"name": name, "reason": "no coherent band" if band is None else
-                            f"coherent band {band[0]:.2f}-{band[1]:.2f} rad/s is narrower than "
-                            f"a factor {MIN_BAND_RATIO:g}"})
+        problem = band_problem(band)
+        if problem is not None:
+            dropped.append({"name": name, "reason": problem})
             continue
-        keep.append(ResponseData(o, i, w, h, np.where(g2 >= min_coherence, g2, 0.0), band))
+        keep.append(ResponseData(o, i, w, h, band_coherence(g2, min_coherence), band))
     return keep, dropped
-
-
-def default_config(axis: str, structure: ModelStructure, trim: Mapping[str, float],
-                   lss: Mapping[str, Any] | None, vane_lag_s: float | None) -> dict[str, Any]:
-    """Default status (module docstring) as a manifest-like identification table."""
-    names = set(structure.parameter_names)
-    fixed: dict[str, float] = {}
-    constraints: list[dict[str, Any]] = []
-    for n in names:
-        if n.startswith("tau_") and n != SENSOR_DELAYS[axis]:
-            fixed[n] = 0.0
-    if axis == "longitudinal":
-        if lss and lss.get("constraints"):
-            for c in lss["constraints"]:
-                eq = {k: v for k, v in c["equation"].items() if k == "c0" or k in names}
-                constraints.append({"parameter": c["parameter"], "equation": eq})
-        else:
-            fixed.update({"Zu": -2.0 * G_FTPS2 / trim["U0"], "Xu": 0.0, "Mu": 0.0})
-    return {"fixed": fixed, "constraints": constraints}
-
-
-def merge_config(default: Mapping[str, Any], spec: Any) -> dict[str, Any]:
-    """Default config with a manifest ``[[identification]]`` spec applied on top."""
-    cfg = {"fixed": dict(default.get("fixed", {})),
-           "constraints": list(default.get("constraints", [])), "eliminated": []}
-    if spec is None:
-        return cfg
-    named = set(spec.fixed) | set(spec.eliminated) | set(spec.free) | \
-        {c.get("parameter") for c in spec.constraints}
-    cfg["fixed"] = {k: v for k, v in cfg["fixed"].items() if k not in named}
-    cfg["constraints"] = [c for c in cfg["constraints"] if c["parameter"] not in named]
-    cfg["fixed"].update(spec.fixed)
-    cfg["eliminated"] = list(spec.eliminated)
-    cfg["constraints"] += [{"parameter": c["parameter"], "equation": dict(c["equation"])}
-                           for c in spec.constraints if "equation" in c]
-    if spec.free:
-        cfg["free"] = list(spec.free)
-    return cfg
 
 
 def fit_axis(run: Run, ar: AxisResponses, loading_name: str, trim: Mapping[str, float],
@@ -183,26 +102,13 @@ def fit_axis(run: Run, ar: AxisResponses, loading_name: str, trim: Mapping[str, 
                            (loading.ixx_slugft2, loading.iyy_slugft2, loading.izz_slugft2),
                            geo.wing_area_ft2, geo.span_ft, geo.chord_ft, used_in)
     vane = "alpha" if ar.axis == "longitudinal" else "beta"
-    lag = corr.vane_lag_s.get(vane)
-    for name in structure.parameter_names:
-        if name.startswith("tau_") and name not in start:
-            start[name] = (lag if lag else DEFAULT_VANE_LAG_S) if name.startswith(
-                SENSOR_DELAYS[ar.axis]) else 0.0
     spec = next((s for s in camp.identification if s.test_point == ar.test_point
                  and s.axis == ar.axis), None)
-    cfg = merge_config(default_config(ar.axis, structure, trim, lss, lag), spec)
-    ps = parameter_set(structure, start, cfg)
-    for name in structure.parameter_names:  # Pade sensor delays are identified by default
-        if (name.startswith(SENSOR_DELAYS[ar.axis]) and ps.status[name] == "fixed"
-                and name not in cfg["fixed"] and "free" not in cfg):
-            ps = ps.with_status(name, "free")
-    protect = {n: float(ps.values[n]) for n in structure.parameter_names
-               if n.startswith(SENSOR_DELAYS[ar.axis]) and ps.status[n] == "free"}
-    # the static-stability derivative enters the Mu constraint (Eq. 11): eliminating it would
-    # move Mu by Mw dw/du (23 % of Mu at TP1 of the synthetic campaign)
-    keep = [n for n in ("Mw",) if any(n in c.coefficients for c in ps.constraints.values())]
-    result = determine_structure(structure, data, ps, n_starts=3, fix_instead=protect, keep=keep)
-    return result, data, dropped, cfg
+    d = default_parameters(structure, start, trim=trim, lss=lss,
+                           vane_lag_s=corr.vane_lag_s.get(vane), spec=spec)
+    result = determine_structure(structure, data, d.parameters, n_starts=3,
+                                 fix_instead=d.fix_instead, keep=d.keep)
+    return result, data, dropped, d.config
 
 
 def modes_list(result: PointModelResult) -> list[dict[str, Any]]:

@@ -12,7 +12,8 @@ from flightid import __version__
 from flightid.errors import FlightIdError
 from flightid.io.campaign import identification_specs, load_campaign, validate_campaign
 from flightid.physics.atmosphere import isa, kias_to_vtas
-from flightid.pipeline.checks import SensorCorrections, checks_stage
+from flightid.checks.corrections import SensorCorrections
+from flightid.pipeline.checks import checks_stage
 from flightid.pipeline.common import Progress, Run, trim_dict, window_mean
 from flightid.pipeline.identification import fit_axis, point_model_dict
 from flightid.pipeline.lss import lss_for_point
