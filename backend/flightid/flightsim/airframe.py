@@ -175,8 +175,8 @@ class LinearAirframe:
     def modes(self) -> tuple[Mode, ...]:
         """Modes of the 4-state Eq. 7 and Eq. 8 models, named by
         :func:`flightid.linear.modes.name_modes` (longitudinal first)."""
-        return (name_modes(np.linalg.eigvals(self.longitudinal_matrices()[0]), "longitudinal")
-                + name_modes(np.linalg.eigvals(self.lateral_matrices()[0]), "lateral"))
+        return (name_modes(None, "longitudinal", matrix=self.longitudinal_matrices()[0])
+                + name_modes(None, "lateral", matrix=self.lateral_matrices()[0]))
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready summary: trim, Eq. 7/8 derivatives, modes (name, the upper root of a pair

@@ -176,12 +176,10 @@ def automated_sweep(duration_s: float, amplitude: float, *, omega_min_radps: flo
 def doublet(duration_s: float, amplitude: float, width_s: float, *, start_s: float = 2.0,
             rise_s: float = 0.1, rate_hz: float = 64.0) -> NDArray[np.float64]:
     """Doublet (methods.md 12.3): +amplitude for ``width_s`` then -amplitude for ``width_s``
-    from ``start_s``, with raised-cosine edges of ``rise_s`` (a pilot's finite rate)."""
-    t = frame_time(duration_s, rate_hz)
-    t1, t2 = start_s + width_s, start_s + 2.0 * width_s
-    up = _ramp(t, start_s, start_s + rise_s) - _ramp(t, t1, t1 + rise_s)
-    down = _ramp(t, t1, t1 + rise_s) - _ramp(t, t2, t2 + rise_s)
-    return amplitude * (up - down)
+    from ``start_s``, with raised-cosine edges of ``rise_s`` (a pilot's finite rate); the
+    1-1 :func:`multistep`."""
+    return multistep(duration_s, amplitude, width_s, (1, 1), start_s=start_s, rise_s=rise_s,
+                     rate_hz=rate_hz)
 
 
 def steps_profile(t: NDArray[np.float64], levels: list[float], hold_s: float, move_s: float,
@@ -233,3 +231,24 @@ def lss_profile(t: NDArray[np.float64], segments: list[LssSegment], move_s: list
         vt += (seg.vtas_ftps - prev.vtas_ftps) * r
         th += (seg.theta_deg - prev.theta_deg) * r
     return dlon, vt, th
+
+
+def multistep(duration_s: float, amplitude: float, unit_s: float,
+              pattern: tuple[int, ...] = (3, 2, 1, 1), *, start_s: float = 2.0,
+              rise_s: float = 0.1, rate_hz: float = 64.0) -> NDArray[np.float64]:
+    """Multistep of alternating sign from ``start_s`` (methods-transient.md; the 3-2-1-1 of
+    Klein & Morelli ch. 9 by default): step k lasts ``pattern[k] * unit_s`` at
+    ``+-amplitude``, the first positive, with raised-cosine edges of ``rise_s``; trim after.
+    ``pattern=(1, 1)`` is :func:`doublet` of width ``unit_s``."""
+    t = frame_time(duration_s, rate_hz)
+    if start_s + sum(pattern) * unit_s + rise_s > duration_s:
+        raise FlightIdError("maneuver_duration", f"a {duration_s:g} s record is too short for "
+                            f"the {'-'.join(map(str, pattern))} of {unit_s:g} s units",
+                            field="duration_s")
+    out = np.zeros_like(t)
+    level, t0 = 0.0, start_s
+    for k, n in enumerate(pattern):
+        new = amplitude * (1.0 if k % 2 == 0 else -1.0)
+        out += (new - level) * _ramp(t, t0, t0 + rise_s)
+        level, t0 = new, t0 + n * unit_s
+    return out - level * _ramp(t, t0, t0 + rise_s)

@@ -58,7 +58,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from flightid.errors import FlightIdError
 from flightid.identify import cost as cifer
-from flightid.identify.structures import ModelStructure, ParameterSet, parameter_set, parameter_unit
+from flightid.identify.structures import (ModelStructure, ParameterSet, at_bound, fix_at_bounds,
+                                          parameter_set, parameter_unit)
 from flightid.jsonutil import jsonable
 from flightid.linear.modes import Mode, name_modes
 from flightid.linear.statespace import StateSpaceModel
@@ -271,6 +272,11 @@ class PointModelResult:
     n_residuals: int
     optimizer_message: str
     log: tuple[StructureStep, ...] = field(default=())
+    method: str = "frequency_response"
+    """How the model was fitted: ``frequency_response`` (this module), ``fourier_output_error``
+    or ``output_error`` (:mod:`flightid.identify.output_error`)."""
+    diagnostics: Mapping[str, Any] = field(default_factory=dict)
+    """Adequacy diagnostics (:mod:`flightid.identify.diagnostics`), empty when not computed."""
 
     @property
     def values(self) -> dict[str, float]:
@@ -309,6 +315,7 @@ class PointModelResult:
             "flags": {**self.flags.__dict__, "all_ok": self.flags.all_ok},
             "log": [s.__dict__ for s in self.log],
             "optimizer_message": self.optimizer_message,
+            "method": self.method, "diagnostics": dict(self.diagnostics),
         })
 
 
@@ -386,6 +393,10 @@ def _fit(fit: _Fit, ps: ParameterSet, n_starts: int, spread: float, max_nfev: in
         raise FlightIdError("fit_failed", "the model could not be evaluated from any start "
                             "(singular M or non-finite values)", field=fit.structure.name)
     theta = best.x * scale if best is not None else theta0
+    low = at_bound(ps.free, theta)
+    if low:  # a delay at 0: fixed there and re-fitted without it (never a huge CR%)
+        ps = fix_at_bounds(ps, low, dict(zip(ps.free, theta)))
+        return _fit(fit, ps, 1, spread, max_nfev)
     return _result(fit, ps, theta, c, P, scale, best.message if best is not None else "no free "
                    "parameters")
 
@@ -455,7 +466,8 @@ def _result(fit: _Fit, ps: ParameterSet, theta: NDArray, c: NDArray, P: NDArray,
         pairs)
     ev = model.eigenvalues()
     axis = fit.structure.axis
-    modes = name_modes(ev, axis) if axis in ("longitudinal", "lateral") else ()
+    modes = (name_modes(ev, axis, matrix=model.to_abcd()[0], states=model.states)
+             if axis in ("longitudinal", "lateral") else ())
     return PointModelResult(fit.structure, ps, tuple(rows), ps.free, corr, response_costs,
                             j_total, j_ave, model, ev, modes, flags, n_res, str(message))
 

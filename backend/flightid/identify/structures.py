@@ -50,7 +50,13 @@ MATRICES = ("M", "F", "G", "H0", "H1", "delay", "pade")
 """Where an entry can go: the five matrices, an input delay (col = input), a Pade output delay
 (row = output)."""
 
-Status = Literal["free", "fixed", "eliminated", "constrained"]
+Status = Literal["free", "fixed", "eliminated", "constrained", "at_bound"]
+"""``at_bound``: a free parameter that converged to the bound of its range (a delay at 0 s); it
+is then fixed there (:func:`fix_at_bounds`) and reported as such, with no bound of its own."""
+
+AT_BOUND_S: float = 1e-4
+"""A delay (``tau_*``, s) below this after a fit is at its bound 0: a hundredth of a 64 Hz frame,
+far below what any record resolves."""
 
 
 @dataclass(frozen=True)
@@ -417,6 +423,49 @@ class ParameterSet:
             vals[name] = float(value)
         cons = {k: c for k, c in self.constraints.items() if k != name}
         return ParameterSet(self.names, vals, st, cons)
+
+
+def at_bound(names: Sequence[str], values: ArrayLike) -> tuple[str, ...]:
+    """Which of the free parameters ``names`` (with fitted ``values``) sit at a bound: delays
+    (``tau_*``, fitted as magnitudes) below :data:`AT_BOUND_S`."""
+    return tuple(k for k, v in zip(names, np.asarray(values, dtype=float))
+                 if k.startswith("tau_") and abs(v) < AT_BOUND_S)
+
+
+def fix_at_bounds(ps: ParameterSet, names: Iterable[str], values: Mapping[str, float]
+                  ) -> ParameterSet:
+    """``ps`` with the current ``values`` as start values and ``names`` fixed at their bound
+    (0) with status ``at_bound``; re-fit the others from there."""
+    out = ParameterSet(ps.names, {**ps.values, **{k: values[k] for k in ps.free if k in values}},
+                       ps.status, ps.constraints)
+    for k in names:
+        out = out.with_status(k, "at_bound", 0.0)
+    return out
+
+
+def reduced_structure(structure: ModelStructure, states: Sequence[str],
+                      name: str | None = None) -> ModelStructure:
+    """``structure`` on a subset of its ``states`` (e.g. the short period ``("w", "q")`` of
+    Eq. 7, or Eq. 8 without ``phi``): entries in rows or columns of the other states are
+    dropped, and so are the parameters left without entries (the dropped states held at
+    trim)."""
+    keep = set(states)
+    unknown = keep - set(structure.states)
+    if unknown or not keep:
+        raise FlightIdError("unknown_state", f"structure {structure.name!r} has states "
+                            f"{list(structure.states)}, not {sorted(unknown)}",
+                            field=structure.name)
+    state_rows, state_cols = {"M", "F", "G"}, {"M", "F", "H0", "H1"}
+
+    def ok(e: Entry) -> bool:
+        return not ((e.matrix in state_rows and e.row not in keep)
+                    or (e.matrix in state_cols and e.col not in keep))
+
+    params = {k: tuple(e for e in es if ok(e)) for k, es in structure.parameters.items()}
+    return ModelStructure(name or f"{structure.name} ({', '.join(states)})",
+                          tuple(s for s in structure.states if s in keep), structure.inputs,
+                          structure.outputs, {k: es for k, es in params.items() if es},
+                          tuple(e for e in structure.fixed if ok(e)), structure.axis)
 
 
 def parameter_set(structure: ModelStructure, start: Mapping[str, float] | None = None,

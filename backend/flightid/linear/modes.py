@@ -1,21 +1,29 @@
-"""Modal analysis: eigenvalues named as the paper's Table 3 names them.
+"""Modal analysis: eigenvalues named as the paper's Table 3 names them, from their eigenvectors.
 
 For an eigenvalue ``lam`` (rad/s): ``omega = |lam|`` and ``zeta = -Re(lam)/|lam|`` (Table 3). A
 real root gets ``zeta = +1`` (stable) or ``-1`` (unstable) and ``omega = |lam|`` (the inverse time
-constant), so one formula serves both kinds.
+constant), so one formula serves both kinds; ``oscillatory`` tells them apart.
 
-Naming rules (4-state rigid-body axes; extra roots are called ``"other"``):
+Naming (:func:`name_modes` with the system ``matrix``): each root belongs to the family whose
+states dominate its participation factors ``|l_ik r_ki|`` (left and right eigenvectors; they are
+dimensionless, so the units of the states do not matter):
 
 longitudinal (u, w, q, theta)
-    two complex pairs: the faster is the short period, the slower the phugoid. One pair and two
-    real roots: if the pair is slower than the largest real root it is the phugoid and the two
-    real roots are a real-root short period (e.g. -0.15 and -0.59 rad/s at 200 KIAS, or -4.1 and
-    an unstable +1.2 rad/s at 420 KIAS, Section VI); otherwise the pair is the short period and
-    the real roots a real-root phugoid. Four real roots: the two fastest are the short period.
+    short period: w and q; phugoid: u and theta. A complex pair is called "short period" or
+    "phugoid"; two pairs of one family go to the better-scoring one and the other family. A real
+    root is a real root: "real root (short period)" or "real root (phugoid)", with ", stable" /
+    ", unstable" or ", fast" / ", slow" added when two real roots share a family (e.g. -4.1 and
+    an unstable +1.2 rad/s at 420 KIAS, Section VI; -0.15 and -0.59 rad/s at 200 KIAS).
 lateral (v, p, r, phi)
-    one complex pair: Dutch roll; of the real roots the fastest is the roll mode and the slowest
-    the spiral. Two pairs: the faster is the Dutch roll, the slower a coupled roll-spiral mode.
-    Four real roots: fastest roll, slowest spiral, the middle two a real-root Dutch roll.
+    Dutch roll: v and r; roll: p; spiral: phi. A complex pair is the "Dutch roll" or, when roll
+    and spiral dominate, the coupled "roll-spiral"; real roots of the roll and spiral families
+    are "roll" and "spiral" (real modes by definition), real roots of the Dutch-roll family
+    "real root (Dutch roll)" as above.
+
+Reduced structures (fewer states) name what their states allow; roots beyond one per family are
+"other". Without the matrix (eigenvalues only) the families follow from the magnitudes: the
+faster longitudinal pair or real roots are short period, the slower phugoid; the lateral pair
+the Dutch roll, the fastest real root roll, the slowest spiral (a fallback: give the matrix).
 """
 
 from __future__ import annotations
@@ -75,15 +83,76 @@ def _osc(name: str, lam: complex) -> Mode:
     return Mode(name, (lam, lam.conjugate()), z, w, True)
 
 
-def _real(name: str, *lams: complex) -> list[Mode]:
-    if len(lams) == 1:
-        z, w = damping_frequency(lams[0])
-        return [Mode(name, (lams[0],), z, w, False)]
-    return [m for k, lam in enumerate(lams) for m in _real(f"{name} {k + 1}", lam)]
+def _real(name: str, lam: complex) -> Mode:
+    z, w = damping_frequency(lam)
+    return Mode(name, (complex(lam.real),), z, w, False)
 
 
-def name_modes(eigenvalues: ArrayLike, axis: Axis) -> tuple[Mode, ...]:
-    """Name the roots of a longitudinal or lateral model (rules in the module docstring)."""
+_FAMILIES: dict[str, dict[str, tuple[str, ...]]] = {
+    "longitudinal": {"short period": ("w", "q"), "phugoid": ("u", "theta")},
+    "lateral": {"Dutch roll": ("v", "r"), "roll": ("p",), "spiral": ("phi",)},
+}
+_STATES = {"longitudinal": ("u", "w", "q", "theta"), "lateral": ("v", "p", "r", "phi")}
+
+
+def participation(matrix: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+    """(eigenvalues, participation factors (n_states, n_roots)): ``|l_ik r_ki|`` normalized
+    to sum 1 per root (left eigenvectors from the inverse of the right ones)."""
+    A = np.asarray(matrix, dtype=float)
+    lam, V = np.linalg.eig(A)
+    L = np.linalg.pinv(V)
+    P = np.abs(V * L.T)
+    return lam, P / np.maximum(P.sum(axis=0, keepdims=True), 1e-300)
+
+
+def name_modes(eigenvalues: ArrayLike, axis: Axis, *, matrix: ArrayLike | None = None,
+               states: tuple[str, ...] | None = None) -> tuple[Mode, ...]:
+    """Name the roots of a longitudinal or lateral model (rules in the module docstring).
+
+    ``matrix``: the system matrix ``M^-1 F`` whose eigenvectors decide the names (its
+    eigenvalues replace ``eigenvalues``); ``states``: its state names (default the four of
+    Eq. 7 or Eq. 8, then any extra rows are other states)."""
+    if axis not in _FAMILIES:
+        raise ValueError(f"axis must be 'longitudinal' or 'lateral', got {axis!r}")
+    if matrix is None:
+        return _name_by_magnitude(eigenvalues, axis)
+    lam, P = participation(matrix)
+    states = tuple(states or _STATES[axis])
+    fams = _FAMILIES[axis]
+    score = {f: sum((P[states.index(s)] for s in ss if s in states), np.zeros(lam.size))
+             for f, ss in fams.items()}
+    keep = [k for k in range(lam.size) if lam[k].imag >= -1e-9 * max(1.0, abs(lam[k]))]
+    family = {k: max(fams, key=lambda f: score[f][k]) for k in keep}
+    pairs = [k for k in keep if abs(lam[k].imag) > 1e-9 * max(1.0, abs(lam[k]))]
+    if axis == "longitudinal" and len(pairs) == 2:
+        sp = max(pairs, key=lambda k: score["short period"][k])
+        for k in pairs:
+            family[k] = "short period" if k == sp else "phugoid"
+    modes: list[Mode] = []
+    used: set[str] = set()
+    for k in sorted(pairs, key=lambda k: -abs(lam[k])):
+        f = family[k]
+        name = f if axis == "longitudinal" or f == "Dutch roll" else "roll-spiral"
+        if name in used:
+            name = "other"
+        used.add(name)
+        modes.append(_osc(name, complex(lam[k])))
+    reals = [k for k in keep if k not in pairs]
+    for f in fams:
+        ks = sorted((complex(lam[k].real) for k in reals if family[k] == f), key=abs)
+        if not ks:
+            continue
+        if axis == "lateral" and f != "Dutch roll":
+            main = ks[-1] if f == "roll" else ks[0]
+            modes += [_real(f if x is main else "other", x) for x in ks]
+        elif len(ks) == 1:
+            modes.append(_real(f"real root ({f})", ks[0]))
+        else:
+            modes += _two_reals(f, ks[-1], ks[-2]) + [_real("other", x) for x in ks[:-2]]
+    return tuple(modes)
+
+
+def _name_by_magnitude(eigenvalues: ArrayLike, axis: Axis) -> tuple[Mode, ...]:
     pairs, reals = _pairs_and_reals(eigenvalues)
     modes: list[Mode] = []
     if axis == "longitudinal":
@@ -91,17 +160,17 @@ def name_modes(eigenvalues: ArrayLike, axis: Axis) -> tuple[Mode, ...]:
             modes += [_osc("short period", pairs[-1]), _osc("phugoid", pairs[-2])]
             pairs = pairs[:-2]
         elif len(pairs) == 1 and len(reals) >= 2:
-            if abs(pairs[0]) < abs(reals[-1]):
-                modes += [_osc("phugoid", pairs[0])] + _real("short period", *reals[-2:])
-                reals = reals[:-2]
-            else:
-                modes += [_osc("short period", pairs[0])] + _real("phugoid", *reals[:2])
-                reals = reals[2:]
+            sp = abs(pairs[0]) >= abs(reals[-1])
+            modes.append(_osc("short period" if sp else "phugoid", pairs[0]))
+            two = reals[:2] if sp else reals[-2:]
+            modes += _two_reals("phugoid" if sp else "short period", *two)
+            reals = reals[2:] if sp else reals[:-2]
             pairs = []
         elif not pairs and len(reals) >= 4:
-            modes += _real("short period", *reals[-2:]) + _real("phugoid", *reals[:2])
+            modes += (_two_reals("short period", *reals[-2:])
+                      + _two_reals("phugoid", *reals[:2]))
             reals = reals[2:-2]
-    elif axis == "lateral":
+    else:
         if pairs:
             modes.append(_osc("Dutch roll", pairs[-1]))
             pairs = pairs[:-1]
@@ -109,20 +178,23 @@ def name_modes(eigenvalues: ArrayLike, axis: Axis) -> tuple[Mode, ...]:
                 modes.append(_osc("roll-spiral", pairs[-1]))
                 pairs = pairs[:-1]
             elif len(reals) >= 2:
-                modes += _real("roll", reals[-1]) + _real("spiral", reals[0])
+                modes += [_real("roll", reals[-1]), _real("spiral", reals[0])]
                 reals = reals[1:-1]
         elif len(reals) >= 4:
-            modes += (_real("roll", reals[-1]) + _real("spiral", reals[0])
-                      + _real("Dutch roll", *reals[1:3]))
+            modes += ([_real("roll", reals[-1]), _real("spiral", reals[0])]
+                      + _two_reals("Dutch roll", *reals[1:3]))
             reals = reals[3:-1]
-    else:
-        raise ValueError(f"axis must be 'longitudinal' or 'lateral', got {axis!r}")
-    return _finish(modes, pairs, reals)
-
-
-def _finish(modes: list[Mode], pairs: list[complex], reals: list[complex]) -> tuple[Mode, ...]:
-    modes += [_osc("other", p) for p in pairs] + [m for r in reals for m in _real("other", r)]
+    modes += [_osc("other", p) for p in pairs] + [_real("other", r) for r in reals]
     return tuple(modes)
+
+
+def _two_reals(family: str, a: complex, b: complex) -> list[Mode]:
+    """Two real roots of one family, told apart by stability or speed, never by order."""
+    if (a.real < 0) != (b.real < 0):
+        tags = ["stable" if x.real < 0 else "unstable" for x in (a, b)]
+    else:
+        tags = ["fast" if abs(a) >= abs(b) else "slow", "slow" if abs(a) >= abs(b) else "fast"]
+    return [_real(f"real root ({family}, {t})", x) for t, x in zip(tags, (a, b))]
 
 
 def mode(modes: tuple[Mode, ...], name: str) -> Mode:

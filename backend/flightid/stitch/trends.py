@@ -187,12 +187,12 @@ def eigenvalues_over_airspeed(model: StitchedModel, kias: Sequence[float],
     lon, lat, modes = [], [], []
     for k in kias:
         lin = model.linearize(model.trim(kias=k, alt_ft=alt_ft, loading=loading))
-        e1 = np.linalg.eigvals(state_space(lin.longitudinal, "longitudinal").F)
-        e2 = np.linalg.eigvals(state_space(lin.lateral, "lateral").F)
-        lon.append(np.sort_complex(e1))
-        lat.append(np.sort_complex(e2))
-        modes.append(tuple(m.to_dict() for m in (*name_modes(e1, "longitudinal"),
-                                                 *name_modes(e2, "lateral"))))
+        f1 = state_space(lin.longitudinal, "longitudinal").F
+        f2 = state_space(lin.lateral, "lateral").F
+        lon.append(np.sort_complex(np.linalg.eigvals(f1)))
+        lat.append(np.sort_complex(np.linalg.eigvals(f2)))
+        modes.append(tuple(m.to_dict() for m in (*name_modes(None, "longitudinal", matrix=f1),
+                                                 *name_modes(None, "lateral", matrix=f2))))
     return EigenTrend(np.asarray(kias, dtype=float), np.array(lon), np.array(lat), tuple(modes))
 
 

@@ -1,0 +1,113 @@
+"""Transient maneuvers of the synthetic flight test: doublets and 3-2-1-1s of 8-20 s, flown in
+closed loop at the campaign's test points with its sensors, noise and turbulence
+(methods-transient.md in ``docs/``; Klein & Morelli ch. 9 for the inputs).
+
+Per test point (:data:`TRANSIENT_SET`): pitch-stick 3-2-1-1 and doublet, a flaperon-injection
+3-2-1-1 (the symmetric flaperon is outside the pitch loop, so only an injection moves it), roll
+and yaw 3-2-1-1s and doublets, and a differential-tail injection 3-2-1-1 (the roll loop gangs
+``dh`` to ``da``; the injection separates them). Amplitudes are sized on the closed-loop linear
+model as for the campaign's doublets (:data:`flightid.flightsim.campaign.DOUBLET_LIMITS`, the
+injections by ``SWEEP_LIMITS``); every record starts and ends at trim and is its own window.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from flightid.errors import FlightIdError
+from flightid.flightsim import campaign as cp
+from flightid.flightsim import maneuvers as mv
+from flightid.flightsim.airframe import Airframe
+from flightid.flightsim.control_laws import FcsConfig, closed_loop
+from flightid.flightsim.sensors import SensorSpec
+from flightid.flightsim.simulate import SimCase, SimResult, simulate_batch
+from flightid.physics.turbulence import mil8785c_spec
+
+
+@dataclass(frozen=True)
+class TransientSpec:
+    """One transient record: its kind (``doublet`` or ``3211``), axis, excited reference,
+    time unit of the steps (s) and the response limits that size its amplitude."""
+
+    maneuver: str
+    axis: str
+    excited_input: str
+    unit_s: float
+
+
+TRANSIENT_SET: tuple[TransientSpec, ...] = (
+    TransientSpec("3211", "pitch", "dlon", 0.6),
+    TransientSpec("doublet", "pitch", "dlon", 0.8),
+    TransientSpec("3211", "flaperon", "df_inj", 0.6),
+    TransientSpec("3211", "roll", "dlat", 0.7),
+    TransientSpec("doublet", "roll", "dlat", 1.0),
+    TransientSpec("3211", "yaw", "dped", 0.8),
+    TransientSpec("doublet", "yaw", "dped", 1.0),
+    TransientSpec("3211", "roll", "dh_inj", 0.6),
+)
+TRANSIENT_LIMITS: dict[str, dict[str, float]] = {
+    **cp.DOUBLET_LIMITS,
+    "df_inj": {"alpha": 1.5, "df": 4.0},
+    "dh_inj": {"p": 15.0, "beta": 1.5, "dh": 3.0},
+}
+"""Peak responses (record units) the amplitudes are sized for on the closed-loop model."""
+
+
+@dataclass(frozen=True, eq=False)
+class TransientFlight:
+    """Simulated transient records of one test point, their specs and the truth of the
+    condition (``LinearAirframe.to_dict()``: trim, Eq. 7/8 derivatives, modes)."""
+
+    test_point: str
+    records: tuple[SimResult, ...]
+    specs: tuple[TransientSpec, ...]
+    truth: dict[str, Any]
+
+    def record(self, maneuver: str, excited_input: str) -> SimResult:
+        for r, s in zip(self.records, self.specs):
+            if s.maneuver == maneuver and s.excited_input == excited_input:
+                return r
+        raise KeyError((maneuver, excited_input))
+
+
+def fly_transients(test_point: str = "TP3", *, seed: int = 0, duration_s: float = 20.0,
+                   specs: tuple[TransientSpec, ...] = TRANSIENT_SET,
+                   sensors: SensorSpec = SensorSpec(), turbulence: str | None = "light",
+                   fcs: FcsConfig = FcsConfig()) -> TransientFlight:
+    """Fly ``specs`` at ``test_point`` (one of ``campaign.TEST_POINTS``), each ``duration_s``
+    long, in closed loop; deterministic for ``seed`` (record k draws from the streams of
+    ``(seed, k)`` as in the campaign)."""
+    points = {tp: (kias, loading) for tp, kias, loading in cp.TEST_POINTS}
+    if test_point not in points:
+        raise FlightIdError("unknown_test_point", f"test point {test_point!r} is not one of "
+                            f"{sorted(points)}", field="test_point")
+    kias, loading = points[test_point]
+    af = Airframe(cp.LOADINGS[loading])
+    trim = af.trim(cp.ALT_FT, kias)
+    lin = af.linearize(trim)
+    gains = cp._schedule(Airframe(cp.LOADINGS["heavy"]), fcs).at(trim.qbar_psf)
+    cl = closed_loop(lin.longitudinal, lin.lateral, gains, fcs, sensors.alpha_scale)
+    turb = None if turbulence is None else mil8785c_spec(cp.ALT_FT, turbulence,
+                                                         cp.F16_GEOMETRY.span_ft)
+    cases = []
+    for k, spec in enumerate(specs):
+        _, rng_off = cp._seed_streams(seed, k)
+        t = mv.frame_time(duration_s)
+        pattern = (1, 1) if spec.maneuver == "doublet" else (3, 2, 1, 1)
+        w = np.geomspace(0.3, 2.0 * np.pi / spec.unit_s, 30)
+        amp = cp._amplitude(cl, spec.excited_input, TRANSIENT_LIMITS[spec.excited_input], w,
+                            np.ones_like(w))
+        ins = mv.zero_inputs(t.size)
+        for name, sigma in cp.OFF_AXIS_SIGMA.items():
+            if name != spec.excited_input:
+                ins[name] = mv.off_axis(t.size, sigma, rng_off)
+        ins[spec.excited_input] = mv.multistep(duration_s, amp, spec.unit_s, pattern)
+        name = f"{test_point.lower()}_{spec.maneuver}_{spec.excited_input}"
+        m = mv.Maneuver(name, spec.maneuver, spec.axis, spec.excited_input, t, ins,
+                        extra={"amplitude": amp})
+        cases.append(SimCase(name, af, trim, gains, m, turb, (seed, k)))
+    results = simulate_batch(cases, fcs, sensors)
+    return TransientFlight(test_point, tuple(results), tuple(specs), lin.to_dict())

@@ -1,0 +1,618 @@
+"""Output error on whole transient records: in the frequency domain (methods-transient T3) and
+in the time domain (T4), on the structures of :mod:`flightid.identify.structures` (Eqs. 7/8,
+reduced ones, any subset of surfaces), with ordinary and colored-residual Cramér-Rao bounds
+(T5, :mod:`flightid.identify.bounds`) and the adequacy diagnostics of T6. Results are
+:class:`~flightid.identify.derivid.PointModelResult` like the sweep path's, with ``method`` set.
+
+Records are :class:`~flightid.identify.fourier.TransientRecord` (perturbations from trim, inputs
+in deg / lbf, outputs in the units of the structures module). Several records of one test point
+are fitted together, each with its own nuisance terms.
+
+T3, Fourier-transform output error (Klein & Morelli ch. 7)
+    On the grid ``w_k`` (:func:`~flightid.identify.fourier.frequency_grid`), the finite Fourier
+    transforms of the outputs Z and inputs U of each record are compared with
+    ``Y = T(jw) U + N_x(jw) (x0 - xT e^(-jwT)) + b (1 - e^(-jwT))/(jw)``, where
+    ``N_x = P(jw) [(H0 + jw H1)(jwM - F)^-1 M - H1]`` carries the states at the start and at the
+    end of the record (from ``M xdot = F x + G u`` transformed over [0, T]) and ``b`` an output
+    bias. A transient that has not returned to trim at its end (a phugoid in progress) is exact
+    this way, not leaked. The nuisance terms ``xT`` (always), ``x0`` and ``b`` (options) enter
+    linearly and are solved by linear least squares at every evaluation (variable projection),
+    so the search runs over the model parameters only. Cost ``J = sum_k e_k^H S^-1 e_k`` with S
+    the residual spectral density, relaxed (S fixed, minimise, update, until J changes < 0.1 %).
+    It never integrates the model, so an unstable airframe flown in closed loop is no problem.
+T4, time-domain output error (maximum likelihood, Maine & Iliff RP-1168; Jategaonkar ch. 4)
+    The model is simulated with the measured inputs (exact first-order-hold discretization:
+    inputs linear between samples, as measured surfaces are; input delays by interpolation; Pade
+    sensor delays as states); ``J = 1/2 sum v^T R^-1 v`` with R relaxed as above. The initial
+    state ``x0`` and output biases ``b`` enter linearly and are solved at every evaluation as
+    in T3. When the model is unstable (``stabilize="auto"``: any root of the start model or of
+    the T3 result with ``Re(lam) T > 2``), the simulation is replaced by the one-step predictor
+    of a steady-state Kalman filter (filter error, Jategaonkar ch. 5): ``x+ = A x + B u + K (z -
+    y)``, K from the discrete Riccati equation with process noise ``Q = sigma_u^2 B B^T`` (a
+    fraction of the input variance) and the current R, so the unstable mode is held by the
+    measurements instead of diverging. ``method`` says which form ran (``output_error`` or
+    ``output_error (filter error)``).
+
+Both use Levenberg-Marquardt (``scipy.optimize.least_squares``) on the whitened residuals in
+parameters scaled by their start values; sensitivities for the bounds by central differences.
+A delay that converges to 0 is fixed there and reported ``at_bound``.
+
+Bounds reported (ParameterEstimate fields): ``cr_percent`` and ``cr`` are the **corrected**
+(colored-residual) bound, the one the guidelines (CR <= 20 %) and a reviewer use;
+``cr_scaled_percent`` is the ordinary bound (``I^-1`` with the estimated R or S, hence
+residual-scaled); ``cr_colored_percent`` repeats the corrected one; ``insensitivity_percent`` is
+``1/sqrt(I_ii)``. ``j_total`` is J of the method, ``j_ave`` = J per residual (0.5 for white
+residuals at the optimum in both methods; not the CIFER J_ave of the sweep path).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import scipy.linalg
+import scipy.optimize
+import scipy.signal
+from numpy.typing import NDArray
+
+from flightid.errors import FlightIdError
+from flightid.identify import bounds, diagnostics
+from flightid.identify.derivid import (CORRELATION_MAX, CR_MAX_PERCENT,
+                                       INSENSITIVITY_MAX_PERCENT, GuidelineFlags,
+                                       ParameterEstimate, PointModelResult, ResponseCost, _affine,
+                                       _physical)
+from flightid.identify.fourier import TransientRecord, fourier_transform, frequency_grid
+from flightid.identify.structures import (ModelStructure, ParameterSet, at_bound, fix_at_bounds,
+                                          parameter_set)
+from flightid.linear.modes import name_modes
+from flightid.linear.statespace import StateSpaceModel
+
+RELAX_TOL: float = 1e-3
+"""Relaxation ends when J changes by less than this (relative)."""
+MAX_RELAX: int = 6
+MAX_NFEV: int = 400
+UNSTABLE_GROWTH: float = 2.0
+"""``stabilize="auto"`` uses the filter form when a root has ``Re(lam) T`` above this (the
+unstable mode grows e^2 = 7.4 times over the record)."""
+PROCESS_NOISE_FRACTION: float = 0.05
+"""Process noise of the filter-error predictor: this fraction of each input's standard
+deviation, entering through the input matrix."""
+
+
+# --------------------------------------------------------------------------- the problems
+def _lstsq(A: NDArray, b: NDArray) -> NDArray:
+    """Least squares by the normal equations of the column-normalized ``A`` (tall, few
+    columns: 20-50x faster than an SVD here); nearly dependent columns get a tiny ridge."""
+    d = np.sqrt(np.einsum("ij,ij->j", A, A))
+    d = np.where(d > 0, d, 1.0)
+    An = A / d
+    G = An.T @ An
+    G[np.diag_indices_from(G)] += 1e-10
+    return np.linalg.solve(G, An.T @ b) / d
+
+
+class _Problem:
+    """Residuals of one method for all records: ``whitened(model, W)`` -> list of (N, q) real
+    arrays, ``raw(model)`` -> list of (N, p) residuals for the weight update, ``s0`` the
+    variance of one whitened residual at the optimum, ``cost(blocks)``."""
+
+    s0: float = 1.0
+    outputs: tuple[str, ...]
+
+    def whitened(self, model: StateSpaceModel, W: NDArray) -> list[NDArray]:
+        raise NotImplementedError
+
+    def weight(self, model: StateSpaceModel) -> NDArray:
+        """``L^-1`` with ``L L^H`` the residual covariance (time) or spectral density."""
+        v = np.concatenate(self.raw(model))
+        C = (v.T @ np.conj(v)) / v.shape[0]
+        C = 0.5 * (C + np.conj(C.T)) + 1e-12 * np.trace(C).real / C.shape[0] * np.eye(C.shape[0])
+        return np.linalg.inv(np.linalg.cholesky(C))
+
+    def raw(self, model: StateSpaceModel) -> list[NDArray]:
+        raise NotImplementedError
+
+    cost_factor: float = 0.5
+    """J = cost_factor * (sum of squared whitened residuals): 1/2 in the time domain (T4),
+    1 in the frequency domain (T3, ``e^H S^-1 e``)."""
+
+    def cost(self, blocks: Sequence[NDArray]) -> float:
+        return self.cost_factor * float(sum(np.sum(b * b) for b in blocks))
+
+
+class _FrequencyProblem(_Problem):
+    s0 = 0.5
+    cost_factor = 1.0
+
+    def __init__(self, structure: ModelStructure, records: Sequence[TransientRecord],
+                 freq_radps: NDArray, x0: bool, x_end: bool, bias: bool) -> None:
+        self.outputs = structure.outputs
+        self.w = freq_radps
+        self.data = []
+        for r in records:
+            Z = fourier_transform(r.output_matrix(structure.outputs), r.dt_s, freq_radps)
+            U = fourier_transform(r.input_matrix(structure.inputs), r.dt_s, freq_radps)
+            N = r.time_s.size
+            eT = np.exp(-1j * freq_radps * N * r.dt_s)
+            const = r.dt_s * (1 - eT) / (1 - np.exp(-1j * freq_radps * r.dt_s))
+            self.data.append((Z, U, eT, const))
+        self.flags = (x0, x_end, bias)
+
+    def _parts(self, model: StateSpaceModel) -> list[tuple[NDArray, NDArray | None]]:
+        """Per record: complex residual before projection (K, p) and nuisance columns
+        (K, p, n_beta)."""
+        w = self.w
+        s = 1j * w[:, None, None]
+        T = model.frequency_response(w)                            # (K, p, m)
+        pade = (2.0 - 1j * w[:, None] * model.output_pade_s) / (2.0 + 1j * w[:, None]
+                                                                 * model.output_pade_s)
+        Nx = None
+        x0, x_end, bias = self.flags
+        if x0 or x_end:
+            X = np.linalg.solve(s * model.M - model.F, np.broadcast_to(model.M + 0j, (
+                w.size, *model.M.shape)))
+            Nx = pade[:, :, None] * ((model.H0 + s * model.H1) @ X - model.H1)  # (K, p, n)
+        out = []
+        p = len(self.outputs)
+        for Z, U, eT, const in self.data:
+            e = Z - np.einsum("kpm,km->kp", T, U)
+            cols = []
+            if x0:
+                cols.append(Nx)
+            if x_end:
+                cols.append(-Nx * eT[:, None, None])
+            if bias:
+                cols.append(const[:, None, None] * np.eye(p)[None])
+            out.append((e, np.concatenate(cols, axis=2) if cols else None))
+        return out
+
+    def raw(self, model: StateSpaceModel) -> list[NDArray]:
+        return [self._solve(e, phi, np.eye(len(self.outputs)))[1] for e, phi in self._parts(model)]
+
+    @staticmethod
+    def _solve(e: NDArray, phi: NDArray | None, W: NDArray) -> tuple[NDArray, NDArray]:
+        """(whitened real residual (K, 2p), unwhitened complex residual (K, p)) after the
+        nuisance terms are fitted in the whitened metric."""
+        ew = e @ W.T
+        K, p = e.shape
+        if phi is None:
+            rw = ew
+        else:
+            pw = np.einsum("ij,kjb->kib", W, phi)
+            A = np.concatenate([pw.real.reshape(K * p, -1), pw.imag.reshape(K * p, -1)])
+            b = np.concatenate([ew.real.ravel(), ew.imag.ravel()])
+            beta = _lstsq(A, b)
+            rw = ew - pw @ beta
+            e = e - phi @ beta
+        return np.concatenate([rw.real, rw.imag], axis=1), e
+
+    def whitened(self, model: StateSpaceModel, W: NDArray) -> list[NDArray]:
+        return [self._solve(e, phi, W)[0] for e, phi in self._parts(model)]
+
+
+def _foh(model: StateSpaceModel, dt: float) -> tuple[NDArray, ...]:
+    """Discrete (A, B, C, D, G2) of the Pade-augmented model with first-order-hold inputs, in
+    the shifted state ``x~ = x - G2 u`` that makes it a standard discrete system:
+    ``x+ = Ad x + G1 u_k + G2 (u_k+1 - u_k)`` with ``G1 = int_0^dt e^(As) ds B`` and
+    ``G2 = 1/dt int_0^dt e^(A(dt-s)) s ds B``, evaluated modally (``expm`` of the block matrix
+    when A is defective)."""
+    A, B, C, D = model.augmented_abcd()
+    n, m = A.shape[0], B.shape[1]
+    lam, V = np.linalg.eig(A)
+    if np.linalg.cond(V) < 1e8:
+        Vi = np.linalg.inv(V)
+        x = lam * dt
+        ex = np.exp(x)
+        small = np.abs(x) < 1e-4
+        xs = np.where(small, 1.0, x)
+        g1 = np.where(small, dt * (1 + x / 2 + x**2 / 6), (ex - 1) / xs * dt)
+        g2 = np.where(small, dt * (0.5 + x / 6 + x**2 / 24), (ex - 1 - x) / xs**2 * dt)
+        Ad = np.real((V * ex) @ Vi)
+        G1 = np.real((V * g1) @ Vi) @ B
+        G2 = np.real((V * g2) @ Vi) @ B
+    else:
+        blk = np.zeros((n + 2 * m, n + 2 * m))
+        blk[:n, :n], blk[:n, n:n + m] = A, B
+        blk[n:n + m, n + m:] = np.eye(m) / dt
+        E = scipy.linalg.expm(blk * dt)
+        Ad, G1, G2 = E[:n, :n], E[:n, n:n + m], E[:n, n + m:]
+    return Ad, Ad @ G2 + G1 - G2, C, C @ G2 + D, G2
+
+
+def _lsim(A: NDArray, B: NDArray, C: NDArray, D: NDArray, u: NDArray,
+          z0: NDArray | None = None) -> tuple[NDArray, NDArray]:
+    """Discrete ``x+ = A x + B u``, ``y = C x + D u`` from ``x_0 = z0`` (default 0) by modal
+    first-order recursions (C speed); returns (y (N, p), free-response matrix (N, p, n):
+    the output for each unit initial state)."""
+    N = u.shape[0]
+    lam, V = np.linalg.eig(A)
+    if np.linalg.cond(V) > 1e8:  # defective: plain recursion
+        x = np.zeros((N, A.shape[0]))
+        x[0] = 0.0 if z0 is None else z0
+        for k in range(N - 1):
+            x[k + 1] = A @ x[k] + B @ u[k]
+        free = np.zeros((N, C.shape[0], A.shape[0]))
+        Ak = np.eye(A.shape[0])
+        for k in range(N):
+            free[k] = C @ Ak
+            Ak = A @ Ak
+        return x @ C.T + u @ D.T, free
+    Vi = np.linalg.inv(V)
+    g = u @ (Vi @ B).T                                             # (N, n) modal inputs
+    z = np.empty_like(g, dtype=complex)
+    for i, li in enumerate(lam):
+        z[:, i] = scipy.signal.lfilter([0.0, 1.0], [1.0, -li], g[:, i])
+    powers = lam[None, :] ** np.arange(N)[:, None]                 # (N, n)
+    CV = C @ V
+    if z0 is not None:
+        z = z + powers * (Vi @ z0)[None, :]
+    y = np.real(z @ CV.T) + u @ D.T
+    free = np.real(np.einsum("pi,ki,ij->kpj", CV, powers, Vi))
+    return y, free
+
+
+class _TimeProblem(_Problem):
+    s0 = 1.0
+
+    def __init__(self, structure: ModelStructure, records: Sequence[TransientRecord],
+                 x0: bool, bias: bool, stabilize: bool) -> None:
+        self.outputs = structure.outputs
+        self.n_states = len(structure.states)
+        self.records = records
+        self.data = [(r.time_s, r.input_matrix(structure.inputs),
+                      r.output_matrix(structure.outputs), r.dt_s) for r in records]
+        self.flags = (x0, bias)
+        self.stabilize = stabilize
+        self.R = None  # residual covariance for the filter gain (the weighting's)
+        std = np.concatenate([d[1] for d in self.data]).std(axis=0)
+        self.sigma_u = PROCESS_NOISE_FRACTION * np.where(std > 0, std, 1.0)
+
+    def _gain(self, A: NDArray, B: NDArray, C: NDArray) -> NDArray:
+        p = C.shape[0]
+        R = self.R if self.R is not None else np.eye(p)
+        Q = (B * self.sigma_u**2) @ B.T + 1e-9 * np.eye(A.shape[0])
+        try:
+            P = scipy.linalg.solve_discrete_are(A.T, C.T, Q, R)
+        except (np.linalg.LinAlgError, ValueError) as err:
+            raise FlightIdError("filter_gain", f"no stabilizing filter gain ({err})") from None
+        return A @ P @ C.T @ np.linalg.inv(C @ P @ C.T + R)
+
+    def _parts(self, model: StateSpaceModel) -> list[tuple[NDArray, NDArray | None]]:
+        x0, bias = self.flags
+        out = []
+        for t, U, Z, dt in self.data:
+            Ud = np.column_stack([np.interp(t - tau, t, U[:, j]) for j, tau in
+                                  enumerate(model.input_delay_s)]) if U.shape[1] else U
+            Ad, Bd, C, Dd, G2 = _foh(model, dt)
+            p, n = C.shape[0], Ad.shape[0]
+            z0 = -G2 @ Ud[0] if Ud.shape[1] else None
+            if self.stabilize:
+                K = self._gain(Ad, Bd, C)
+                Af = Ad - K @ C
+                y, free = _lsim(Af, np.hstack([Bd - K @ Dd, K]), C,
+                                np.hstack([Dd, np.zeros((p, p))]), np.hstack([Ud, Z]), z0)
+            else:
+                y, free = _lsim(Ad, Bd, C, Dd, Ud, z0)
+            e = Z - y
+            cols = []
+            if x0:
+                cols.append(free[:, :, :self.n_states])
+            if bias:
+                if not self.stabilize:
+                    cols.append(np.broadcast_to(np.eye(p), (t.size, p, p)))
+                else:  # response to a unit bias on each output, one at a time
+                    cols.append(np.stack([_lsim(Af, -K[:, [j]], C, np.eye(p)[:, [j]],
+                                                np.ones((t.size, 1)))[0] for j in range(p)],
+                                         axis=2))
+            out.append((e, np.concatenate(cols, axis=2) if cols else None))
+        return out
+
+    @staticmethod
+    def _solve(e: NDArray, phi: NDArray | None, W: NDArray) -> tuple[NDArray, NDArray]:
+        ew = e @ W.T
+        if phi is None:
+            return ew, e
+        N, p = e.shape
+        pw = np.einsum("ij,kjb->kib", W, phi)
+        beta = _lstsq(pw.reshape(N * p, -1), ew.ravel())
+        return ew - pw @ beta, e - phi @ beta
+
+    def raw(self, model: StateSpaceModel) -> list[NDArray]:
+        return [self._solve(e, phi, np.eye(len(self.outputs)))[1] for e, phi in self._parts(model)]
+
+    def whitened(self, model: StateSpaceModel, W: NDArray) -> list[NDArray]:
+        return [self._solve(e, phi, W)[0] for e, phi in self._parts(model)]
+
+    def weight(self, model: StateSpaceModel) -> NDArray:
+        W = super().weight(model)
+        if self.stabilize:
+            L = np.linalg.inv(W)
+            self.R = L @ L.T
+        return W
+
+
+# --------------------------------------------------------------------------- the fit
+@dataclass(frozen=True)
+class _Space:
+    """The free-parameter space: ``full = c + P theta`` in physical units, optimizer scale."""
+
+    structure: ModelStructure
+    ps: ParameterSet
+    c: NDArray
+    P: NDArray
+    scale: NDArray
+
+    @classmethod
+    def of(cls, structure: ModelStructure, ps: ParameterSet) -> "_Space":
+        c, P = _affine(ps)
+        theta0 = np.array([ps.values[k] for k in ps.free], dtype=float)
+        return cls(structure, ps, c, P, np.where(np.abs(theta0) > 0, np.abs(theta0), 0.01))
+
+    def model(self, theta: NDArray) -> StateSpaceModel:
+        return self.structure.build_vector(_physical(self.structure, self.c + self.P @ theta))
+
+    @property
+    def theta0(self) -> NDArray:
+        return np.array([self.ps.values[k] for k in self.ps.free], dtype=float)
+
+
+def _minimise(problem: _Problem, space: _Space, theta: NDArray) -> tuple[NDArray, NDArray, str]:
+    """Relaxation (weights fixed, LM, update weights); returns (theta, W, message)."""
+    W = problem.weight(space.model(theta))
+    J_prev, message = math.inf, "no free parameters"
+    for _ in range(MAX_RELAX):
+        if theta.size:
+            def res(x: NDArray) -> NDArray:
+                try:
+                    return np.concatenate([b.ravel() for b in problem.whitened(
+                        space.model(x * space.scale), W)])
+                except (np.linalg.LinAlgError, FlightIdError, ValueError):
+                    return np.full(n_res, 1e6)
+            n_res = sum(b.size for b in problem.whitened(space.model(theta), W))
+            sol = scipy.optimize.least_squares(res, theta / space.scale, method="lm",
+                                               max_nfev=MAX_NFEV * theta.size, xtol=1e-10,
+                                               ftol=1e-10)
+            theta, message = sol.x * space.scale, str(sol.message)
+        W = problem.weight(space.model(theta))
+        J = problem.cost(problem.whitened(space.model(theta), W))
+        if abs(J_prev - J) <= RELAX_TOL * abs(J):
+            break
+        J_prev = J
+    return theta, W, message
+
+
+def _fit(problem: _Problem, structure: ModelStructure, ps: ParameterSet, method: str,
+         n_starts: int, spread: float, validation: Sequence[TransientRecord],
+         band_records: Sequence[TransientRecord]) -> PointModelResult:
+    best = None
+    space = _Space.of(structure, ps)
+    for k in range(max(1, n_starts)):
+        u = np.random.default_rng(2000 + k).uniform(-1, 1, space.theta0.size) if k else 0.0
+        start = space.theta0 + spread * u * space.scale
+        try:
+            theta, W, msg = _minimise(problem, space, start)
+        except (np.linalg.LinAlgError, FlightIdError, ValueError):
+            continue
+        J = problem.cost(problem.whitened(space.model(theta), W))
+        if best is None or J < best[0]:
+            best = (J, theta, W, msg)
+    if best is None:
+        raise FlightIdError("fit_failed", f"{method}: the model could not be evaluated from any "
+                            "start", field=structure.name)
+    _, theta, W, msg = best
+    low = at_bound(ps.free, theta)
+    if low:
+        return _fit(problem, structure, fix_at_bounds(ps, low, dict(zip(ps.free, theta))),
+                    method, 1, 0.0, validation, band_records)
+    return _result(problem, space, theta, W, method, msg, validation, band_records)
+
+
+def _result(problem: _Problem, space: _Space, theta: NDArray, W: NDArray, method: str,
+            message: str, validation: Sequence[TransientRecord],
+            band_records: Sequence[TransientRecord]) -> PointModelResult:
+    structure, ps = space.structure, space.ps
+    model = space.model(theta)
+    blocks_r = problem.whitened(model, W)
+    nf = theta.size
+    sens = [np.zeros((*b.shape, nf)) for b in blocks_r]
+    for j in range(nf):
+        h = 1e-5 * max(abs(theta[j]), space.scale[j])
+        tp, tm = theta.copy(), theta.copy()
+        tp[j] += h
+        tm[j] -= h
+        rp = problem.whitened(space.model(tp), W)
+        rm = problem.whitened(space.model(tm), W)
+        for s, a, b in zip(sens, rp, rm):
+            s[..., j] = (a - b) / (2 * h)
+    blocks = list(zip(blocks_r, sens))
+    n_res = sum(b.size for b in blocks_r)
+    if nf:
+        info = bounds.information(blocks) / problem.s0
+        cov_o = bounds.ordinary_covariance(blocks, problem.s0)
+        cov_c = bounds.colored_covariance(blocks)
+    else:
+        info = cov_o = cov_c = np.zeros((0, 0))
+    full = _physical(structure, space.c + space.P @ theta)
+    var_o = np.einsum("ij,jk,ik->i", space.P, cov_o, space.P) if nf else np.zeros(full.size)
+    var_c = np.einsum("ij,jk,ik->i", space.P, cov_c, space.P) if nf else np.zeros(full.size)
+    sd_o, sd_c = bounds.standard_deviations(cov_o), bounds.standard_deviations(cov_c)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ins = 1.0 / np.sqrt(np.diag(info)) if nf else np.zeros(0)
+        corr = cov_c / np.outer(sd_c, sd_c) if nf else np.zeros((0, 0))
+
+    def pct(v: float, value: float) -> float:
+        return 100.0 * v / abs(value) if value != 0 else float("inf")
+
+    free_idx = {k: i for i, k in enumerate(ps.free)}
+    rows = []
+    for j, k in enumerate(ps.names):
+        st, value = ps.status[k], float(full[j])
+        if st == "free":
+            i = free_idx[k]
+            rows.append(ParameterEstimate(k, value, st, pct(sd_c[i], value), pct(sd_o[i], value),
+                                          pct(sd_c[i], value), pct(ins[i], value),
+                                          float(sd_c[i]), float(ins[i])))
+        elif st == "constrained" and nf:
+            cr, cro = math.sqrt(max(var_c[j], 0.0)), math.sqrt(max(var_o[j], 0.0))
+            rows.append(ParameterEstimate(k, value, st, pct(cr, value), pct(cro, value),
+                                          pct(cr, value), None, cr, None))
+        else:
+            rows.append(ParameterEstimate(k, value, st))
+    j_total = problem.cost(blocks_r)
+    costs = _output_costs(problem, blocks_r, band_records)
+    pairs = tuple((ps.free[a], ps.free[b], float(corr[a, b])) for a in range(nf)
+                  for b in range(a + 1, nf) if abs(corr[a, b]) > CORRELATION_MAX)
+    flags = GuidelineFlags(
+        True, (),
+        tuple(p.name for p in rows if p.status == "free" and not p.cr_percent <= CR_MAX_PERCENT),
+        tuple(p.name for p in rows if p.status == "free"
+              and not p.insensitivity_percent <= INSENSITIVITY_MAX_PERCENT), pairs)
+    ev = model.eigenvalues()
+    axis = structure.axis
+    modes = (name_modes(ev, axis, matrix=model.to_abcd()[0], states=model.states)
+             if axis in ("longitudinal", "lateral") else ())
+    diag = diagnostics.adequacy(
+        free=ps.free, covariance=cov_c, ordinary_covariance=cov_o, information=info,
+        residuals=blocks_r, model=model, modes=modes, fit_records=band_records,
+        validation=validation, method=method)
+    return PointModelResult(structure, ps, tuple(rows), ps.free, corr, costs, j_total,
+                            j_total / max(n_res, 1), model, ev, modes, flags, n_res, message,
+                            method=method, diagnostics=diag)
+
+
+def _output_costs(problem: _Problem, blocks: Sequence[NDArray],
+                  records: Sequence[TransientRecord]) -> tuple[ResponseCost, ...]:
+    """Cost share of each output (whitened residual energy of its channel(s)), as
+    ResponseCost rows with ``input = "all"``."""
+    p = len(problem.outputs)
+    e = np.concatenate(blocks)
+    per = (e[:, :p] ** 2 + (e[:, p:] ** 2 if e.shape[1] == 2 * p else 0.0)).sum(axis=0)
+    scale = problem.cost_factor
+    if isinstance(problem, _FrequencyProblem):
+        band = (float(problem.w[0]), float(problem.w[-1]))
+    else:
+        band = (2 * np.pi / max(r.duration_s for r in records), math.pi / records[0].dt_s)
+    return tuple(ResponseCost(o, "all", band, float(scale * c)) for o, c in
+                 zip(problem.outputs, per))
+
+
+def _parameters(structure: ModelStructure, parameters: ParameterSet | None,
+                start: Mapping[str, float] | None, config: Mapping[str, Any] | None
+                ) -> ParameterSet:
+    return parameters if parameters is not None else parameter_set(structure, start, config)
+
+
+def _check_records(records: Sequence[TransientRecord], structure: ModelStructure) -> None:
+    if not records:
+        raise FlightIdError("no_records", "the transient path needs at least one record")
+    for r in records:
+        r.input_matrix(structure.inputs)
+        r.output_matrix(structure.outputs)
+
+
+# --------------------------------------------------------------------------- public
+def fourier_output_error(structure: ModelStructure, records: Sequence[TransientRecord],
+                         parameters: ParameterSet | None = None, *,
+                         start: Mapping[str, float] | None = None,
+                         config: Mapping[str, Any] | None = None,
+                         freq_radps: NDArray | None = None, x0: bool = False,
+                         x_end: bool = True, bias: bool = True, n_starts: int = 1,
+                         start_spread: float = 0.3,
+                         validation: Sequence[TransientRecord] = ()) -> PointModelResult:
+    """T3: fit ``structure`` to ``records`` by Fourier-transform output error.
+
+    Parameters
+    ----------
+    structure : ModelStructure
+        Eq. 7/8 or any other structure (reduced, a subset of the surfaces).
+    records : sequence of TransientRecord
+        Perturbation records of one test point, each holding every structure input and output.
+    parameters, start, config
+        The parameter status as for :func:`flightid.identify.derivid.fit_point_model`.
+    freq_radps : array, optional
+        Fit grid (rad/s); default :func:`flightid.identify.fourier.frequency_grid` (T8).
+    x0, x_end, bias : bool
+        Nuisance terms fitted per record: initial state, end state, output bias.
+    n_starts, start_spread : int, float
+        Starts: the given one, then deterministic perturbations of each free parameter by up
+        to +-``start_spread`` of its scale; the lowest J is kept.
+    validation : sequence of TransientRecord
+        Records not used in the fit, for the prediction diagnostic.
+
+    Returns
+    -------
+    PointModelResult
+        ``method = "fourier_output_error"``, bounds as in the module docstring.
+    """
+    _check_records(records, structure)
+    ps = _parameters(structure, parameters, start, config)
+    w = frequency_grid(records, structure.inputs) if freq_radps is None else np.asarray(
+        freq_radps, dtype=float)
+    problem = _FrequencyProblem(structure, records, w, x0, x_end, bias)
+    return _fit(problem, structure, ps, "fourier_output_error", n_starts, start_spread,
+                validation, records)
+
+
+def output_error(structure: ModelStructure, records: Sequence[TransientRecord],
+                 parameters: ParameterSet | None = None, *,
+                 start: Mapping[str, float] | None = None,
+                 config: Mapping[str, Any] | None = None, x0: bool = True, bias: bool = True,
+                 stabilize: str = "auto", n_starts: int = 1, start_spread: float = 0.3,
+                 validation: Sequence[TransientRecord] = ()) -> PointModelResult:
+    """T4: fit ``structure`` to ``records`` by time-domain output error.
+
+    Parameters
+    ----------
+    structure, records, parameters, start, config, n_starts, start_spread, validation
+        As for :func:`fourier_output_error`; start values best from its result.
+    x0, bias : bool
+        Fit the initial state and the output biases of each record (linear, solved exactly).
+    stabilize : {"auto", "never", "always"}
+        The filter-error predictor for unstable models (module docstring).
+
+    Returns
+    -------
+    PointModelResult
+        ``method = "output_error"`` or ``"output_error (filter error)"``.
+    """
+    _check_records(records, structure)
+    if stabilize not in ("auto", "never", "always"):
+        raise FlightIdError("bad_option", f"stabilize must be auto, never or always, not "
+                            f"{stabilize!r}", field="stabilize")
+    ps = _parameters(structure, parameters, start, config)
+    if stabilize == "auto":
+        ev = _Space.of(structure, ps).model(_Space.of(structure, ps).theta0).eigenvalues()
+        T = max(r.duration_s for r in records)
+        use = bool(np.max(ev.real) * T > UNSTABLE_GROWTH)
+    else:
+        use = stabilize == "always"
+    problem = _TimeProblem(structure, records, x0, bias, use)
+    return _fit(problem, structure, ps, "output_error (filter error)" if use else "output_error",
+                n_starts, start_spread, validation, records)
+
+
+def start_from(result: PointModelResult) -> ParameterSet:
+    """The parameter set of ``result`` with its estimates as start values (T4 from T3)."""
+    ps = result.parameter_set
+    return ParameterSet(ps.names, {**ps.values, **result.values}, ps.status, ps.constraints)
+
+
+def transient_fit(structure: ModelStructure, records: Sequence[TransientRecord],
+                  parameters: ParameterSet | None = None, *,
+                  start: Mapping[str, float] | None = None,
+                  config: Mapping[str, Any] | None = None,
+                  validation: Sequence[TransientRecord] = (),
+                  time_domain: bool = True) -> tuple[PointModelResult, PointModelResult | None]:
+    """The transient path of T8: T3, then (``time_domain``) T4 started from T3's estimates.
+    Returns (T3 result, T4 result or None)."""
+    r3 = fourier_output_error(structure, records, parameters, start=start, config=config,
+                              validation=validation)
+    if not time_domain:
+        return r3, None
+    return r3, output_error(structure, records, start_from(r3), validation=validation)
+
+
+__all__ = ["fourier_output_error", "output_error", "start_from", "transient_fit"]
