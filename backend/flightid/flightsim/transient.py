@@ -49,11 +49,13 @@ TRANSIENT_SET: tuple[TransientSpec, ...] = (
     TransientSpec("3211", "roll", "dh_inj", 0.6),
 )
 TRANSIENT_LIMITS: dict[str, dict[str, float]] = {
-    **cp.DOUBLET_LIMITS,
-    "df_inj": {"alpha": 1.5, "df": 4.0},
-    "dh_inj": {"p": 15.0, "beta": 1.5, "dh": 3.0},
+    "dlon": {"alpha": 2.0}, "dlat": {"p": 8.0}, "dped": {"beta": 1.5, "phi": 6.0},
+    "df_inj": {"alpha": 1.5, "df": 4.0}, "dh_inj": {"p": 8.0, "beta": 1.0, "dh": 3.0},
 }
-"""Peak responses (record units) the amplitudes are sized for on the closed-loop model."""
+"""Peak responses (record units) the amplitudes are sized for on the closed-loop model (a 3-2-1-1
+overshoots them by about 2x). Smaller in roll than the campaign's doublets: sized at p = 15
+deg/s, a 3-2-1-1 reached 25 deg of bank, where the linear Eq. 8 (``g phi`` for ``g sin phi``)
+is 3 % off and Lp, Lda came out 2-4 % low."""
 
 
 @dataclass(frozen=True, eq=False)

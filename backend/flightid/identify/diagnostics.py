@@ -9,7 +9,8 @@ Klein & Morelli, *Aircraft System Identification*, AIAA 2006, ch. 11).
 * ``correction_factors``: corrected / ordinary bound per free parameter (T5);
 * ``whiteness``: per residual channel, the fraction of autocorrelation lags 1..L outside
   +-2/sqrt(N) (about 5 % for white residuals);
-* ``prediction``: per record not used in the fit, J_rms and Theil's inequality coefficient of
+* ``prediction``: per record not used in the fit (unless an unstable root grows more than
+  e^2 over it), J_rms and Theil's inequality coefficient of
   the model's simulation with fitted output shifts and input biases
   (:func:`flightid.identify.verify.verify`);
 * ``input_band_radps``: per input, the band where its Fourier amplitude is within 20 dB of its
@@ -44,6 +45,8 @@ MAX_LAGS: int = 100
 THEIL_MAX: float = 0.3
 """Theil's inequality coefficient above which a prediction is flagged (0 perfect, 1 useless)."""
 DISAGREE_BOUNDS: float = 2.0
+UNSTABLE_GROWTH: float = 2.0
+"""No open-loop prediction when an unstable root grows more than e^2 over the record."""
 _BAND_MODES = ("short period", "Dutch roll", "roll")
 
 
@@ -97,10 +100,12 @@ def adequacy(*, free: Sequence[str], covariance: NDArray, ordinary_covariance: N
         flags.append(f"data inadequate for the ordinary bounds: residuals colored "
                      f"({max(white):.0%} of lags outside +-2/sqrt(N)); read the corrected ones")
     pred: dict[str, Any] = {}
-    stable = bool(np.all(model.eigenvalues().real < 0))
+    growth = float(np.max(model.eigenvalues().real, initial=0.0))
     for r in validation:
-        if not stable:
-            pred[r.name] = {"note": "model unstable: no open-loop prediction"}
+        if growth * r.duration_s > UNSTABLE_GROWTH:
+            pred[r.name] = {"note": f"model unstable (root at {growth:.3g} 1/s grows "
+                            f"e^{growth * r.duration_s:.0f} over the record): no open-loop "
+                            "prediction"}
             continue
         ver = verify(model, r.time_s, dict(r.inputs), dict(r.outputs))
         tic = {o: theil(np.asarray(r.outputs[o]), ver.simulated[o]) for o in ver.simulated}

@@ -140,6 +140,8 @@ class _FrequencyProblem(_Problem):
             const = r.dt_s * (1 - eT) / (1 - np.exp(-1j * freq_radps * r.dt_s))
             self.data.append((Z, U, eT, const))
         self.flags = (x0, x_end, bias)
+        self.options = {"x0": x0, "x_end": x_end, "bias": bias,
+                        "freq_radps": [float(w) for w in freq_radps]}
 
     def _parts(self, model: StateSpaceModel) -> list[tuple[NDArray, NDArray | None]]:
         """Per record: complex residual before projection (K, p) and nuisance columns
@@ -265,6 +267,7 @@ class _TimeProblem(_Problem):
         self.data = [(r.time_s, r.input_matrix(structure.inputs),
                       r.output_matrix(structure.outputs), r.dt_s) for r in records]
         self.flags = (x0, bias)
+        self.options = {"x0": x0, "bias": bias, "stabilize": "always" if stabilize else "never"}
         self.stabilize = stabilize
         self.R = None  # residual covariance for the filter gain (the weighting's)
         std = np.concatenate([d[1] for d in self.data]).std(axis=0)
@@ -478,6 +481,7 @@ def _result(problem: _Problem, space: _Space, theta: NDArray, W: NDArray, method
         free=ps.free, covariance=cov_c, ordinary_covariance=cov_o, information=info,
         residuals=blocks_r, model=model, modes=modes, fit_records=band_records,
         validation=validation, method=method)
+    diag["options"] = problem.options
     return PointModelResult(structure, ps, tuple(rows), ps.free, corr, costs, j_total,
                             j_total / max(n_res, 1), model, ev, modes, flags, n_res, message,
                             method=method, diagnostics=diag)
@@ -615,4 +619,26 @@ def transient_fit(structure: ModelStructure, records: Sequence[TransientRecord],
     return r3, output_error(structure, records, start_from(r3), validation=validation)
 
 
-__all__ = ["fourier_output_error", "output_error", "start_from", "transient_fit"]
+def cost_at(result: PointModelResult, records: Sequence[TransientRecord],
+            values: Mapping[str, float]) -> tuple[float, float]:
+    """(J at ``result``'s estimates, J at parameter ``values``) on ``records``, both with the
+    weighting (R or S) of the estimates' residuals and the nuisance terms of the fit: the
+    check that the optimizer found the minimum (J at the truth must not be lower). Missing
+    ``values`` (delays the truth does not state) take the estimates."""
+    opts = dict(result.diagnostics.get("options", {}))
+    structure = result.structure
+    if result.method == "fourier_output_error":
+        problem: _Problem = _FrequencyProblem(structure, records,
+                                              np.asarray(opts["freq_radps"]), opts["x0"],
+                                              opts["x_end"], opts["bias"])
+    else:
+        problem = _TimeProblem(structure, records, opts["x0"], opts["bias"],
+                               opts["stabilize"] == "always")
+    W = problem.weight(result.model)
+    other = structure.build({**result.values, **{k: float(v) for k, v in values.items()
+                                                 if k in structure.parameters}})
+    return (problem.cost(problem.whitened(result.model, W)),
+            problem.cost(problem.whitened(other, W)))
+
+
+__all__ = ["cost_at", "fourier_output_error", "output_error", "start_from", "transient_fit"]
