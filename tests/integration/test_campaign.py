@@ -248,8 +248,8 @@ def test_calibration_targets_of_issue_3(quick_truth: dict) -> None:
     assert 1.5 <= modes["roll"]["frequency_radps"] <= 3.0 and modes["roll"]["damping"] == 1.0
     assert modes["spiral"]["frequency_radps"] < 0.1
     # 200 KIAS: the short period is two stable real poles; 420 KIAS: one unstable near +1 rad/s
-    low = [m for m in cond["TP1"]["modes"] if m["name"].startswith("short period ")]
-    high = [m for m in cond["T420"]["modes"] if m["name"].startswith("short period ")]
+    low = [m for m in cond["TP1"]["modes"] if m["name"].startswith("real root (short period")]
+    high = [m for m in cond["T420"]["modes"] if m["name"].startswith("real root (short period")]
     print("200 KIAS short period:", [round(m["eigenvalue_real"], 4) for m in low],
           " 420 KIAS:", [round(m["eigenvalue_real"], 4) for m in high])
     assert len(low) == 2 and all(m["eigenvalue_imag"] == 0 and m["eigenvalue_real"] < 0

@@ -363,7 +363,8 @@ def test_modes_at_every_test_point_and_json() -> None:
         lin = linear(loading, kias)
         names = [m.name for m in lin.modes()]
         assert "Dutch roll" in names and "roll" in names and "spiral" in names
-        assert sum(n.startswith("short period") for n in names) in (1, 2)
+        assert sum("short period" in n for n in names) in (1, 2)
+        assert not any(n[-1].isdigit() for n in names)  # never named by their order
         for m in lin.modes():
             print(f"{loading:5s} {kias:4.0f}  {m.name:15s} {m.roots[0].real: 9.4f}"
                   f"{m.roots[0].imag:+9.4f}j {m.zeta: 8.4f} {m.omega_radps: 8.4f}")
@@ -378,8 +379,8 @@ def test_modes_are_named_by_linear_modes() -> None:
     truth.json's mode entries are those modes."""
     for loading, kias in (("heavy", 200.0), ("heavy", 300.0), ("heavy", 420.0)):
         lin = linear(loading, kias)
-        lon = name_modes(np.linalg.eigvals(lin.longitudinal_matrices()[0]), "longitudinal")
-        lat = name_modes(np.linalg.eigvals(lin.lateral_matrices()[0]), "lateral")
+        lon = name_modes(None, "longitudinal", matrix=lin.longitudinal_matrices()[0])
+        lat = name_modes(None, "lateral", matrix=lin.lateral_matrices()[0])
         assert lin.modes() == lon + lat
         d = lin.to_dict()["modes"]
         for m, e in zip(lin.modes(), d):
@@ -387,7 +388,9 @@ def test_modes_are_named_by_linear_modes() -> None:
             assert complex(e["eigenvalue_real"], e["eigenvalue_imag"]) == m.roots[0]
             assert e["frequency_radps"] == m.omega_radps
     names = [m.name for m in linear("heavy", 420.0).modes()]  # four real longitudinal roots
-    assert names[:4] == ["short period 1", "short period 2", "phugoid 1", "phugoid 2"]
+    assert set(names[:4]) == {"real root (short period, stable)",
+                              "real root (short period, unstable)",
+                              "real root (phugoid, stable)", "real root (phugoid, unstable)"}
 
 
 # --- vectorization, wind, outputs -------------------------------------------------------------

@@ -27,18 +27,47 @@ def test_table2_model_gives_table3_modes() -> None:
     assert not mode(modes, "phugoid").stable and mode(modes, "short period").stable
 
 
-def test_real_short_period_roots() -> None:
+def test_real_roots_are_called_real_roots_never_by_order() -> None:
     ph = -0.01 + 0.11j
     low = name_modes([-0.15, -0.59, ph, np.conj(ph)], "longitudinal")  # 200 KIAS, Section VI
-    assert [m.name for m in low] == ["phugoid", "short period 1", "short period 2"]
+    names = {m.name: m.roots[0].real for m in low}
+    assert names == {"phugoid": -0.01, "real root (short period, fast)": -0.59,
+                     "real root (short period, slow)": -0.15}
     high = name_modes([-4.1, 1.2, ph, np.conj(ph)], "longitudinal")  # 420 KIAS
-    sp = [m for m in high if m.name.startswith("short period")]
-    assert {m.roots[0].real for m in sp} == {-4.1, 1.2}
-    unstable = [m for m in sp if not m.stable][0]
+    sp = {m.name: m for m in high if m.name.startswith("real root")}
+    assert set(sp) == {"real root (short period, stable)", "real root (short period, unstable)"}
+    unstable = sp["real root (short period, unstable)"]
     assert unstable.zeta == -1.0 and np.isclose(unstable.omega_radps, 1.2)
+    assert not unstable.oscillatory and not unstable.stable
     assert np.isclose(unstable.time_to_half_or_double_s, np.log(2) / 1.2)
     four = name_modes([-3.0, -1.0, -0.02, -0.05], "longitudinal")
-    assert [m.name for m in four][:2] == ["short period 1", "short period 2"]
+    assert not any(m.name[-1].isdigit() for m in four)
+
+
+def test_names_from_eigenvectors() -> None:
+    """Participation factors decide: the synthetic airframe at 420 KIAS (two real short-period
+    roots, one unstable, and a split phugoid) and a model whose slower pair is the short
+    period (a pitch-dominated slow pair is still the short period, not the phugoid)."""
+    from flightid.flightsim.airframe import Airframe
+    from flightid.aircraft import HEAVY
+
+    af = Airframe(HEAVY)
+    lin = af.linearize(af.trim(20000.0, 420.0))
+    lon = name_modes(None, "longitudinal", matrix=lin.longitudinal_matrices()[0])
+    names = {m.name: m for m in lon}
+    assert set(names) == {"real root (short period, stable)",
+                          "real root (short period, unstable)",
+                          "real root (phugoid, stable)", "real root (phugoid, unstable)"}
+    assert names["real root (short period, unstable)"].roots[0].real > 1.0
+    lat = name_modes(None, "lateral", matrix=lin.lateral_matrices()[0])
+    assert [m.name for m in lat] == ["Dutch roll", "roll", "spiral"]
+    # short period and phugoid by states, whichever is faster
+    A = np.diag([-0.01, 0.0, 0.0, 0.0]).astype(float)
+    A[1:3, 1:3] = [[-0.3, 1.0], [-0.2, -0.3]]      # w-q pair at 0.5 rad/s (short period)
+    A[0, 3], A[3, 0] = -3.0, 3.0                   # u-theta pair at 3 rad/s
+    got = {m.name: m.omega_radps for m in name_modes(None, "longitudinal", matrix=A)}
+    assert np.isclose(got["short period"], np.sqrt(0.3**2 + 0.2), rtol=1e-6)
+    assert got["phugoid"] > got["short period"]
 
 
 def test_lateral_names() -> None:
