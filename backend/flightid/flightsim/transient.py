@@ -113,3 +113,66 @@ def fly_transients(test_point: str = "TP3", *, seed: int = 0, duration_s: float 
         cases.append(SimCase(name, af, trim, gains, m, turb, (seed, k)))
     results = simulate_batch(cases, fcs, sensors)
     return TransientFlight(test_point, tuple(results), tuple(specs), lin.to_dict())
+
+
+# --------------------------------------------------------------------------- synthetic studies
+AXIS_SETUP: dict[str, dict[str, Any]] = {
+    "longitudinal": dict(inputs=("de", "df", "dT"), outputs=("q", "alpha", "ax", "az"),
+                         fit=(("3211", "dlon"), ("3211", "df_inj"), ("doublet", "dlon")),
+                         validation=(("doublet", "dlon"),),
+                         eliminated=("Xq", "Zq", "Xde", "Xdf"), tau="tau_alpha",
+                         fixed_at_truth=("Xu", "Zu", "Mu", "Xdt", "Zdt", "Mdt")),
+    "lateral": dict(inputs=("da", "dh", "dr"), outputs=("p", "r", "ay", "beta"),
+                    fit=(("3211", "dlat"), ("3211", "dped"), ("3211", "dh_inj"),
+                         ("doublet", "dlat")),
+                    validation=(("doublet", "dped"),),
+                    eliminated=("Yp", "Yr", "Yda", "Ydh"), tau="tau_beta", fixed_at_truth=()),
+}
+"""The identification set-up of the transient studies (tests and ``bench/bench_transient.py``):
+records fitted and held out, Eq. 7/8 inputs and outputs, parameters eliminated (as the sweep
+path's structure determination ends at TP3), the vane delay free, and the parameters fixed at
+their truth (speed derivatives from LSS, thrust derivatives from engine data in a manifest)."""
+
+
+def corrected_records(flight: TransientFlight, axis: str, which: Any,
+                      sensors: SensorSpec = SensorSpec()) -> list[Any]:
+    """:class:`~flightid.identify.fourier.TransientRecord` of ``which`` ((maneuver, excited
+    input) pairs) with the sensor errors a compatibility check finds corrected at their true
+    values: channel skews and the alpha-vane scale factor."""
+    from flightid.identify.fourier import transient_record
+
+    spec = AXIS_SETUP[axis]
+    out = []
+    for kind, inp in which:
+        r = flight.record(kind, inp)
+        t, ch = r.time_s, dict(r.channels)
+        for k, s in sensors.skew_s.items():
+            ch[k] = np.interp(t + s, t, ch[k])
+        ch["alpha"] = ch["alpha"] / sensors.alpha_scale
+        ch["beta"] = ch["beta"] / sensors.beta_scale
+        out.append(transient_record(r.name, t, ch, spec["inputs"], spec["outputs"],
+                                    maneuver=kind))
+    return out
+
+
+def identification_setup(flight: TransientFlight, axis: str) -> tuple[Any, Any]:
+    """(structure, parameter set) of :data:`AXIS_SETUP` for ``flight``: a priori start values
+    (:func:`flightid.identify.structures.a_priori_start`), vane delay free from 0.03 s."""
+    from flightid.conventions import G_FTPS2
+    from flightid.identify import structures as st
+
+    spec = AXIS_SETUP[axis]
+    truth = flight.truth[axis]
+    loading = cp.LOADINGS[flight.truth["trim"]["loading"]]
+    build = st.longitudinal_structure if axis == "longitudinal" else st.lateral_structure
+    structure = build(truth, inputs=spec["inputs"], outputs=spec["outputs"])
+    start = st.a_priori_start(axis, truth, flight.truth["trim"]["qbar_psf"],
+                              loading.weight_lb / G_FTPS2,
+                              (loading.ixx_slugft2, loading.iyy_slugft2, loading.izz_slugft2),
+                              cp.F16_GEOMETRY.wing_area_ft2, cp.F16_GEOMETRY.span_ft,
+                              cp.F16_GEOMETRY.chord_ft, spec["inputs"])
+    start[spec["tau"]] = 0.03
+    ps = st.parameter_set(structure, start, {
+        "fixed": {k: truth[k] for k in spec["fixed_at_truth"]},
+        "eliminated": list(spec["eliminated"])})
+    return structure, ps.with_status(spec["tau"], "free")

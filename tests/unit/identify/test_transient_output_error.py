@@ -22,30 +22,16 @@ import math
 import numpy as np
 import pytest
 
-from flightid.aircraft import F16_GEOMETRY, HEAVY
-from flightid.conventions import G_FTPS2
-from flightid.flightsim.sensors import SensorSpec
-from flightid.flightsim.transient import fly_transients
-from flightid.identify.fourier import transient_record
+from flightid.flightsim.transient import (AXIS_SETUP, corrected_records, fly_transients,
+                                          identification_setup)
 from flightid.identify.output_error import (cost_at, fourier_output_error, output_error,
                                             start_from)
-from flightid.identify.structures import (a_priori_start, lateral_structure,
-                                          longitudinal_structure, parameter_set)
+from flightid.identify.structures import parameter_set
 
 PRIMARY = {"longitudinal": ("Zw", "Mq", "Zde", "Mde", "Zdf", "Mdf"),
            "lateral": ("Yv", "Lv", "Nv", "Lp", "Nr", "Lda", "Nda", "Ldr", "Ndr")}
 MAX_ERR_PERCENT, MAX_N_BOUNDS = 10.0, 3.0
 GOAL_ERR_PERCENT, GOAL_N_BOUNDS = 5.0, 2.0
-AXES = {
-    "longitudinal": dict(inputs=("de", "df", "dT"), outputs=("q", "alpha", "ax", "az"),
-                         fit=[("3211", "dlon"), ("3211", "df_inj"), ("doublet", "dlon")],
-                         eliminated=["Xq", "Zq", "Xde", "Xdf"], tau="tau_alpha"),
-    "lateral": dict(inputs=("da", "dh", "dr"), outputs=("p", "r", "ay", "beta"),
-                    fit=[("3211", "dlat"), ("3211", "dped"), ("3211", "dh_inj"),
-                         ("doublet", "dlat")],
-                    eliminated=["Yp", "Yr", "Yda", "Ydh"], tau="tau_beta"),
-}
-VALIDATION = {"longitudinal": ("doublet", "dlon"), "lateral": ("doublet", "dped")}
 
 
 @pytest.fixture(scope="module")
@@ -53,44 +39,13 @@ def flight():
     return fly_transients("TP3", seed=0, turbulence=None)
 
 
-def _records(flight, axis: str, which):
-    spec, sensors = AXES[axis], SensorSpec()
-    out = []
-    for kind, inp in which:
-        r = flight.record(kind, inp)
-        t, ch = r.time_s, dict(r.channels)
-        for k, s in sensors.skew_s.items():
-            ch[k] = np.interp(t + s, t, ch[k])
-        ch["alpha"] = ch["alpha"] / sensors.alpha_scale
-        out.append(transient_record(r.name, t, ch, spec["inputs"], spec["outputs"],
-                                    maneuver=kind))
-    return out
-
-
-def _problem(flight, axis: str):
-    spec = AXES[axis]
-    truth = flight.truth[axis]
-    build = longitudinal_structure if axis == "longitudinal" else lateral_structure
-    structure = build(truth, inputs=spec["inputs"], outputs=spec["outputs"])
-    start = a_priori_start(axis, truth, flight.truth["trim"]["qbar_psf"],
-                           HEAVY.weight_lb / G_FTPS2,
-                           (HEAVY.ixx_slugft2, HEAVY.iyy_slugft2, HEAVY.izz_slugft2),
-                           F16_GEOMETRY.wing_area_ft2, F16_GEOMETRY.span_ft,
-                           F16_GEOMETRY.chord_ft, spec["inputs"])
-    start[spec["tau"]] = 0.03
-    fixed = ({k: truth[k] for k in ("Xu", "Zu", "Mu", "Xdt", "Zdt", "Mdt")}
-             if axis == "longitudinal" else {})
-    ps = parameter_set(structure, start, {"fixed": fixed, "eliminated": spec["eliminated"]})
-    return structure, ps.with_status(spec["tau"], "free")
-
-
 @pytest.fixture(scope="module")
 def fits(flight):
     out = {}
-    for axis in AXES:
-        structure, ps = _problem(flight, axis)
-        recs = _records(flight, axis, AXES[axis]["fit"])
-        val = _records(flight, axis, [VALIDATION[axis]])
+    for axis in AXIS_SETUP:
+        structure, ps = identification_setup(flight, axis)
+        recs = corrected_records(flight, axis, AXIS_SETUP[axis]["fit"])
+        val = corrected_records(flight, axis, AXIS_SETUP[axis]["validation"])
         r3 = fourier_output_error(structure, recs, ps, validation=val)
         r4 = output_error(structure, recs, start_from(r3), validation=val)
         out[axis] = (recs, r3, r4)
@@ -128,7 +83,7 @@ def test_graded_derivatives_against_truth(flight, fits, axis: str, method: str) 
     assert not bad, bad
 
 
-@pytest.mark.parametrize("axis", list(AXES))
+@pytest.mark.parametrize("axis", list(AXIS_SETUP))
 def test_result_has_the_sweep_path_shape_and_diagnostics(fits, axis: str) -> None:
     _, r3, r4 = fits[axis]
     for r in (r3, r4):
@@ -151,7 +106,7 @@ def test_cost_at_optimum_not_above_truth_from_five_starts(flight, fits) -> None:
     """T3 from five perturbed starts (+-30 % of every free parameter) and T4 from T3: J at the
     estimate never above J at the truth parameters on the same data and weighting."""
     axis = "longitudinal"
-    structure, ps = _problem(flight, axis)
+    structure, ps = identification_setup(flight, axis)
     recs, _, r4 = fits[axis]
     truth = {**flight.truth[axis], "tau_alpha": flight.truth["trim"].get("tau_alpha", 0.045)}
     costs = []
@@ -161,7 +116,7 @@ def test_cost_at_optimum_not_above_truth_from_five_starts(flight, fits) -> None:
         ps_k = parameter_set(structure, {**ps.values, **start},
                              {"fixed": {n: ps.values[n] for n in ps.names
                                         if ps.status[n] == "fixed"},
-                              "eliminated": AXES[axis]["eliminated"]})
+                              "eliminated": list(AXIS_SETUP[axis]["eliminated"])})
         r = fourier_output_error(structure, recs, ps_k.with_status("tau_alpha", "free"))
         j_hat, j_truth = cost_at(r, recs, truth)
         costs.append(j_hat)
