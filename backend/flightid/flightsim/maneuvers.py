@@ -236,7 +236,7 @@ def lss_profile(t: NDArray[np.float64], segments: list[LssSegment], move_s: list
 def multistep(duration_s: float, amplitude: float, unit_s: float,
               pattern: tuple[int, ...] = (3, 2, 1, 1), *, start_s: float = 2.0,
               rise_s: float = 0.1, rate_hz: float = 64.0) -> NDArray[np.float64]:
-    """Multistep of alternating sign from ``start_s`` (methods-transient.md; the 3-2-1-1 of
+    """Multistep of alternating sign from ``start_s`` (docs/method.md §T4; the 3-2-1-1 of
     Klein & Morelli ch. 9 by default): step k lasts ``pattern[k] * unit_s`` at
     ``+-amplitude``, the first positive, with raised-cosine edges of ``rise_s``; trim after.
     ``pattern=(1, 1)`` is :func:`doublet` of width ``unit_s``."""

@@ -1,6 +1,6 @@
 """Transient maneuvers of the synthetic flight test: doublets and 3-2-1-1s of 8-20 s, flown in
 closed loop at the campaign's test points with its sensors, noise and turbulence
-(methods-transient.md in ``docs/``; Klein & Morelli ch. 9 for the inputs).
+(docs/method.md §T1-T8; Klein & Morelli ch. 9 for the inputs).
 
 Per test point (:data:`TRANSIENT_SET`): pitch-stick 3-2-1-1 and doublet, a flaperon-injection
 3-2-1-1 (the symmetric flaperon is outside the pitch loop, so only an injection moves it), roll

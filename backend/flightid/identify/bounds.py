@@ -1,5 +1,5 @@
 """Cramér-Rao bounds of output-error fits, ordinary and corrected for colored residuals
-(methods-transient T5; Morelli & Klein, J. Guid. Control Dyn. 20(1), 1997; Klein & Morelli,
+(docs/method.md §T5; Morelli & Klein, J. Guid. Control Dyn. 20(1), 1997; Klein & Morelli,
 *Aircraft System Identification*, AIAA 2006, ch. 11).
 
 Both functions take the residuals already whitened by the output-error weighting (``r = L^-1 v``

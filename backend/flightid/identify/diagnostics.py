@@ -1,4 +1,4 @@
-"""Adequacy diagnostics of a point model: saying when the data cannot tell (methods-transient T6;
+"""Adequacy diagnostics of a point model: saying when the data cannot tell (docs/method.md §T6;
 Klein & Morelli, *Aircraft System Identification*, AIAA 2006, ch. 11).
 
 :func:`adequacy` gathers, for one fit:

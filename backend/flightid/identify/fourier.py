@@ -1,4 +1,4 @@
-"""Finite Fourier transforms of whole transient records (methods-transient T1).
+"""Finite Fourier transforms of whole transient records (docs/method.md §T1).
 
 A transient maneuver (doublet, 3-2-1-1, pulse, short multisine) starts and ends near trim, so
 the record is its own window: no window and no segment averaging. The transform of one channel
@@ -35,7 +35,7 @@ INPUT_FLOOR_DB: float = 20.0
 class TransientRecord:
     """One record for the transient path: ``time_s`` (uniform), ``inputs`` and ``outputs``
     mapping channel names to perturbations from trim (n,), ``name`` for messages and
-    ``maneuver`` (record-format.md vocabulary)."""
+    ``maneuver`` (docs/formats.md vocabulary)."""
 
     name: str
     time_s: NDArray[np.float64]

@@ -1,4 +1,4 @@
-"""Method selection per test point and axis (methods-transient T8, record-format.md).
+"""Method selection per test point and axis (docs/method.md §T8, docs/formats.md).
 
 ``method = "auto" | "frequency_response" | "fourier_output_error" | "output_error"``. With
 ``auto``: piloted or automated sweeps (or multisines) of at least 20 s in the axis go to the
@@ -44,7 +44,7 @@ def choose_method(durations_s: Sequence[float], maneuvers: Sequence[str],
     durations_s : sequence of float
         Record lengths (s).
     maneuvers : sequence of str
-        Their maneuver kinds (record-format.md vocabulary), same order.
+        Their maneuver kinds (docs/formats.md vocabulary), same order.
     requested : str
         ``auto`` or one of :data:`METHODS` (kept, with the reason "requested").
 

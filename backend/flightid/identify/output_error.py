@@ -1,4 +1,4 @@
-"""Output error on whole transient records: in the frequency domain (methods-transient T3) and
+"""Output error on whole transient records: in the frequency domain (docs/method.md §T3) and
 in the time domain (T4), on the structures of :mod:`flightid.identify.structures` (Eqs. 7/8,
 reduced ones, any subset of surfaces), with ordinary and colored-residual Cramér-Rao bounds
 (T5, :mod:`flightid.identify.bounds`) and the adequacy diagnostics of T6. Results are
