@@ -277,10 +277,7 @@ def test_stage_functions_on_a_campaign_without_sweeps_or_lss(quick_campaign: Pat
     assert fr["frequency_responses"] == {}
 
 
-def test_doublets_only_say_why_there_is_no_point_model(quick_campaign: Path, tmp_path: Path,
-                                                       capsys) -> None:
-    """Honest labels on data without sweeps: the run says per axis why the frequency-response
-    path made no point model, and exits 1 (not a silent success)."""
+def _doublets_only(quick_campaign: Path, tmp_path: Path) -> Path:
     import shutil
     import tomllib
 
@@ -293,9 +290,39 @@ def test_doublets_only_say_why_there_is_no_point_model(quick_campaign: Path, tmp
     for r in doc["record"]:
         shutil.copy(quick_campaign.parent / r["file"], tmp_path / r["file"])
     (tmp_path / "campaign.toml").write_text(tomli_w.dumps(doc))
-    code = main(["pipeline", str(tmp_path / "campaign.toml"), "--out", str(tmp_path / "out")])
-    err = capsys.readouterr().err
-    assert code == 1
-    for axis, has in (("longitudinal", "doublet x1"), ("lateral", "doublet x2")):
-        assert f"TP3 {axis}: no point model by frequency responses: no sweep or multisine of at " \
-            f"least 20 s (records: {has})" in err, err
+    return tmp_path / "campaign.toml"
+
+
+def test_doublets_only_go_to_the_transient_path(quick_campaign: Path, tmp_path: Path) -> None:
+    """Honest labels on data without sweeps: the run says why the frequency-response path has
+    nothing, identifies by output error (docs/method.md §T8) and records the method and its
+    diagnostics; Mde and Zw, which one pitch doublet determines, come out near the truth."""
+    manifest = _doublets_only(quick_campaign, tmp_path)
+    got = run_identify(manifest, tmp_path / "out", test_points=["TP3"], axes=["longitudinal"])
+    assert not got["failures"], got["failures"]
+    assert any("TP3 longitudinal: no point model by frequency responses: no sweep or multisine "
+               "of at least 20 s (records: doublet x1)" in m for m in got["messages"])
+    (pm,) = got["point_models"]
+    assert pm["method"] == "output_error" and "no sweep of 20 s" in pm["method_reason"]
+    assert pm["records"] == ["tp3_doublet_pitch"] and "inadequate" in pm["diagnostics"]
+    truth = json.loads((quick_campaign.parent / "truth.json").read_text())
+    lon = truth["conditions"]["TP3"]["longitudinal"]
+    for k in ("Mde", "Zw", "Mq"):
+        err = pm["parameters"][k]["value"] / lon[k] - 1.0
+        print(f"TP3 {k} from one doublet: {100 * err:+.1f} % (CR {pm['parameters'][k]['cr_percent']:.1f} %)")
+        assert abs(err) < 0.10, k
+
+
+def test_nothing_to_identify_exits_1(quick_campaign: Path, tmp_path: Path, capsys) -> None:
+    import shutil
+    import tomllib
+
+    import tomli_w
+
+    doc = tomllib.loads(quick_campaign.read_text())
+    doc["record"] = [r for r in doc["record"] if r["maneuver"] == "trim"]
+    for r in doc["record"]:
+        shutil.copy(quick_campaign.parent / r["file"], tmp_path / r["file"])
+    (tmp_path / "campaign.toml").write_text(tomli_w.dumps(doc))
+    assert main(["pipeline", str(tmp_path / "campaign.toml"), "--out", str(tmp_path / "o")]) == 1
+    assert "0 point models" in capsys.readouterr().out

@@ -13,13 +13,15 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from flightid.errors import FlightIdError
+from flightid.io.records import (FREQUENCY_RESPONSE_MANEUVERS, IDENTIFICATION_METHODS,
+                                 SHORT_FOR_METHOD_S, TRANSIENT_MANEUVERS)
 
-METHODS: tuple[str, ...] = ("auto", "frequency_response", "fourier_output_error", "output_error")
-SWEEP_KINDS: frozenset[str] = frozenset({"sweep", "multisine"})
-TRANSIENT_KINDS: frozenset[str] = frozenset({"doublet", "3211", "multistep", "pulse", "sweep",
-                                             "multisine", "other"})
+METHODS: tuple[str, ...] = IDENTIFICATION_METHODS
+SWEEP_KINDS: frozenset[str] = frozenset(FREQUENCY_RESPONSE_MANEUVERS)
+TRANSIENT_KINDS: frozenset[str] = frozenset({*TRANSIENT_MANEUVERS, *FREQUENCY_RESPONSE_MANEUVERS,
+                                             "other"})
 """Maneuvers the transient path can use (a short sweep included)."""
-MIN_SWEEP_S: float = 20.0
+MIN_SWEEP_S: float = SHORT_FOR_METHOD_S["sweep"]
 """A sweep shorter than this goes to the transient path (T8)."""
 MIN_TRANSIENT_S: float = 3.0
 """Below this a record is short for the transient path (a warning: its 1 s trim segment and a

@@ -45,6 +45,7 @@ from flightid.errors import FlightIdError, Problem
 from flightid.io.records import (
     AXES,
     FREQUENCY_RESPONSE_MANEUVERS,
+    IDENTIFICATION_METHODS,
     MANEUVERS,
     Code,
     Record,
@@ -78,7 +79,7 @@ _LOADING_KEYS = ({"name", "weight_lb", "xcg_in", "zcg_in", "fuel_lb"}
 _TEST_POINT_KEYS = {"id", "alt_ft", "kias", "vtas_ftps", "qbar_psf", "loading"}
 _RECORD_KEYS = {"file", "test_point", "maneuver", "axis", "excited_input", "loading", "name",
                 "mapping", "units"}
-_ID_KEYS = {"test_point", "axis", "fixed", "eliminated", "free", "constraints"}
+_ID_KEYS = {"test_point", "axis", "fixed", "eliminated", "free", "constraints", "method"}
 _CONSTRAINT_KEYS = {"parameter", "from", "equation", "note"}
 
 
@@ -128,12 +129,15 @@ class IdentificationSpec:
     eliminated: tuple[str, ...] = ()
     free: tuple[str, ...] = ()
     constraints: tuple[dict[str, Any], ...] = ()
+    method: str = "auto"
+    """``auto`` (docs/method.md §T8), ``frequency_response``, ``fourier_output_error`` or
+    ``output_error``."""
 
     def to_dict(self) -> dict[str, Any]:
         """The ``[[identification]]`` table (TOML- and JSON-ready)."""
         return {"test_point": self.test_point, "axis": self.axis, "fixed": dict(self.fixed),
                 "eliminated": list(self.eliminated), "free": list(self.free),
-                "constraints": [dict(c) for c in self.constraints]}
+                "constraints": [dict(c) for c in self.constraints], "method": self.method}
 
 
 @dataclass
@@ -382,9 +386,11 @@ def _parse_identification(p: _Parser, t: Mapping[str, Any],
             for name in eq:
                 p.number(eq, name, f"{at}.equation")
         constraints.append(dict(c))
+    method = p.string(t, "method", where, required=False, choices=IDENTIFICATION_METHODS)
     if tp is None or axis is None:
         return None
-    return IdentificationSpec(tp, axis, fixed, eliminated, free, tuple(constraints))
+    return IdentificationSpec(tp, axis, fixed, eliminated, free, tuple(constraints),
+                              method or "auto")
 
 
 def _parse_identifications(p: _Parser, doc: Mapping[str, Any],

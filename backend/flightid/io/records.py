@@ -37,6 +37,11 @@ MANEUVERS = ("sweep", "multisine", "doublet", "3211", "multistep", "pulse", "lss
 multistep. Sweeps and multisines feed the frequency-response path; every other excitation the
 transient path."""
 FREQUENCY_RESPONSE_MANEUVERS = ("sweep", "multisine")
+TRANSIENT_MANEUVERS = ("doublet", "3211", "multistep", "pulse")
+"""Excitations of the transient path; a sweep or multisine shorter than
+``SHORT_FOR_METHOD_S["sweep"]`` joins them."""
+IDENTIFICATION_METHODS = ("auto", "frequency_response", "fourier_output_error", "output_error")
+"""``method`` of an ``[[identification]]`` table (docs/method.md §T8)."""
 AXES = ("pitch", "roll", "yaw", "throttle", "flaperon", "none")
 SHORT_FOR_METHOD_S: dict[str, float] = {
     "sweep": 20.0, "multisine": 20.0, "doublet": 3.0, "3211": 5.0, "multistep": 5.0, "pulse": 2.0,

@@ -123,16 +123,17 @@ def modes_list(result: PointModelResult) -> list[dict[str, Any]]:
     return out
 
 
-def point_model_dict(run: Run, ar: AxisResponses, loading: str, trim: Mapping[str, float],
-                     result: PointModelResult, data: Sequence[ResponseData],
-                     dropped: Sequence[dict[str, Any]], cfg: Mapping[str, Any],
-                     corr: SensorCorrections) -> dict[str, Any]:
-    """One ``point_models`` entry of results.json (schema in :mod:`flightid.pipeline`)."""
+def model_dict(run: Run, test_point: str, axis: str, loading: str, trim: Mapping[str, float],
+               result: PointModelResult, cfg: Mapping[str, Any], corr: SensorCorrections, *,
+               records: Sequence[str]) -> dict[str, Any]:
+    """The fields of a ``point_models`` entry that both paths share (schema in
+    :mod:`flightid.pipeline`): parameters, costs, modes, flags, the method and its
+    diagnostics."""
     def row(p: ParameterEstimate) -> dict[str, Any]:
         return {k: v for k, v in p.to_dict().items() if k != "name"}
 
     params = {p.name: row(p) for p in result.parameters}
-    if ar.axis == "longitudinal":
+    if axis == "longitudinal":
         # thrust is not an identified input (sweeps at fixed throttle): along body x through
         # the cg, Xdt = 1/m, Zdt = Mdt = 0 (flightid.conventions), as the LSS equations use,
         # unless the manifest fixes them
@@ -140,8 +141,46 @@ def point_model_dict(run: Run, ar: AxisResponses, loading: str, trim: Mapping[st
         for k, v in (("Xdt", 1.0 / m), ("Zdt", 0.0), ("Mdt", 0.0)):
             params.setdefault(k, row(ParameterEstimate(k, v, "fixed",
                                                        note="thrust along body x through the cg")))
-    costs = {f"{c.output}/{c.input}": c.cost for c in result.costs}
-    bands = {f"{c.output}/{c.input}": list(c.band_radps) for c in result.costs}
+    flags = result.flags
+    return {
+        "id": f"{test_point}/{loading}/{axis}",
+        "test_point": test_point, "loading": loading, "axis": axis,
+        "alt_ft": trim.get("alt_ft"), "kias": trim.get("kias"), "mach": trim.get("mach"),
+        "trim": dict(trim),
+        "structure": result.structure.name, "inputs": list(result.structure.inputs),
+        "outputs": list(result.structure.outputs),
+        "parameters": params, "free": list(result.free),
+        "correlation": {"names": list(result.free), "matrix": result.correlation},
+        "constraints": [c.to_dict() for c in result.parameter_set.constraints.values()],
+        "costs": {f"{c.output}/{c.input}": c.cost for c in result.costs},
+        "bands": {f"{c.output}/{c.input}": list(c.band_radps) for c in result.costs},
+        "j_total": result.j_total, "j_ave": result.j_ave,
+        "modes": modes_list(result),
+        "eigenvalues": [[z.real, z.imag] for z in result.eigenvalues],
+        "flags": {"j_ave_ok": flags.j_ave_ok, "high_cost_responses": list(flags.high_cost_responses),
+                  "high_cr": list(flags.high_cr),
+                  "high_insensitivity": list(flags.high_insensitivity),
+                  "correlated_pairs": [list(p) for p in flags.correlated_pairs],
+                  "all_ok": flags.all_ok},
+        "structure_log": [s.__dict__ for s in result.log],
+        "config": cfg, "sensor_corrections": corr.to_dict(),
+        "method": result.method, "diagnostics": dict(result.diagnostics),
+        "records": list(records),
+        "optimizer_message": result.optimizer_message,
+        "verification": {"jrms": {}},
+        "provisional": True,
+    }
+
+
+def point_model_dict(run: Run, ar: AxisResponses, loading: str, trim: Mapping[str, float],
+                     result: PointModelResult, data: Sequence[ResponseData],
+                     dropped: Sequence[dict[str, Any]], cfg: Mapping[str, Any],
+                     corr: SensorCorrections) -> dict[str, Any]:
+    """One ``point_models`` entry of the frequency-response path: :func:`model_dict` with the
+    fitted responses (Fig. 16) and the responses left out."""
+    out = model_dict(run, ar.test_point, ar.axis, loading, trim, result, cfg, corr,
+                     records=ar.records)
+    costs, bands = out["costs"], out["bands"]
     responses = []
     for d in data:
         name = f"{d.output}/{d.input}"
@@ -160,33 +199,8 @@ def point_model_dict(run: Run, ar: AxisResponses, loading: str, trim: Mapping[st
                           "fit_phase_deg": _align_phase(np.asarray(fc["phase_deg"])[k],
                                                         np.asarray(dc["phase_deg"])),
                           "band_radps": [lo, hi], "cost": costs[name]})
-    flags = result.flags
-    return {
-        "id": f"{ar.test_point}/{loading}/{ar.axis}",
-        "test_point": ar.test_point, "loading": loading, "axis": ar.axis,
-        "alt_ft": trim.get("alt_ft"), "kias": trim.get("kias"), "mach": trim.get("mach"),
-        "trim": dict(trim),
-        "structure": result.structure.name, "inputs": list(result.structure.inputs),
-        "outputs": list(result.structure.outputs),
-        "parameters": params, "free": list(result.free),
-        "correlation": {"names": list(result.free), "matrix": result.correlation},
-        "constraints": [c.to_dict() for c in result.parameter_set.constraints.values()],
-        "costs": costs, "bands": bands, "j_total": result.j_total, "j_ave": result.j_ave,
-        "modes": modes_list(result),
-        "eigenvalues": [[z.real, z.imag] for z in result.eigenvalues],
-        "flags": {"j_ave_ok": flags.j_ave_ok, "high_cost_responses": list(flags.high_cost_responses),
-                  "high_cr": list(flags.high_cr),
-                  "high_insensitivity": list(flags.high_insensitivity),
-                  "correlated_pairs": [list(p) for p in flags.correlated_pairs],
-                  "all_ok": flags.all_ok},
-        "structure_log": [s.__dict__ for s in result.log],
-        "config": cfg, "sensor_corrections": corr.to_dict(),
-        "frequency_response_method": ar.method, "records": list(ar.records),
-        "responses": responses, "dropped_responses": list(dropped),
-        "optimizer_message": result.optimizer_message,
-        "verification": {"jrms": {}},
-        "provisional": True,
-    }
+    return out | {"frequency_response_method": ar.method, "responses": responses,
+                  "dropped_responses": list(dropped)}
 
 
 def _align_phase(fit_deg: np.ndarray, data_deg: np.ndarray) -> np.ndarray:

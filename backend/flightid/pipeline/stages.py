@@ -13,7 +13,9 @@ from flightid.errors import FlightIdError
 from flightid.io.campaign import identification_specs, load_campaign, validate_campaign
 from flightid.physics.atmosphere import isa, kias_to_vtas
 from flightid.checks.corrections import SensorCorrections
+from flightid.identify.method import MethodChoice
 from flightid.pipeline.checks import checks_stage
+from flightid.pipeline.transient import TRANSIENT_PATH, axis_method, fit_transient_axis
 from flightid.pipeline.common import Progress, Run, trim_dict, window_mean
 from flightid.pipeline.identification import fit_axis, point_model_dict
 from flightid.pipeline.lss import lss_for_point
@@ -129,6 +131,29 @@ def _failure(results: dict[str, Any], run: Run, pm_id: str, tp: str, loading: st
     run.note(f"{pm_id}: {stage} failed: {msg}")
 
 
+def _methods(run: Run, tps: Sequence[str], axes: Sequence[str]
+             ) -> dict[tuple[str, str], MethodChoice | None]:
+    """The identification method of every selected test point and axis (docs/method.md §T8),
+    its reason and warnings noted when it is not the frequency-response path."""
+    out: dict[tuple[str, str], MethodChoice | None] = {}
+    for tp in tps:
+        for axis in axes:
+            spec = next((s for s in run.campaign.identification if s.test_point == tp
+                         and s.axis == axis), None)
+            try:
+                choice = axis_method(run, tp, axis, spec.method if spec else "auto")
+            except FlightIdError as err:
+                run.note(f"{tp} {axis}: {err}")
+                choice = None
+            out[(tp, axis)] = choice
+            if choice is not None:
+                for warning in choice.warnings:
+                    run.note(f"{tp} {axis}: {warning}")
+                if choice.method in TRANSIENT_PATH:
+                    run.note(f"{tp} {axis}: {choice.method} ({choice.reason})")
+    return out
+
+
 def _selected(params: Mapping[str, Any], run: Run) -> tuple[list[str], tuple[str, ...]]:
     tps = list(params.get("test_points") or run.campaign.test_points)
     unknown = [t for t in tps if t not in run.campaign.test_points]
@@ -202,9 +227,13 @@ def run_until(run: Run, results: dict[str, Any], last: str, params: Mapping[str,
             results["frequency_responses"] = fr
     if approved is None and stop >= ORDER.index("identify"):
         with run.stage("identify", FRACTION["identify"]):
+            choices = _methods(run, tps, axes)
             n = max(1, len(st.responses))
             for k, ((tp, axis), ar) in enumerate(st.responses.items()):
                 run.check_cancel()
+                if choices.get((tp, axis)) is not None and \
+                        choices[(tp, axis)].method in TRANSIENT_PATH:
+                    continue
                 run.report(FRACTION["identify"] + (FRACTION["verify"] - FRACTION["identify"])
                            * k / n, f"identify {tp} {axis}")
                 loading = run.campaign.test_points[tp].loading
@@ -225,6 +254,26 @@ def run_until(run: Run, results: dict[str, Any], last: str, params: Mapping[str,
                     st.lss[tp]["speed_derivatives"] = {
                         k2: result.values[k2] for k2 in ("Xu", "Zu", "Mu")
                         if k2 in result.values}
+            for (tp, axis), choice in choices.items():
+                if choice is None or choice.method not in TRANSIENT_PATH:
+                    continue
+                run.check_cancel()
+                run.report(FRACTION["identify"], f"identify {tp} {axis} ({choice.method})")
+                loading = run.campaign.test_points[tp].loading
+                pm_id = f"{tp}/{loading}/{axis}"
+                if tp not in st.trims:
+                    _failure(results, run, pm_id, tp, loading, axis, "identify", FlightIdError(
+                        "no_trim", f"{tp}: no record gives this point's trim", field=tp))
+                    continue
+                try:
+                    result, pm = fit_transient_axis(
+                        run, tp, axis, loading, st.trims[tp],
+                        st.lss.get(tp) if axis == "longitudinal" else None, choice)
+                except Exception as err:  # noqa: BLE001 - one model's failure must not stop the others
+                    _failure(results, run, pm_id, tp, loading, axis, "identify", err)
+                    continue
+                st.models[pm_id] = result
+                results["point_models"].append(pm)
     if approved is None and stop >= ORDER.index("verify"):
         with run.stage("verify", FRACTION["verify"]):
             for pm in results["point_models"]:
