@@ -100,9 +100,9 @@ def test_zip_paths_cannot_escape(service):
             zf.writestr(rel, text)
         zf.writestr("../../evil.txt", "x")
     r = service.client.post("/api/campaigns/upload", files={"files": ("c.zip", buf.getvalue())})
-    assert r.status_code == 201, r.text
+    assert assert_problem(r, 422, "unsafe_path")["file"] == "../../evil.txt"  # refused, not renamed
     assert not (service.data_dir.parent / "evil.txt").exists() and not (service.data_dir / "evil.txt").exists()
-    assert "evil.txt" not in r.json()["files"]
+    assert service.count("campaign") == 0 and service.stored_files() == [] and service.tmp_leftovers() == []
 
 
 def test_manifest_alone_names_its_missing_files(service):

@@ -16,7 +16,7 @@ from flightid.errors import FlightIdError, Problem
 
 MEDIA_TYPE = "application/problem+json"
 TYPE_BASE = "urn:flightid:problem:"
-STATUS_OF_CODE = {"file_too_large": 413, "not_available": 501}
+STATUS_OF_CODE = {"file_too_large": 413, "too_many_entries": 413, "not_available": 501}
 """FlightIdError codes whose HTTP status is not 422 (the input was understood but is unusable)."""
 
 

@@ -8,6 +8,7 @@ from pathlib import Path
 from pydantic import Field
 
 import flightid
+from flightid.io.records import Hdf5Limits
 
 REPO_FRONTEND = Path(flightid.__file__).resolve().parents[2] / "frontend"
 """The dashboard folder of a source checkout (``frontend/`` next to ``backend/``)."""
@@ -24,6 +25,16 @@ class Settings(BaseSettings):
                                   "upload, or one file of a campaign")
     max_campaign_bytes: int = Field(4 * 1024**3, gt=0, description="largest whole-campaign upload (bytes, all its "
                                     "files unpacked)")
+    max_zip_members: int = Field(10_000, gt=0, description="most entries (files and folders) in an uploaded zip")
+    max_zip_ratio: float = Field(100.0, gt=1, description="largest unpacked/packed size ratio of a zip member "
+                                 "and of the whole zip (beyond 1 MiB unpacked): a zip bomb is refused unopened")
+    max_hdf5_values: int = Field(Hdf5Limits.values, gt=0, description="most numbers all datasets of an uploaded "
+                                 "HDF5 file may declare together (checked before reading)")
+    max_hdf5_attr_bytes: int = Field(Hdf5Limits.attr_bytes, gt=0, description="largest attribute of an uploaded "
+                                     "HDF5 file (bytes)")
+    max_hdf5_objects: int = Field(Hdf5Limits.objects, gt=0, description="most links, groups, datasets and "
+                                  "attributes in an uploaded HDF5 file")
+    max_hdf5_records: int = Field(Hdf5Limits.records, gt=0, description="most /records members of one HDF5 file")
     host: str = "127.0.0.1"
     port: int = 8000
     extra_executors: str = Field("", description="more job kinds: module:attribute[,module:attribute]")
@@ -31,6 +42,11 @@ class Settings(BaseSettings):
     stale_after_s: float = Field(30.0, gt=0, description="a running job silent this long is re-queued (s)")
     frontend_dir: Path = Field(REPO_FRONTEND, description="the dashboard's static files, served at /")
     retry_after_s: int = Field(1, ge=0, description="Retry-After sent with 202 Accepted (s)")
+
+    @property
+    def hdf5_limits(self) -> Hdf5Limits:
+        return Hdf5Limits(values=self.max_hdf5_values, attr_bytes=self.max_hdf5_attr_bytes,
+                          objects=self.max_hdf5_objects, records=self.max_hdf5_records)
 
     @property
     def db_url(self) -> str:

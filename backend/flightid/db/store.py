@@ -2,7 +2,9 @@
 
 Files live under ``DATA_DIR/files/ab/cdef...`` (sha256 hex, first two digits as folder). A file is
 written under a temporary name in ``DATA_DIR/tmp`` first and only renamed into the store once it
-has been validated, so a failed upload leaves nothing behind.
+has been validated, so a failed upload leaves nothing behind. The store moves only files of its own
+``tmp`` folder and removes only blobs it created: any other path it is given is copied, never
+moved or unlinked.
 """
 
 from __future__ import annotations
@@ -10,6 +12,8 @@ from __future__ import annotations
 import hashlib
 import os
 import shutil
+import stat
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -18,6 +22,7 @@ from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
 from flightid.db import models
+from flightid.io.paths import inside
 
 CHUNK = 1 << 20
 
@@ -38,23 +43,51 @@ class BlobStore:
     def job_dir(self, job_id: int) -> Path:
         return self.data_dir / "jobs" / str(job_id)
 
-    def put(self, tmp_path: Path) -> tuple[str, int]:
-        """Move a validated temporary file into the store; returns (sha256, size in bytes).
-        An identical file already stored is kept and the temporary one removed."""
-        sha, size = sha256_file(tmp_path)
+    def owns(self, path: Path) -> bool:
+        """Whether ``path`` is a temporary file of this store: a regular file with no other name
+        (no hard link elsewhere), not a symlink, under ``tmp_dir`` with symlinks resolved."""
+        try:
+            st = os.lstat(path)
+            real = Path(path).resolve(strict=True)
+        except (OSError, RuntimeError):
+            return False
+        return stat.S_ISREG(st.st_mode) and st.st_nlink == 1 and real.is_relative_to(self.tmp_dir.resolve())
+
+    def put(self, path: Path) -> tuple[str, int, bool]:
+        """Store a validated file; returns (sha256, size in bytes, whether this call created the
+        blob). A temporary file of the store (:meth:`owns`) is moved in (removed when an identical
+        blob is stored already); any other file is copied and left untouched."""
+        if not self.owns(path):
+            self.tmp_dir.mkdir(parents=True, exist_ok=True)
+            fd, name = tempfile.mkstemp(dir=self.tmp_dir, suffix=".put")
+            try:
+                with os.fdopen(fd, "wb") as out, open(path, "rb") as src:
+                    shutil.copyfileobj(src, out, CHUNK)
+            except BaseException:
+                Path(name).unlink(missing_ok=True)
+                raise
+            path = Path(name)
+        sha, size = sha256_file(path)
         dest = self.path(sha)
-        if dest.exists():
-            tmp_path.unlink()
-        else:
-            dest.parent.mkdir(parents=True, exist_ok=True)
-            os.replace(tmp_path, dest)
-        return sha, size
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        try:
+            os.link(path, dest)  # atomic: never replaces a blob stored meanwhile
+            created = True
+        except FileExistsError:
+            created = False
+        except OSError:  # a file system without hard links
+            created = not dest.exists()
+            if created:
+                os.replace(path, dest)
+                return sha, size, created
+        path.unlink()
+        return sha, size, created
 
     def materialize(self, files: dict[str, str], dest: Path) -> Path:
         """Lay out stored files under ``dest`` with their campaign-relative names (hard links
         where possible); returns ``dest``."""
         for rel, sha in files.items():
-            target = dest / rel
+            target = inside(dest, rel)
             target.parent.mkdir(parents=True, exist_ok=True)
             if target.exists():
                 target.unlink()

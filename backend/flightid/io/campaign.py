@@ -22,6 +22,10 @@ keys (Table 4 of the paper) are accepted and divided by g = 32.174 ft/s^2. A ``[
 known ones are kept in ``RecordEntry.extra`` (``validation = true``, ``kias`` of an off-point
 record) and passed on as record metadata. Problems name the manifest file and the field, e.g.
 ``record[3].file`` (tables counted from 1 in file order).
+
+A record ``file`` is a path relative to the manifest's folder and must stay in it: absolute paths,
+``..``, control characters and symlinks leading out are ``unsafe_path`` (:mod:`flightid.io.paths`),
+so a manifest cannot make anyone read, say, ``/etc/passwd``.
 """
 
 from __future__ import annotations
@@ -41,10 +45,12 @@ from flightid import units as U
 from flightid.aircraft import Geometry, Loading
 from flightid.conventions import LBFT2_TO_SLUGFT2
 from flightid.errors import FlightIdError, Problem
+from flightid.io.paths import inside, safe_name
 from flightid.io.records import (
     AXES,
     MANEUVERS,
     Code,
+    Hdf5Limits,
     Record,
     atomic_write,
     hdf5_record_names,
@@ -136,7 +142,11 @@ class IdentificationSpec:
 
 @dataclass
 class Campaign:
-    """A loaded manifest; ``root`` is its directory, record files are relative to it."""
+    """A loaded manifest; ``root`` is its directory, record files are relative to it.
+
+    ``located`` maps a record ``file`` to where it really is when that is not ``root / file``
+    (an upload whose files lost their folders); the caller vouches for those paths.
+    """
 
     path: Path
     root: Path
@@ -146,6 +156,7 @@ class Campaign:
     records: list[RecordEntry]
     identification: list[IdentificationSpec] = field(default_factory=list)
     extra: dict[str, Any] = field(default_factory=dict)
+    located: dict[str, Path] = field(default_factory=dict)
 
     def with_identification(self, specs: Iterable[IdentificationSpec]) -> "Campaign":
         """A copy in which ``specs`` replace the manifest's tables of the same test point and
@@ -156,7 +167,27 @@ class Campaign:
                                              if (s.test_point, s.axis) not in given] + new)
 
     def record_path(self, entry: RecordEntry) -> Path:
-        return self.root / entry.file
+        """Where the file of ``entry`` is; ``unsafe_path`` if it would be outside ``root``."""
+        if entry.file in self.located:
+            return self.located[entry.file]
+        index = next((i for i, e in enumerate(self.records, 1) if e is entry), None)
+        return inside(self.root, entry.file, file=self.path.name,
+                      field=None if index is None else f"record[{index}].file")
+
+    def missing_files(self) -> list[Problem]:
+        """A problem for each record file that is not there (or not allowed: ``unsafe_path``)."""
+        problems = []
+        for i, entry in enumerate(self.records, 1):
+            try:
+                found = self.record_path(entry).is_file()
+            except FlightIdError as err:
+                problems += err.problems
+                continue
+            if not found:
+                problems.append(Problem(Code.MISSING_FILE, f"record file {entry.file!r} not found "
+                                        "(paths are relative to the manifest's folder)",
+                                        file=entry.file, field=f"record[{i}].file"))
+        return problems
 
     def entry_metadata(self, entry: RecordEntry) -> dict[str, str]:
         """Metadata the manifest gives a record: maneuver, axis, test point, loading, extras."""
@@ -171,19 +202,20 @@ class Campaign:
                 meta[key] = str(value).lower() if isinstance(value, bool) else str(value)
         return {k: str(v) for k, v in meta.items()}
 
-    def load_record(self, entry: RecordEntry) -> Record:
-        """The record of ``entry`` in engine units; manifest metadata wins over the file's."""
+    def load_record(self, entry: RecordEntry, *, limits: Hdf5Limits | None = None) -> Record:
+        """The record of ``entry`` in engine units; manifest metadata wins over the file's;
+        ``limits`` bound what an HDF5 file may declare."""
         path = self.record_path(entry)
         meta = self.entry_metadata(entry)
         try:
             if sniff_format(path) == "hdf5":
-                names = hdf5_record_names(path) if entry.name is None else []
+                names = hdf5_record_names(path, limits) if entry.name is None else []
                 if len(names) > 1:
                     raise FlightIdError(Code.BAD_MANIFEST, f"file holds {len(names)} records "
                                         f"({', '.join(names)}); select one with name = ...",
                                         file=path.name, field="name")
                 return read_hdf5(path, entry.mapping, entry.units, name=entry.name,
-                                 metadata=meta)[0]
+                                 metadata=meta, limits=limits)[0]
             return read_csv(path, entry.mapping, entry.units, name=entry.name, metadata=meta)
         except FlightIdError as err:
             for p in err.problems:  # name the file as the manifest does
@@ -321,6 +353,12 @@ def _parse_loading(p: _Parser, t: Mapping[str, Any], where: str) -> Loading | No
 
 def _parse_record(p: _Parser, t: Mapping[str, Any], where: str) -> RecordEntry | None:
     file = p.string(t, "file", where)
+    if file is not None:
+        try:
+            safe_name(file, file=p.file, field=f"{where}.file")
+        except FlightIdError as err:
+            p.problems += err.problems
+            file = None
     maneuver = p.string(t, "maneuver", where, choices=MANEUVERS)
     axis = p.string(t, "axis", where, required=False, choices=AXES) or "none"
     opt = {k: p.string(t, k, where, required=False)
@@ -481,22 +519,12 @@ def _read_manifest(path: Path) -> tuple[Campaign | None, list[Problem]]:
     except FileNotFoundError:
         return None, [Problem(Code.MISSING_FILE, "manifest not found", file=path.name)]
     except (OSError, UnicodeDecodeError) as e:
-        return None, [Problem(Code.UNREADABLE_FILE, f"cannot read manifest: {e}", file=path.name)]
+        return None, [Problem(Code.UNREADABLE_FILE, f"cannot read manifest: {getattr(e, 'strerror', None) or e}", file=path.name)]
     except tomllib.TOMLDecodeError as e:
         m = re.search(r"line (\d+)", str(e))
         return None, [Problem(Code.BAD_MANIFEST, f"not valid TOML: {e}", file=path.name,
                               row=int(m.group(1)) if m else None)]
     return _parse_doc(doc, path)
-
-
-def _file_problems(campaign: Campaign) -> list[Problem]:
-    problems = []
-    for i, entry in enumerate(campaign.records, 1):
-        if not campaign.record_path(entry).is_file():
-            problems.append(Problem(Code.MISSING_FILE, f"record file {entry.file!r} not found "
-                                    f"under {campaign.root}", file=entry.file,
-                                    field=f"record[{i}].file"))
-    return problems
 
 
 def load_campaign(path: str | os.PathLike[str], *, check_files: bool = True) -> Campaign:
@@ -507,7 +535,7 @@ def load_campaign(path: str | os.PathLike[str], *, check_files: bool = True) -> 
     """
     campaign, problems = _read_manifest(Path(path))
     if campaign is not None and check_files:
-        problems += _file_problems(campaign)
+        problems += campaign.missing_files()
     if problems or campaign is None:
         raise FlightIdError.from_problems(problems)
     return campaign
@@ -537,11 +565,11 @@ def validate_campaign(path: str | os.PathLike[str]) -> list[Problem]:
     campaign, problems = _read_manifest(Path(path))
     if campaign is None:
         return problems
-    missing = _file_problems(campaign)
+    missing = campaign.missing_files()
     problems += missing
-    absent = {p.file for p in missing}
+    absent = {p.field for p in missing}
     for i, entry in enumerate(campaign.records, 1):
-        if entry.file not in absent:
+        if f"record[{i}].file" not in absent:
             problems += _record_problems(campaign, i, entry)
     return problems
 

@@ -11,10 +11,12 @@ escapes a reader. Writers are atomic (temporary file in the target directory, th
 from __future__ import annotations
 
 import csv
+import math
 import os
 import re
 import tempfile
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 from enum import StrEnum
 from pathlib import Path
@@ -25,6 +27,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from flightid import units as U
 from flightid.errors import FlightIdError
+from flightid.io.paths import UNSAFE_PATH
 
 FORMAT_VERSION = "1"
 """Value of the ``flightid-record`` marker (CSV comment, HDF5 root attribute)."""
@@ -70,6 +73,9 @@ class Code(StrEnum):
     UNREADABLE_FILE = "unreadable_file"
     UNKNOWN_FORMAT = "unknown_format"
     WRITE_FAILED = "write_failed"
+    UNSAFE_PATH = UNSAFE_PATH
+    UNSAFE_HDF5 = "unsafe_hdf5"
+    TOO_MANY_ENTRIES = "too_many_entries"
     # campaign manifest (flightid.io.campaign)
     BAD_MANIFEST = "bad_manifest"
     MISSING_FIELD = "missing_field"
@@ -307,15 +313,16 @@ def sniff_format(path: str | os.PathLike[str]) -> str:
     return "hdf5" if head == HDF5_SIGNATURE else "csv"
 
 
-def read_records(path: str | os.PathLike[str], **kw: Any) -> list[Record]:
+def read_records(path: str | os.PathLike[str], *, limits: Hdf5Limits | None = None,
+                 **kw: Any) -> list[Record]:
     """All records of a CSV or HDF5 file, told apart by content (HDF5 signature) not extension.
 
-    Keyword arguments go to :func:`read_csv` or :func:`read_hdf5`. A file named ``.h5``/``.hdf5``
-    without the signature is ``not_hdf5``.
+    Keyword arguments go to :func:`read_csv` or :func:`read_hdf5` (``limits`` to the latter
+    only). A file named ``.h5``/``.hdf5`` without the signature is ``not_hdf5``.
     """
     path = Path(path)
     if sniff_format(path) == "hdf5":
-        return read_hdf5(path, **kw)
+        return read_hdf5(path, limits=limits, **kw)
     if path.suffix.lower() in (".h5", ".hdf5"):
         _check_size(path, kw.get("max_bytes", DEFAULT_MAX_BYTES))
         raise FlightIdError(Code.NOT_HDF5, "named like HDF5 but has no HDF5 signature",
@@ -723,33 +730,159 @@ def _resample(bases: list[_Base], file: str) -> tuple[NDArray[np.float64],
     return time, channels, units, report
 
 
+@dataclass(frozen=True, kw_only=True)
+class Hdf5Limits:
+    """What an HDF5 file may declare; checked on its metadata before any value is read.
+
+    ``values``: numbers in all its datasets together (each becomes a float64, 8 bytes of memory;
+    a dataset can declare a shape far beyond the bytes written, its fill value stands for the
+    rest); ``attr_bytes``: bytes of one attribute; ``objects``: links, groups, datasets and
+    attributes in all; ``records``: members of ``/records``.
+    """
+
+    values: int = 64 * 1024**2
+    attr_bytes: int = 1024**2
+    objects: int = 10_000
+    records: int = 1000
+
+
+VLEN_ATTR_ITEMS = 256
+"""Most elements of one variable-length (string) attribute: their sizes are known only once read."""
+
+
+def _h5_reason(err: BaseException, path: Path) -> str:
+    """The HDF5 library's message without the server's path of the file."""
+    text = str(err).replace(os.fspath(path), path.name)
+    return re.sub(r"name = '[^']*'", f"name = '{path.name}'", text)
+
+
+def _attr_nbytes(value: Any) -> int:
+    if isinstance(value, str):
+        return len(value.encode("utf-8", errors="surrogatepass"))
+    if isinstance(value, bytes):
+        return len(value)
+    if isinstance(value, np.ndarray) and value.dtype.kind == "O":
+        return sum(_attr_nbytes(v) for v in value.flat)
+    return int(getattr(value, "nbytes", 0))
+
+
+def _check_hdf5(h5: Any, limits: Hdf5Limits, file: str) -> None:
+    """Refuse what would make the reader touch other files or memory beyond ``limits``: links
+    into other files (``h5py.ExternalLink``), datasets whose values live in other files
+    (external storage, virtual datasets), declared sizes beyond the limits."""
+    import h5py
+
+    seen = {"objects": 0, "values": 0}
+
+    def count(where: str) -> None:
+        seen["objects"] += 1
+        if seen["objects"] > limits.objects:
+            raise FlightIdError(Code.TOO_MANY_ENTRIES, f"more than {limits.objects} links, groups, "
+                                "datasets and attributes", file=file, column=where)
+
+    def check_attrs(obj: Any, where: str) -> None:
+        for key in obj.attrs:  # names only: no value is read here
+            count(where)
+            aid = obj.attrs.get_id(key)
+            n = 0 if aid.shape is None else math.prod(aid.shape)
+            vlen = aid.dtype.kind == "O" or h5py.check_vlen_dtype(aid.dtype) is not None
+            size = n * aid.dtype.itemsize
+            if vlen and n > VLEN_ATTR_ITEMS:
+                size = limits.attr_bytes + 1
+            elif vlen:  # the strings are in the file: bounded by its size
+                size = _attr_nbytes(obj.attrs[key])
+            if size > limits.attr_bytes:
+                raise FlightIdError(Code.FILE_TOO_LARGE, f"attribute {key!r} holds {size} bytes, the "
+                                    f"limit is {limits.attr_bytes}", file=file, column=where,
+                                    field=str(key))
+
+    def visit(name: str, link: Any) -> None:
+        where = "/" + name
+        count(where)
+        if isinstance(link, h5py.ExternalLink):
+            raise FlightIdError(Code.UNSAFE_HDF5, "links into other files are not allowed",
+                                file=file, column=where)
+        if isinstance(link, h5py.SoftLink):  # a path inside this file, checked where it leads
+            return
+        if not isinstance(link, h5py.HardLink):
+            raise FlightIdError(Code.UNSAFE_HDF5, f"unsupported link type {type(link).__name__}",
+                                file=file, column=where)
+        obj = h5.get(name)
+        if isinstance(obj, h5py.Dataset):
+            if obj.is_virtual or obj.external:
+                raise FlightIdError(Code.UNSAFE_HDF5, "datasets stored in other files (virtual or "
+                                    "external storage) are not allowed", file=file, column=where)
+            seen["values"] += int(obj.size or 0)
+            if seen["values"] > limits.values:
+                raise FlightIdError(Code.FILE_TOO_LARGE, f"dataset of shape {obj.shape} takes the "
+                                    f"file beyond {limits.values} values", file=file, column=where)
+        check_attrs(obj, where)
+
+    def visit_safely(name: str, link: Any) -> bool | None:
+        try:
+            visit(name, link)
+        except FlightIdError as err:  # raised through h5py's visit it would become a SystemError
+            refused.append(err)
+            return True  # stops the visit
+        return None
+
+    refused: list[FlightIdError] = []
+    check_attrs(h5, "/")
+    h5.visititems_links(visit_safely)
+    if refused:
+        raise refused[0]
+    records = h5.get("records", getlink=True)
+    if isinstance(records, h5py.HardLink) and isinstance(h5["records"], h5py.Group) and \
+            len(h5["records"]) > limits.records:
+        raise FlightIdError(Code.TOO_MANY_ENTRIES, f"{len(h5['records'])} members of /records, the "
+                            f"limit is {limits.records}", file=file, column="/records")
+
+
+@contextmanager
+def open_hdf5(path: str | os.PathLike[str], limits: Hdf5Limits | None = None) -> Iterator[Any]:
+    """An HDF5 file opened read-only once :func:`_check_hdf5` accepted it: ``unsafe_hdf5`` for
+    links or values in other files, ``file_too_large`` / ``too_many_entries`` beyond ``limits``,
+    ``not_hdf5`` when it cannot be opened. Every reader of uploaded HDF5 goes through here."""
+    import h5py
+
+    path = Path(path)
+    try:
+        h5 = h5py.File(path, "r")
+    except (OSError, ValueError) as e:
+        raise FlightIdError(Code.NOT_HDF5, f"not a readable HDF5 file ({_h5_reason(e, path)})",
+                            file=path.name) from None
+    with h5:
+        try:
+            _check_hdf5(h5, limits or Hdf5Limits(), path.name)
+        except (OSError, ValueError, KeyError, RuntimeError, TypeError) as e:
+            raise FlightIdError(Code.NOT_HDF5, f"unreadable HDF5 content ({_h5_reason(e, path)})",
+                                file=path.name) from None
+        yield h5
+
+
 def read_hdf5(path: str | os.PathLike[str], mapping: Mapping[str, str] | None = None,
               units: Mapping[str, str] | None = None, *, max_bytes: int = DEFAULT_MAX_BYTES,
-              name: str | None = None, metadata: Mapping[str, Any] | None = None) -> list[Record]:
+              name: str | None = None, metadata: Mapping[str, Any] | None = None,
+              limits: Hdf5Limits | None = None) -> list[Record]:
     """Records of an HDF5 file (``record-format.md``, HDF5), channels in engine units.
 
     A flightid file holds ``/records/<name>`` groups; a recorder's file without ``/records`` is
     read as one record from the root and its subgroups with their own ``time`` vectors,
     resampled onto the fastest (report in ``metadata["resampled"]``). A time dataset without a
     unit attribute is taken in s. ``name`` selects one ``/records`` member (a recorder's file,
-    one record, is given that name); ``metadata`` wins over the file's.
+    one record, is given that name); ``metadata`` wins over the file's. The file is opened with
+    :func:`open_hdf5` (``limits``).
     """
-    import h5py
-
     path = Path(path)
-    file = path.name
     _check_size(path, max_bytes)
     try:
-        h5 = h5py.File(path, "r")
-    except (OSError, ValueError) as e:
-        raise FlightIdError(Code.NOT_HDF5, f"not a readable HDF5 file ({e})", file=file) from None
-    try:
-        with h5:
+        with open_hdf5(path, limits) as h5:
             return _read_hdf5_file(h5, path, dict(mapping or {}), dict(units or {}), name, metadata)
     except FlightIdError:
         raise
     except (OSError, ValueError, KeyError, RuntimeError) as e:  # h5py on damaged content
-        raise FlightIdError(Code.NOT_HDF5, f"unreadable HDF5 content ({e})", file=file) from None
+        raise FlightIdError(Code.NOT_HDF5, f"unreadable HDF5 content ({_h5_reason(e, path)})",
+                            file=path.name) from None
 
 
 def _read_hdf5_file(h5: Any, path: Path, mapping: dict[str, str], units: dict[str, str],
@@ -781,18 +914,18 @@ def _read_hdf5_file(h5: Any, path: Path, mapping: dict[str, str], units: dict[st
     return [_read_group(h5, path.stem, file, mapping, units, metadata, name)]
 
 
-def hdf5_record_names(path: str | os.PathLike[str]) -> list[str]:
+def hdf5_record_names(path: str | os.PathLike[str], limits: Hdf5Limits | None = None) -> list[str]:
     """Names of the ``/records`` members of an HDF5 file (empty for a recorder's file)."""
     import h5py
 
     path = Path(path)
     try:
-        with h5py.File(path, "r") as h5:
+        with open_hdf5(path, limits) as h5:
             group = h5.get("records")
             return [k for k, g in group.items() if isinstance(g, h5py.Group)] if isinstance(
                 group, h5py.Group) else []
     except (OSError, ValueError, KeyError, RuntimeError) as e:
-        raise FlightIdError(Code.NOT_HDF5, f"not a readable HDF5 file ({e})",
+        raise FlightIdError(Code.NOT_HDF5, f"not a readable HDF5 file ({_h5_reason(e, path)})",
                             file=path.name) from None
 
 
@@ -809,18 +942,19 @@ class FileColumns:
     rows: list[list[str]]
 
 
-def file_columns(path: str | os.PathLike[str], n_rows: int = 5) -> FileColumns:
+def file_columns(path: str | os.PathLike[str], n_rows: int = 5,
+                 limits: Hdf5Limits | None = None) -> FileColumns:
     """The columns, metadata and first ``n_rows`` rows of a CSV or HDF5 record file, read as
     they are: units the header declares but the units table rejects are still listed. Raises
     FlightIdError (``not_csv``, ``not_hdf5``, ``empty_file``, ...) when the file cannot be read
-    at all."""
+    at all; an HDF5 file is opened with :func:`open_hdf5` (``limits``)."""
     path = Path(path)
     if sniff_format(path) == "hdf5":
         import h5py
 
         cols: list[dict[str, Any]] = []
         try:
-            with h5py.File(path, "r") as h5:
+            with open_hdf5(path, limits) as h5:
                 meta = {k: str(v) for k, v in h5.attrs.items()
                         if isinstance(v, (str, bytes, int, float))}
 
@@ -833,7 +967,7 @@ def file_columns(path: str | os.PathLike[str], n_rows: int = 5) -> FileColumns:
                                      "unit": unit, "n": int(obj.shape[0])})
                 h5.visititems(visit)
         except (OSError, ValueError, KeyError, RuntimeError) as e:
-            raise FlightIdError(Code.NOT_HDF5, f"not a readable HDF5 file ({e})",
+            raise FlightIdError(Code.NOT_HDF5, f"not a readable HDF5 file ({_h5_reason(e, path)})",
                                 file=path.name) from None
         return FileColumns(cols, meta, [])
     csvt = _scan(_decode(_read_bytes(path, 1 << 40), path.name), path.name)

@@ -1,16 +1,18 @@
 """Campaigns: create an empty one, upload a whole one (manifest plus files, a zip of the folder,
-or one HDF5 file carrying its manifest), list, and the overview the dashboard shows."""
+or one HDF5 file carrying its manifest), list, and the overview the dashboard shows.
+
+An upload is received into its own scratch folder (:mod:`flightid.api.services.uploads`); the
+manifest's record files are found there (:func:`_locate`) without linking or moving anything, and
+only a fully validated upload is moved into the store."""
 
 from __future__ import annotations
 
 import dataclasses
-import os
 import zipfile
 from collections import Counter
-from pathlib import Path
+from pathlib import Path, PurePosixPath
 from typing import Any, BinaryIO
 
-import h5py
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session, defer
 
@@ -19,13 +21,13 @@ from flightid.api.problems import ApiError
 from flightid.api.schemas import CampaignDetail, CampaignOut, CampaignUploadOut, TestPointOverview
 from flightid.api.services.jobs import job_out
 from flightid.api.services.records import MEDIA_TYPES, discard_new, record_out, record_row, store_files
-from flightid.api.services.uploads import extract_zip, receive, safe_relpath, scratch
+from flightid.api.services.uploads import extract_zip, receive_parts, scratch
 from flightid.db import models
 from flightid.db.session import read_session
 from flightid.db.store import sha256_file
 from flightid.errors import FlightIdError
 from flightid.io.campaign import Campaign, load_campaign
-from flightid.io.records import sniff_format
+from flightid.io.records import Hdf5Limits, open_hdf5, sniff_format
 
 MANIFEST = "campaign.toml"
 EMBEDDED_MANIFEST_ATTR = "campaign.toml"
@@ -67,15 +69,13 @@ def _find_manifest(root: Path) -> Path | None:
     return tomls[0] if tomls else None
 
 
-def _embedded_manifest(root: Path, files: list[Path]) -> Path | None:
-    """The manifest inside a lone HDF5 upload (root attribute ``campaign.toml``)."""
+def _embedded_manifest(root: Path, files: list[Path], limits: Hdf5Limits) -> Path | None:
+    """The manifest inside a lone HDF5 upload (root attribute ``campaign.toml``), written next
+    to it in the scratch folder; the file's names in it obey the manifest's path rule."""
     if len(files) != 1 or sniff_format(files[0]) != "hdf5":
         return None
-    try:
-        with h5py.File(files[0], "r") as h5:
-            text = h5.attrs.get(EMBEDDED_MANIFEST_ATTR)
-    except OSError:
-        return None
+    with open_hdf5(files[0], limits) as h5:
+        text = h5.attrs.get(EMBEDDED_MANIFEST_ATTR)
     if text is None:
         raise FlightIdError("missing_manifest", f"an HDF5 campaign needs its manifest in the root attribute "
                             f"{EMBEDDED_MANIFEST_ATTR!r}", file=files[0].name)
@@ -84,23 +84,27 @@ def _embedded_manifest(root: Path, files: list[Path]) -> Path | None:
     return manifest
 
 
-def _place_by_basename(campaign_root: Path, wanted: list[str], uploaded: list[Path]) -> None:
-    """Uploads lose their folders (browsers send base names): put a file where the manifest
-    expects it when its base name is unique among the uploads."""
+def _locate(campaign: Campaign, uploaded: list[Path]) -> dict[str, Path]:
+    """Which upload is each record file of the manifest: the one at its path (``unsafe_path``
+    when that path leaves the manifest's folder); else, as browsers send base names, the upload
+    of that base name when it is unique; else the lone data file left when one name is missing.
+    Only reads the scratch folder: nothing is linked or moved."""
+    found: dict[str, Path] = {}
+    for entry in campaign.records:
+        path = campaign.record_path(entry)
+        if path.is_file():
+            found[entry.file] = path
     by_name = Counter(p.name for p in uploaded)
-    for rel in wanted:
-        target = campaign_root / rel
-        if target.exists():
-            continue
-        src = [p for p in uploaded if p.name == Path(rel).name]
-        if len(src) == 1 and by_name[src[0].name] == 1:
-            target.parent.mkdir(parents=True, exist_ok=True)
-            os.link(src[0], target)
-    missing = [rel for rel in wanted if not (campaign_root / rel).exists()]
-    spare = [p for p in uploaded if p.suffix != ".toml" and p.name not in {Path(r).name for r in wanted}]
-    if missing and len(set(missing)) == 1 and len(spare) == 1:  # a lone data file under another name
-        (campaign_root / missing[0]).parent.mkdir(parents=True, exist_ok=True)
-        os.link(spare[0], campaign_root / missing[0])
+    wanted = {e.file for e in campaign.records}
+    for rel in sorted(wanted - set(found)):
+        base = PurePosixPath(rel).name
+        if by_name[base] == 1:
+            found[rel] = next(p for p in uploaded if p.name == base)
+    missing = wanted - set(found)
+    spare = [p for p in uploaded if p.suffix != ".toml" and p.name not in {PurePosixPath(r).name for r in wanted}]
+    if len(missing) == 1 and len(spare) == 1:  # a lone data file under another name
+        found[missing.pop()] = spare[0]
+    return found
 
 
 def find_same_campaign(session: Session, files: dict[str, str]) -> models.Campaign | None:
@@ -124,28 +128,30 @@ def upload_campaign(state: AppState, session: Session, parts: list[tuple[str | N
                     name: str | None) -> tuple[int, CampaignUploadOut]:
     """Validate a whole campaign (manifest and every record it names) and store it at once:
     (201, the new campaign), or (200, the stored one) when the same files were uploaded before."""
-    limit, per_file = state.settings.max_campaign_bytes, state.settings.max_upload_bytes
+    settings = state.settings
+    limit, per_file, limits = settings.max_campaign_bytes, settings.max_upload_bytes, settings.hdf5_limits
     if not parts:
         raise FlightIdError("missing_manifest", "upload the manifest and its files, a zip, or one HDF5 file")
     with scratch(state.store) as tmp:
         inbox = tmp / "in"
-        uploaded = [receive(stream, inbox / safe_relpath(fname, f"part{i}"), limit) for i, (fname, stream) in enumerate(parts)]
+        uploaded = receive_parts(parts, inbox, limit)
         if sum(p.stat().st_size for p in uploaded) > limit:
             raise FlightIdError("file_too_large", f"campaign upload exceeds the limit of {limit} bytes")
         root = inbox
         if len(uploaded) == 1 and sniff_format(uploaded[0]) != "hdf5" and zipfile.is_zipfile(uploaded[0]):
-            root = extract_zip(uploaded[0], tmp / "zip", limit)
+            root = extract_zip(uploaded[0], tmp / "zip", settings)
             uploaded = [p for p in root.rglob("*") if p.is_file()]
         for p in uploaded:
             if p.stat().st_size > per_file:
                 raise FlightIdError("file_too_large", f"{p.stat().st_size} bytes: over the limit of {per_file} bytes "
                                     "for one file", file=p.relative_to(root).as_posix() if p.is_relative_to(root) else p.name)
-        manifest = _find_manifest(root) or _embedded_manifest(root, uploaded)
+        manifest = _find_manifest(root) or _embedded_manifest(root, uploaded, limits)
         if manifest is None:
             raise FlightIdError("missing_manifest", f"no {MANIFEST} among the uploaded files")
         campaign = load_campaign(manifest, check_files=False)
-        _place_by_basename(campaign.root, [e.file for e in campaign.records], uploaded)
-        campaign = load_campaign(manifest)
+        campaign.located = _locate(campaign, uploaded)
+        if problems := campaign.missing_files():
+            raise FlightIdError.from_problems(problems)
         rel_files = {manifest.relative_to(campaign.root).as_posix(): manifest}
         rel_files |= {entry.file: campaign.record_path(entry) for entry in campaign.records}
         wanted = {rel: sha256_file(p)[0] for rel, p in rel_files.items()}
@@ -153,7 +159,7 @@ def upload_campaign(state: AppState, session: Session, parts: list[tuple[str | N
             same = _stored(reader, wanted)
         if same is not None:
             return 200, same
-        loaded = [(entry, campaign.load_record(entry)) for entry in campaign.records]
+        loaded = [(entry, campaign.load_record(entry, limits=limits)) for entry in campaign.records]
         summary = _summary(campaign) | {"manifest": manifest.relative_to(campaign.root).as_posix()}
         # everything is valid: the write transaction starts here
         same = _stored(session, wanted)  # a concurrent upload of the same files may have won
@@ -161,9 +167,8 @@ def upload_campaign(state: AppState, session: Session, parts: list[tuple[str | N
             session.rollback()
             return 200, same
         paths = {p.resolve(): p for p in rel_files.values()}
-        existed = {sha for (sha,) in session.execute(select(models.File.sha256))}
         media = [(p, "application/toml" if p == manifest else MEDIA_TYPES[sniff_format(p)]) for p in paths.values()]
-        hashes = store_files(session, state.store, media)
+        hashes, created = store_files(session, state.store, media)
         try:
             files = {rel: hashes[paths[p.resolve()]] for rel, p in rel_files.items()}
             row = models.Campaign(name=name or campaign.aircraft.name or manifest.parent.name,
@@ -176,7 +181,7 @@ def upload_campaign(state: AppState, session: Session, parts: list[tuple[str | N
             session.commit()
         except BaseException:
             session.rollback()
-            discard_new(state.store, hashes, existed)
+            discard_new(state.store, created)
             raise
         return 201, CampaignUploadOut(**campaign_out(row, len(loaded)).model_dump(), created=True)
 

@@ -23,7 +23,7 @@ from flightid.api.deps import AppState
 from flightid.api.problems import ApiError
 from flightid.api.services.campaigns import get_campaign
 from flightid.api.services.stitched import accepted_point_models
-from flightid.api.services.uploads import receive, safe_relpath, scratch
+from flightid.api.services.uploads import receive, scratch, upload_name
 from flightid.db import models
 from flightid.errors import FlightIdError
 from flightid.identify.derivid import CR_MAX_PERCENT, INSENSITIVITY_MAX_PERCENT, J_AVE_MAX, J_RESPONSE_MAX
@@ -153,11 +153,10 @@ def preview_upload(state: AppState, stream: BinaryIO, filename: str | None, mapp
     and the canonical name each maps to, the first rows, and the reader's verdict (the records
     it would create, or every problem with file, row and column)."""
     with scratch(state.store) as tmp:
-        path = receive(stream, tmp / Path(safe_relpath(filename, "record.csv")).name,
-                       state.settings.max_upload_bytes)
+        path = receive(stream, tmp / upload_name(filename, "record.csv"), state.settings.max_upload_bytes)
         fmt = sniff_format(path)
         try:
-            found = file_columns(path, PREVIEW_ROWS)
+            found = file_columns(path, PREVIEW_ROWS, state.settings.hdf5_limits)
             cols, meta, rows = found.columns, found.metadata, found.rows
         except (FlightIdError, OSError):
             cols, meta, rows = [], {}, []
@@ -168,7 +167,7 @@ def preview_upload(state: AppState, stream: BinaryIO, filename: str | None, mapp
             c["known"] = canon in U.CHANNEL_UNITS or U.base_channel(canon) is not None
         try:
             recs = read_records(path, mapping=mapping or None, units=units or None,
-                                max_bytes=state.settings.max_upload_bytes)
+                                max_bytes=state.settings.max_upload_bytes, limits=state.settings.hdf5_limits)
             verdict: dict[str, Any] = {"ok": True, "problems": [],
                                        "records": [{"name": r.name, "n_samples": r.n_samples,
                                                     "sample_rate_hz": r.sample_rate_hz, "duration_s": r.duration_s,

@@ -16,7 +16,7 @@ from sqlalchemy.orm import Session
 from flightid.api.deps import AppState
 from flightid.api.problems import ApiError
 from flightid.api.schemas import ChannelSeries, ChannelsOut, FileOut, RecordOut, RecordUploadOut
-from flightid.api.services.uploads import receive, safe_relpath, scratch
+from flightid.api.services.uploads import receive, scratch, upload_name
 from flightid.db import models
 from flightid.db.store import BlobStore, ensure_file_row, sha256_file
 from flightid.errors import FlightIdError
@@ -41,21 +41,30 @@ def record_row(rec: Record, sha: str, *, campaign_id: int | None, path: str | No
                          n_samples=rec.n_samples, sample_rate_hz=rec.sample_rate_hz, duration_s=rec.duration_s)
 
 
-def store_files(session: Session, store: BlobStore, files: list[tuple[Path, str]]) -> dict[Path, str]:
+def store_files(session: Session, store: BlobStore, files: list[tuple[Path, str]]) -> tuple[dict[Path, str], set[str]]:
     """Move validated temporary files into the store and add their ``file`` rows; returns
-    path -> sha256. Call right before ``commit``; :func:`discard_new` undoes it on failure."""
+    path -> sha256 and the blobs this call created. Call right before ``commit``;
+    :func:`discard_new` undoes it on failure."""
     hashes = {}
     for path, media_type in files:
         sha, size = sha256_file(path)
         ensure_file_row(session, sha, size, path.name, media_type)
         hashes[path] = sha
-    for path, _ in files:
-        store.put(path)
-    return hashes
+    created: set[str] = set()
+    try:
+        for path, _ in files:
+            sha, _, new = store.put(path)
+            if new:
+                created.add(sha)
+    except BaseException:
+        discard_new(store, created)
+        raise
+    return hashes, created
 
 
-def discard_new(store: BlobStore, hashes: dict[Path, str], existed: set[str]) -> None:
-    for sha in set(hashes.values()) - existed:
+def discard_new(store: BlobStore, created: set[str]) -> None:
+    """Remove the blobs a failed upload created (never one stored before it)."""
+    for sha in created:
         store.path(sha).unlink(missing_ok=True)
 
 
@@ -67,8 +76,9 @@ def upload_record(state: AppState, session: Session, stream: BinaryIO, filename:
     limit = state.settings.max_upload_bytes
     read_options = {"mapping": mapping or {}, "units": units or {}}
     with scratch(state.store) as tmp:
-        path = receive(stream, tmp / Path(safe_relpath(filename, "record.csv")).name, limit)
-        records = read_records(path, mapping=mapping, units=units, max_bytes=limit, metadata=metadata)
+        path = receive(stream, tmp / upload_name(filename, "record.csv"), limit)
+        records = read_records(path, mapping=mapping, units=units, max_bytes=limit, metadata=metadata,
+                               limits=state.settings.hdf5_limits)
         media_type = MEDIA_TYPES[sniff_format(path)]
         sha, _ = sha256_file(path)
         # file work is done: the write transaction starts here
@@ -81,8 +91,7 @@ def upload_record(state: AppState, session: Session, stream: BinaryIO, filename:
             file_row = session.get(models.File, sha)
             session.rollback()
             return 200, RecordUploadOut(file=FileOut.model_validate(file_row), records=[record_out(r) for r in existing], created=False)
-        existed = {sha} if session.get(models.File, sha) is not None else set()
-        hashes = store_files(session, state.store, [(path, media_type)])
+        _, created = store_files(session, state.store, [(path, media_type)])
         try:
             rows = [record_row(r, sha, campaign_id=campaign_id, path=None, read_options=read_options) for r in records]
             session.add_all(rows)
@@ -90,7 +99,7 @@ def upload_record(state: AppState, session: Session, stream: BinaryIO, filename:
             session.commit()
         except BaseException:
             session.rollback()
-            discard_new(state.store, hashes, existed)
+            discard_new(state.store, created)
             raise
         return 201, RecordUploadOut(file=FileOut.model_validate(file_row), records=[record_out(r) for r in rows], created=True)
 
