@@ -10,9 +10,16 @@ ENV PYTHONDONTWRITEBYTECODE=1 \
 
 WORKDIR /app
 COPY . /app
+# The service runs as an unprivileged user that owns only the data directory: the code and the
+# Python environment are root's and read-only to it, so no upload can alter them.
 RUN pip install -c constraints.txt . \
-    && mkdir -p /data
+    && groupadd --system --gid 10001 flightid \
+    && useradd --system --uid 10001 --gid flightid --home-dir /data --no-create-home --shell /usr/sbin/nologin flightid \
+    && mkdir -p /data \
+    && chown flightid:flightid /data \
+    && chmod 0750 /data
 
+USER flightid:flightid
 VOLUME ["/data"]
 EXPOSE 8000
 CMD ["flightid", "serve", "--host", "0.0.0.0", "--port", "8000", "--data-dir", "/data"]

@@ -431,3 +431,84 @@ def test_hdf5_record_count_limit(small_service, tmp_path):
                           413, "too_many_entries")
     assert body["column"] == "/records", body
     assert_nothing_left(service)
+
+
+# --- the store -----------------------------------------------------------------------------------
+
+def test_the_store_moves_only_its_own_temporary_files(tmp_path):
+    from flightid.db.store import BlobStore
+    store = BlobStore(tmp_path / "data")
+    outside = tmp_path / "outside.csv"
+    outside.write_bytes(b"abc")
+    sha, size, created = store.put(outside)
+    assert created and size == 3 and outside.read_bytes() == b"abc" and store.path(sha).read_bytes() == b"abc"
+    assert store.put(store.path(sha)) == (sha, 3, False)  # the blob itself: neither moved nor deleted
+    assert store.path(sha).read_bytes() == b"abc"
+    store.tmp_dir.mkdir(parents=True, exist_ok=True)
+    own = store.tmp_dir / "t"
+    own.write_bytes(b"abc")
+    assert store.put(own)[2] is False and not own.exists()  # stored already: the temporary file goes
+    own.write_bytes(b"new")
+    assert store.put(own)[2] is True and not own.exists()
+    linked = tmp_path / "linked"  # a hard link in tmp to a file elsewhere: copied, both names kept
+    linked.write_bytes(b"linked")
+    os.link(linked, store.tmp_dir / "l")
+    (store.tmp_dir / "s").symlink_to(tmp_path / "outside.csv")
+    for name in ("l", "s"):
+        sha = store.put(store.tmp_dir / name)[0]
+        assert os.stat(store.path(sha)).st_nlink == 1 and (store.tmp_dir / name).exists()
+    assert linked.read_bytes() == b"linked" and outside.read_bytes() == b"abc"
+
+
+def test_a_failed_upload_removes_only_the_blobs_it_created(service, monkeypatch):
+    files = campaign_files()
+    r = service.client.post("/api/records", files={"file": ("r.csv", files["records/tp3_doublet_1.csv"].encode())})
+    assert r.status_code == 201, r.text
+    before = service.stored_files()
+    from flightid.api.services import campaigns
+
+    def fail(*a, **kw):
+        raise RuntimeError("injected failure after the files were stored")
+    monkeypatch.setattr(campaigns, "record_row", fail)
+    with pytest.raises(RuntimeError):
+        service.client.post("/api/campaigns/upload", files={"files": ("c.zip", campaign_zip(files))})
+    assert service.stored_files() == before and service.count("campaign") == 0 and service.tmp_leftovers() == []
+
+
+# --- messages --------------------------------------------------------------------------------------
+
+def bad_uploads(tmp_path: Path) -> dict[str, tuple[str, dict]]:
+    files = campaign_files(1)
+    broken_h5 = b"\x89HDF\r\n\x1a\n" + b"junk" * 100
+    return {
+        "missing_file": ("/api/campaigns/upload", {"manifest": ("campaign.toml", manifest_text(["records/x.csv"]).encode())}),
+        "bad_record": ("/api/campaigns/upload", {"files": ("c.zip", campaign_zip(dict(files, **{
+            "records/tp3_doublet_1.csv": "time [s],q [deg/s]\n0.0,1.0\n0.0,2.0\n"})))}),
+        "broken_hdf5": ("/api/records", {"file": ("b.h5", broken_h5)}),
+        "broken_hdf5_campaign": ("/api/campaigns/upload", {"files": ("b.h5", broken_h5)}),
+        "corrupt_zip": ("/api/campaigns/upload", {"files": ("c.zip", corrupt_zip())}),
+        "external_link": ("/api/records", {"file": ("x.h5", hostile_h5(tmp_path, "external_link"))}),
+        "unsafe_name": ("/api/campaigns/upload", {"manifest": ("campaign.toml", manifest_text([up() + "x.csv"]).encode())}),
+    }
+
+
+def test_problem_documents_name_no_server_path(service, tmp_path):
+    """The 422 for a missing record file used to name the server's scratch folder."""
+    for case, (url, files) in bad_uploads(tmp_path).items():
+        r = service.client.post(url, files=files)
+        assert 400 <= r.status_code < 500, (case, r.text)
+        for secret in (str(service.data_dir), str(service.data_dir.resolve()), str(tmp_path), "/tmp/"):
+            assert secret not in r.text, (case, r.text)
+    assert_nothing_left(service)
+
+
+def test_scratch_cuts_server_paths_out_of_any_message(service):
+    from flightid.api.services.uploads import scratch
+    from flightid.errors import FlightIdError
+    store = service.app.state.flightid.store
+    with pytest.raises(FlightIdError) as err:
+        with scratch(store) as tmp:
+            raise FlightIdError("x", f"cannot read '{tmp / 'in' / 'records' / 'a.csv'}' under {store.data_dir}",
+                                file=str(tmp / "in" / "a.csv"))
+    assert str(store.data_dir) not in str(err.value) and err.value.problem.file == "a.csv"
+    assert "'a.csv'" in err.value.problem.message, err.value

@@ -49,3 +49,12 @@ def test_dockerfile() -> None:
     assert ('CMD ["flightid", "serve", "--host", "0.0.0.0", "--port", "8000", "--data-dir", '
             '"/data"]') in text
     assert ".venv" in (ROOT / ".dockerignore").read_text().split()
+
+
+def test_dockerfile_runs_as_an_unprivileged_user() -> None:
+    """Issue 17: the image ran as root, so a path escaping an upload could write anywhere."""
+    text = (ROOT / "Dockerfile").read_text()
+    users = re.findall(r"^USER\s+(\S+)", text, re.M)
+    assert users and users[-1].split(":")[0] not in ("root", "0"), users
+    assert re.search(r"useradd .*--uid 10001 .*flightid", text) and "chown flightid:flightid /data" in text
+    assert text.index("USER") < text.index("CMD")
