@@ -211,6 +211,7 @@ def test_zip_member_names_are_checked_before_unpacking(service, tmp_path):
     assert_nothing_left(service)
 
 
+@pytest.mark.filterwarnings("ignore:Duplicate name")
 def test_duplicate_names_are_refused_not_overwritten(service):
     files = campaign_files(1)
     buf = io.BytesIO()

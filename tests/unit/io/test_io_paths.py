@@ -79,7 +79,7 @@ def test_a_manifest_cannot_name_files_outside_its_folder(tmp_path):
     outside.write_text("time [s],q [rad/s]\n0,1\n0.02,2\n")
     for name in ("/etc/passwd", str(outside), "../secret.csv", "sub/../../secret.csv"):
         path = manifest(tmp_path / "c", name)
-        for check in (lambda: load_campaign(path), lambda: load_campaign(path, check_files=False)):
+        for check in (lambda p=path: load_campaign(p), lambda p=path: load_campaign(p, check_files=False)):
             with pytest.raises(FlightIdError) as err:
                 check()
             assert err.value.code == "unsafe_path", err.value

@@ -20,7 +20,7 @@ from flightid.api.services.uploads import receive, scratch, upload_name
 from flightid.db import models
 from flightid.db.store import BlobStore, ensure_file_row, sha256_file
 from flightid.errors import FlightIdError
-from flightid.io.records import Record, read_records, sniff_format
+from flightid.io.records import Hdf5Limits, Record, read_records, sniff_format
 
 MEDIA_TYPES = {"hdf5": "application/x-hdf5", "csv": "text/csv"}
 
@@ -119,10 +119,11 @@ def list_records(session: Session, campaign_id: int | None, limit: int, offset: 
 
 
 @lru_cache(maxsize=32)
-def _load(path: str, name: str, mapping: tuple[tuple[str, str], ...], units: tuple[tuple[str, str], ...]) -> Record:
+def _load(path: str, name: str, mapping: tuple[tuple[str, str], ...], units: tuple[tuple[str, str], ...],
+          limits: Hdf5Limits) -> Record:
     """A stored record, read once per process (stored files never change: content-addressed)."""
     recs = read_records(Path(path), mapping=dict(mapping) or None, units=dict(units) or None,
-                        max_bytes=1 << 40, name=name)
+                        max_bytes=1 << 40, name=name, limits=limits)
     if len(recs) != 1:
         raise FlightIdError("missing_record", f"record {name!r} is not found once in its stored file")
     return recs[0]
@@ -149,7 +150,8 @@ def channels(state: AppState, session: Session, record_id: int, names: list[str]
     row = get_record(session, record_id)
     opts = row.read_options or {}
     rec = _load(str(state.store.path(row.file_sha256)), row.name,
-                tuple(sorted((opts.get("mapping") or {}).items())), tuple(sorted((opts.get("units") or {}).items())))
+                tuple(sorted((opts.get("mapping") or {}).items())), tuple(sorted((opts.get("units") or {}).items())),
+                state.settings.hdf5_limits)
     wanted = names or list(rec.channels)
     missing = [n for n in wanted if n not in rec.channels]
     if missing:

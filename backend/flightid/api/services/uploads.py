@@ -18,7 +18,7 @@ import zlib
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path, PurePosixPath
-from typing import BinaryIO
+from typing import IO
 
 from flightid.api.settings import Settings
 from flightid.db.store import BlobStore
@@ -48,7 +48,8 @@ def scratch(store: BlobStore) -> Iterator[Path]:
     try:
         yield path
     except FlightIdError as err:
-        prefixes = tuple(sorted({str(store.data_dir), str(store.data_dir.resolve())}, key=len, reverse=True))
+        prefixes = tuple(sorted({str(d) for d in (store.data_dir, store.data_dir.resolve()) if d.is_absolute()},
+                                key=len, reverse=True))
         for p in err.problems:
             p.message, p.file = _scrub(p.message, prefixes) or "", _scrub(p.file, prefixes)
         raise FlightIdError.from_problems(err.problems) from None
@@ -62,7 +63,7 @@ def upload_name(filename: str | None, default: str) -> str:
     return PurePosixPath(safe_name(filename)).name if filename else default
 
 
-def receive(stream: BinaryIO, dest: Path, max_bytes: int, *, name: str | None = None) -> Path:
+def receive(stream: IO[bytes], dest: Path, max_bytes: int, *, name: str | None = None) -> Path:
     """Copy ``stream`` to the new file ``dest`` (never over an existing one: ``duplicate_file``);
     ``file_too_large`` beyond ``max_bytes``. ``name`` is the client's name for messages."""
     name = name or dest.name
@@ -82,12 +83,12 @@ def receive(stream: BinaryIO, dest: Path, max_bytes: int, *, name: str | None = 
     return dest
 
 
-def receive_parts(parts: list[tuple[str | None, BinaryIO]], dest: Path, max_bytes: int) -> list[Path]:
+def receive_parts(parts: list[tuple[str | None, IO[bytes]]], dest: Path, max_bytes: int) -> list[Path]:
     """The multipart files of a campaign upload under ``dest`` by their client names (folders
     kept, unnamed parts ``part<i>``); every name is checked before any file is written."""
     names = [fname if fname else f"part{i}" for i, (fname, _) in enumerate(parts)]
     paths = [inside(dest, n) for n in names]
-    return [receive(stream, path, max_bytes, name=n) for path, n, (_, stream) in zip(paths, names, parts)]
+    return [receive(stream, path, max_bytes, name=n) for path, n, (_, stream) in zip(paths, names, parts, strict=True)]
 
 
 def _zip_error(reason: str, archive: Path, file: str | None = None) -> FlightIdError:
