@@ -228,21 +228,26 @@ def test_duplicate_names_are_refused_not_overwritten(service):
 
 # --- zips ----------------------------------------------------------------------------------------
 
-def zip_bomb(name: str, n_mib: int) -> bytes:
-    """A zip of one member of ``n_mib`` MiB of zeros, about 1/1000 of that packed (deflate's
-    best): the same full-flush deflate block repeated, so it is built in well under a second."""
+def zip_bomb(name: str, n_mib: int, members: int = 1) -> bytes:
+    """A zip of ``members`` members (``name`` formatted with the index) of ``n_mib`` MiB of
+    zeros each, about 1/1000 of that packed (deflate's best): the same full-flush deflate block
+    repeated, so it is built in well under a second."""
     block = b"\0" * (1 << 20)
     c = zlib.compressobj(9, zlib.DEFLATED, -15)
     data = (c.compress(block) + c.flush(zlib.Z_FULL_FLUSH)) * n_mib + c.flush()
     crc = 0
     for _ in range(n_mib):
         crc = zlib.crc32(block, crc)
-    size, fn = n_mib << 20, name.encode()
-    local = struct.pack("<4s5H3L2H", b"PK\x03\x04", 20, 0, 8, 0, 0, crc, len(data), size, len(fn), 0) + fn
-    central = struct.pack("<4s6H3L5H2L", b"PK\x01\x02", 20, 20, 0, 8, 0, 0, crc, len(data), size, len(fn),
-                          0, 0, 0, 0, 0, 0) + fn
-    end = struct.pack("<4s4H2LH", b"PK\x05\x06", 0, 0, 1, 1, len(central), len(local) + len(data), 0)
-    return local + data + central + end
+    size = n_mib << 20
+    body, directory = b"", b""
+    for i in range(members):
+        fn = name.format(i).encode()
+        offset = len(body)
+        body += struct.pack("<4s5H3L2H", b"PK\x03\x04", 20, 0, 8, 0, 0, crc, len(data), size, len(fn), 0) + fn + data
+        directory += struct.pack("<4s6H3L5H2L", b"PK\x01\x02", 20, 20, 0, 8, 0, 0, crc, len(data), size, len(fn),
+                                 0, 0, 0, 0, 0, offset) + fn
+    end = struct.pack("<4s4H2LH", b"PK\x05\x06", 0, 0, members, members, len(directory), len(body), 0)
+    return body + directory + end
 
 
 def count_written(monkeypatch) -> list[int]:
@@ -285,6 +290,17 @@ def test_the_ratio_limit_holds_under_the_size_limits(tmp_path, monkeypatch):
                               "file_too_large")
         assert "zip bomb" in body["detail"] and sum(written) <= len(bomb)
     app.state.flightid.engine.dispose()
+
+
+def test_many_small_bomb_members_are_refused_by_the_whole_zip_ratio(service, monkeypatch):
+    """600 members of 1 MiB (each under the per-member ratio floor and the 2 MB file limit):
+    the whole zip's ratio refuses them, nothing unpacked."""
+    bomb = zip_bomb("demo/r{}.csv", 1, members=600)
+    written = count_written(monkeypatch)
+    body = assert_problem(service.client.post("/api/campaigns/upload", files={"files": ("b.zip", bomb)}), 413,
+                          "file_too_large")
+    assert "zip bomb" in body["detail"] and body["file"] == "b.zip" and sum(written) <= len(bomb), body
+    assert_nothing_left(service)
 
 
 def test_too_many_zip_members(small_service):
