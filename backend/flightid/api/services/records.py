@@ -16,11 +16,11 @@ from sqlalchemy.orm import Session
 from flightid.api.deps import AppState
 from flightid.api.problems import ApiError
 from flightid.api.schemas import ChannelSeries, ChannelsOut, FileOut, RecordOut, RecordUploadOut
-from flightid.api.services.uploads import receive, safe_relpath, scratch
+from flightid.api.services.uploads import receive, scratch, upload_name
 from flightid.db import models
 from flightid.db.store import BlobStore, ensure_file_row, sha256_file
 from flightid.errors import FlightIdError
-from flightid.io.records import Record, read_records, sniff_format
+from flightid.io.records import Hdf5Limits, Record, read_records, sniff_format
 
 MEDIA_TYPES = {"hdf5": "application/x-hdf5", "csv": "text/csv", "mat": "application/x-matlab-data"}
 
@@ -42,21 +42,31 @@ def record_row(rec: Record, sha: str, *, campaign_id: int | None, path: str | No
 
 
 def store_files(session: Session, store: BlobStore, files: list[tuple[Path, str]],
-                digests: dict[Path, tuple[str, int]] | None = None) -> dict[Path, str]:
+                digests: dict[Path, tuple[str, int]] | None = None
+                ) -> tuple[dict[Path, str], set[str]]:
     """Move validated temporary files into the store and add their ``file`` rows; returns
-    path -> sha256. Call right before ``commit``; :func:`discard_new` undoes it on failure.
-    ``digests`` (path -> (sha256, size), hashed before the write transaction) keeps the hashing
-    of large uploads out of the transaction, which holds the database's write lock."""
+    path -> sha256 and the blobs this call created. Call right before ``commit``;
+    :func:`discard_new` undoes it on failure. ``digests`` (path -> (sha256, size), hashed before
+    the write transaction) keeps the hashing of large uploads out of the transaction, which
+    holds the database's write lock."""
     digests = {path: (digests or {}).get(path) or sha256_file(path) for path, _ in files}
     for path, media_type in files:
         ensure_file_row(session, *digests[path], path.name, media_type)
-    for path, _ in files:
-        store.put(path, digests[path])
-    return {path: sha for path, (sha, _) in digests.items()}
+    created: set[str] = set()
+    try:
+        for path, _ in files:
+            sha, _, new = store.put(path, digests[path])
+            if new:
+                created.add(sha)
+    except BaseException:
+        discard_new(store, created)
+        raise
+    return {path: sha for path, (sha, _) in digests.items()}, created
 
 
-def discard_new(store: BlobStore, hashes: dict[Path, str], existed: set[str]) -> None:
-    for sha in set(hashes.values()) - existed:
+def discard_new(store: BlobStore, created: set[str]) -> None:
+    """Remove the blobs a failed upload created (never one stored before it)."""
+    for sha in created:
         store.path(sha).unlink(missing_ok=True)
 
 
@@ -68,10 +78,11 @@ def upload_record(state: AppState, session: Session, stream: BinaryIO, filename:
     limit = state.settings.max_upload_bytes
     read_options = {"mapping": mapping or {}, "units": units or {}}
     with scratch(state.store) as tmp:
-        path = receive(stream, tmp / Path(safe_relpath(filename, "record.csv")).name, limit)
-        records = read_records(path, mapping=mapping, units=units, max_bytes=limit, metadata=metadata)
+        path = receive(stream, tmp / upload_name(filename, "record.csv"), limit)
+        records = read_records(path, mapping=mapping, units=units, max_bytes=limit, metadata=metadata,
+                               limits=state.settings.hdf5_limits)
         media_type = MEDIA_TYPES[sniff_format(path)]
-        sha, _ = sha256_file(path)
+        sha, size = sha256_file(path)
         # file work is done: the write transaction starts here
         if campaign_id is not None and session.get(models.Campaign, campaign_id) is None:
             raise ApiError(404, "not_found", f"campaign {campaign_id} does not exist")
@@ -82,8 +93,7 @@ def upload_record(state: AppState, session: Session, stream: BinaryIO, filename:
             file_row = session.get(models.File, sha)
             session.rollback()
             return 200, RecordUploadOut(file=FileOut.model_validate(file_row), records=[record_out(r) for r in existing], created=False)
-        existed = {sha} if session.get(models.File, sha) is not None else set()
-        hashes = store_files(session, state.store, [(path, media_type)])
+        _, created = store_files(session, state.store, [(path, media_type)], {path: (sha, size)})
         try:
             rows = [record_row(r, sha, campaign_id=campaign_id, path=None, read_options=read_options) for r in records]
             session.add_all(rows)
@@ -91,7 +101,7 @@ def upload_record(state: AppState, session: Session, stream: BinaryIO, filename:
             session.commit()
         except BaseException:
             session.rollback()
-            discard_new(state.store, hashes, existed)
+            discard_new(state.store, created)
             raise
         return 201, RecordUploadOut(file=FileOut.model_validate(file_row), records=[record_out(r) for r in rows], created=True)
 
@@ -111,10 +121,11 @@ def list_records(session: Session, campaign_id: int | None, limit: int, offset: 
 
 
 @lru_cache(maxsize=32)
-def _load(path: str, name: str, mapping: tuple[tuple[str, str], ...], units: tuple[tuple[str, str], ...]) -> Record:
+def _load(path: str, name: str, mapping: tuple[tuple[str, str], ...], units: tuple[tuple[str, str], ...],
+          limits: Hdf5Limits) -> Record:
     """A stored record, read once per process (stored files never change: content-addressed)."""
     recs = read_records(Path(path), mapping=dict(mapping) or None, units=dict(units) or None,
-                        max_bytes=1 << 40, name=name)
+                        max_bytes=1 << 40, name=name, limits=limits)
     if len(recs) != 1:
         raise FlightIdError("missing_record", f"record {name!r} is not found once in its stored file")
     return recs[0]
@@ -141,7 +152,8 @@ def channels(state: AppState, session: Session, record_id: int, names: list[str]
     row = get_record(session, record_id)
     opts = row.read_options or {}
     rec = _load(str(state.store.path(row.file_sha256)), row.name,
-                tuple(sorted((opts.get("mapping") or {}).items())), tuple(sorted((opts.get("units") or {}).items())))
+                tuple(sorted((opts.get("mapping") or {}).items())), tuple(sorted((opts.get("units") or {}).items())),
+                state.settings.hdf5_limits)
     wanted = names or list(rec.channels)
     missing = [n for n in wanted if n not in rec.channels]
     if missing:
