@@ -151,7 +151,7 @@ def test_identification_tables_from_outside_the_manifest(tmp_path: Path) -> None
     assert new.identification == specs and c.identification[0].fixed == {"Xde": 0.0}
     assert [s.to_dict() for s in specs][1] == {"test_point": "TP3", "axis": "lateral",
                                                "fixed": {"Nda": 0.0}, "eliminated": [],
-                                               "free": [], "constraints": []}
+                                               "free": [], "constraints": [], "method": "auto"}
     with pytest.raises(FlightIdError) as exc:
         identification_specs(given + [{"test_point": "TP7", "axis": "lateral"}, given[0]],
                              c.test_points, prefix="params.")
@@ -333,3 +333,14 @@ def test_kias_and_vtas_must_agree(tmp_path: Path) -> None:
     with pytest.raises(FlightIdError) as err:
         load_campaign(path)
     assert err.value.code == "missing_field" and "vtas_ftps or qbar_psf" in str(err.value)
+
+
+def test_identification_method() -> None:
+    """``method`` per test point and axis (docs/method.md §T8): default auto, one of four."""
+    (spec,) = identification_specs([{"test_point": "TP3", "axis": "lateral",
+                                     "method": "output_error"}], ["TP3"])
+    assert spec.method == "output_error" and spec.to_dict()["method"] == "output_error"
+    with pytest.raises(FlightIdError) as exc:
+        identification_specs([{"test_point": "TP3", "axis": "lateral", "method": "sidpac"}],
+                             ["TP3"])
+    assert exc.value.problem.field == "identification[1].method"
