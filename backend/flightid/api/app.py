@@ -11,11 +11,11 @@ import shutil
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 
-from fastapi import FastAPI
+from fastapi import Depends, FastAPI
 from starlette.types import ASGIApp, Receive, Scope, Send
 
 from flightid import __version__
-from flightid.api import problems
+from flightid.api import auth, problems
 from flightid.api.deps import AppState
 from flightid.api.routes import campaigns, dashboard, frontend, jobs, point_models, records, stitched
 from flightid.api.settings import Settings
@@ -51,7 +51,8 @@ class UploadLimit:
 
 
 def build_state(settings: Settings) -> AppState:
-    """Folders, engine, migrations and start-up recovery."""
+    """Folders, engine, migrations, start-up recovery, and the first admin on a new database."""
+    auth.check_settings(settings)
     settings.data_dir.mkdir(parents=True, exist_ok=True)
     store = BlobStore(settings.data_dir.resolve())
     shutil.rmtree(store.tmp_dir, ignore_errors=True)  # leftovers of uploads cut off by a crash
@@ -61,7 +62,8 @@ def build_state(settings: Settings) -> AppState:
     factory = make_sessionmaker(engine)
     queue.recover(factory)
     return AppState(settings=settings, engine=engine, factory=factory, store=store,
-                    registry=load_registry(settings.extra_executors))
+                    registry=load_registry(settings.extra_executors),
+                    initial_admin_token=None if settings.no_auth else auth.bootstrap(factory))
 
 
 def create_app(settings: Settings | None = None) -> FastAPI:
@@ -86,7 +88,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.flightid = state
     problems.install(app)
     for module in (campaigns, records, jobs, point_models, stitched, dashboard):
-        app.include_router(module.router)
+        app.include_router(module.router, dependencies=[Depends(auth.require("viewer"))], responses=auth.RESPONSES)
+    auth.install(app, state)
 
     @app.get("/api/health", tags=["service"])
     def health() -> dict[str, object]:

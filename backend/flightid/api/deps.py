@@ -28,6 +28,8 @@ class AppState:
     factory: sessionmaker[Session]
     store: BlobStore
     registry: dict[str, Executor]
+    initial_admin_token: str | None = None
+    """The first admin's API token when this start created it (shown once by ``flightid serve``)."""
 
 
 def get_state(request: Request) -> AppState:

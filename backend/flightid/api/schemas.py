@@ -86,6 +86,7 @@ class JobOut(Out):
     attempts: int
     cancel_requested: bool
     reused: bool = Field(False, description="True when an earlier job with the same inputs answered")
+    created_by: str | None = Field(None, description="the user who started it")
     created_at: datetime
     started_at: datetime | None
     finished_at: datetime | None
@@ -140,8 +141,10 @@ class PointModelDetail(PointModelOut):
 
 
 class ReviewIn(BaseModel):
+    """The reviewer is the signed-in user, never a field of the body (sending one is a 422)."""
+
+    model_config = ConfigDict(extra="forbid")
     decision: Literal["accept", "reject"]
-    reviewer: str = Field(min_length=1, max_length=200)
     note: str = Field("", max_length=10000)
 
 
@@ -149,7 +152,7 @@ class ReviewOut(Out):
     id: int
     point_model_id: int
     decision: str
-    reviewer: str
+    reviewer: str = Field(description="the authenticated user who decided")
     note: str
     created_at: datetime
     etag_before: str

@@ -31,6 +31,15 @@ class Settings(BaseSettings):
     stale_after_s: float = Field(30.0, gt=0, description="a running job silent this long is re-queued (s)")
     frontend_dir: Path = Field(REPO_FRONTEND, description="the dashboard's static files, served at /")
     retry_after_s: int = Field(1, ge=0, description="Retry-After sent with 202 Accepted (s)")
+    no_auth: bool = Field(False, description="no accounts: every request acts as the local admin; allowed on a "
+                          "loopback host only, and only loopback clients are answered")
+    allow_self_approval: bool = Field(False, description="let a reviewer accept or reject a point model of a job "
+                                      "they started (default: another reviewer must decide)")
+    session_ttl_s: float = Field(12 * 3600.0, gt=0, description="how long a browser login lasts (s)")
+    cookie_secure: bool = Field(False, description="always mark the session cookies Secure (they are whenever the "
+                                "request came over https, e.g. behind a TLS proxy sending X-Forwarded-Proto)")
+    trusted_origins: str = Field("", description="more origins (scheme://host:port, comma separated) a signed-in "
+                                 "browser may send changing requests from, e.g. the public URL behind a proxy")
 
     @property
     def db_url(self) -> str:

@@ -56,4 +56,4 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 # Each area registers its subcommands in its own module (``@command``); the handlers import the
 # library lazily so that ``flightid --help`` stays fast. Imported last: they need ``command``.
-from flightid.cli import campaign, demo, pipeline, records, serve, spectral  # noqa: E402,F401
+from flightid.cli import campaign, demo, pipeline, records, serve, spectral, users  # noqa: E402,F401

@@ -18,6 +18,8 @@ def _register_serve(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--port", type=int, default=None, help="TCP port (default 8000)")
     p.add_argument("--data-dir", default=None, help="uploads, job outputs and SQLite database (default ./flightid-data)")
     p.add_argument("--workers", type=int, default=None, help="job worker processes (default 1; 0 = none)")
+    p.add_argument("--no-auth", action="store_true", default=None,
+                   help="no accounts: every request acts as the local admin (loopback host only)")
     p.set_defaults(handler=cmd_serve)
 
 
@@ -27,11 +29,25 @@ def cmd_serve(args: argparse.Namespace) -> int:
     from flightid.api.app import create_app
     from flightid.api.settings import Settings
 
-    given = {"host": args.host, "port": args.port, "data_dir": args.data_dir, "workers": args.workers}
+    given = {"host": args.host, "port": args.port, "data_dir": args.data_dir, "workers": args.workers,
+             "no_auth": args.no_auth}
     settings = Settings(**{k: v for k, v in given.items() if v is not None})
-    app = create_app(settings)
+    app = create_app(settings)  # refuses no_auth on a host that is not loopback (exit 2)
     url = f"http://{settings.host}:{settings.port}"
     print(f"flightid serve: dashboard {url}/  API {url}/docs  data {settings.data_dir.resolve()}  "
           f"workers {settings.workers}", file=sys.stderr, flush=True)
+    print(banner(settings.no_auth, app.state.flightid.initial_admin_token), file=sys.stderr, flush=True)
     uvicorn.run(app, host=settings.host, port=settings.port, log_level="warning")
     return 0
+
+
+def banner(no_auth: bool, admin_token: str | None) -> str:
+    """What ``serve`` says about accounts: no authentication, or the first admin's token."""
+    if no_auth:
+        return ("flightid serve: NO AUTHENTICATION (--no-auth): every request acts as the local admin; "
+                "for this machine only (loopback host and clients)")
+    if admin_token:
+        return ("flightid serve: new data directory: created user 'admin' (role admin). Its API token, shown this "
+                f"once:\n    {admin_token}\n  send it as 'Authorization: Bearer <token>'; add people with "
+                "'flightid users add NAME --role ROLE' (the dashboard signs in with a password)")
+    return "flightid serve: accounts on (flightid users list)"

@@ -69,13 +69,17 @@ class JobContext:
 @dataclass(frozen=True)
 class Executor:
     """``check_params(params)`` (optional) raises FlightIdError for parameters the job could not
-    use, so the service refuses the job (422) instead of queueing it to fail."""
+    use, so the service refuses the job (422) instead of queueing it to fail. ``approved_param``
+    names the parameter that lists point models to stitch: the service accepts only ids of
+    accepted point models of the job's campaign there, and the job stitches those rows (never
+    point-model documents sent by a client)."""
 
     run: Callable[[JobContext], dict[str, Any]]
     persist: Callable[[Session, models.Job, dict[str, Any]], dict[str, Any] | None] | None = None
     needs_campaign: bool = True
     description: str = ""
     check_params: Callable[[Mapping[str, Any]], None] | None = None
+    approved_param: str | None = "only_approved"
 
 
 def library(target: str) -> Callable[..., Any]:
@@ -107,10 +111,31 @@ def check_identification_param(params: Mapping[str, Any]) -> None:
                                                              prefix="params.")
 
 
+def approved_point_models(ctx: JobContext, ids: list[int]) -> list[dict[str, Any]]:
+    """The point models ``ids`` as the pipeline's ``only_approved`` takes them, read from the
+    database when the job runs; each must still be accepted and of the job's campaign."""
+    with read_session(ctx.factory) as session:
+        pms = session.scalars(select(models.PointModel).where(models.PointModel.id.in_(ids))).all()
+        approved = [_approved(session, pm) for pm in sorted(pms, key=lambda p: p.id)
+                    if pm.status == "accepted" and pm.campaign_id == ctx.campaign_id]
+    if len(approved) != len(set(ids)):
+        raise FlightIdError("not_accepted", "a point model named for stitching is not (or no longer) an accepted "
+                            "point model of this campaign")
+    return approved
+
+
+def with_approved(ctx: JobContext) -> dict[str, Any]:
+    """The job's parameters with ``only_approved`` (ids) replaced by the stored point models."""
+    params = dict(ctx.params)
+    if params.get("only_approved") is not None:
+        params["only_approved"] = approved_point_models(ctx, list(params["only_approved"]))
+    return params
+
+
 def run_pipeline_job(ctx: JobContext) -> dict[str, Any]:
     run_pipeline = library("flightid.pipeline:run_pipeline")
     out_dir = ctx.work_dir / "out"
-    results = run_pipeline(ctx.manifest_path(), out_dir, only_approved=ctx.params.get("only_approved"),
+    results = run_pipeline(ctx.manifest_path(), out_dir, only_approved=with_approved(ctx).get("only_approved"),
                            identification=ctx.params.get("identification"),
                            progress=ctx.progress, cancel=ctx.cancel, log=ctx.log)
     ctx.check_cancel()
@@ -155,11 +180,7 @@ def run_stitch(ctx: JobContext) -> dict[str, Any]:
     """Stitch from the accepted point models named in ``params.point_model_ids``."""
     run_pipeline = library("flightid.pipeline:run_pipeline")
     ids = list(ctx.params.get("point_model_ids", []))
-    with read_session(ctx.factory) as session:
-        pms = session.scalars(select(models.PointModel).where(models.PointModel.id.in_(ids))).all()
-        approved = [_approved(session, pm) for pm in sorted(pms, key=lambda p: p.id) if pm.status == "accepted"]
-    if len(approved) != len(ids):
-        raise FlightIdError("not_accepted", "a point model named for stitching is not (or no longer) accepted")
+    approved = approved_point_models(ctx, ids)
     out_dir = ctx.work_dir / "out"
     results = run_pipeline(ctx.manifest_path(), out_dir, only_approved=approved,
                            progress=ctx.progress, cancel=ctx.cancel, log=ctx.log)
@@ -181,7 +202,8 @@ def stage_executor(target: str) -> Callable[[JobContext], dict[str, Any]]:
     ``fn(manifest_path, out_dir, progress=, cancel=, **params) -> dict`` once the library has it."""
     def run(ctx: JobContext) -> dict[str, Any]:
         fn = library(target)
-        result = fn(ctx.manifest_path(), ctx.work_dir / "out", progress=ctx.progress, cancel=ctx.cancel, **ctx.params)
+        result = fn(ctx.manifest_path(), ctx.work_dir / "out", progress=ctx.progress, cancel=ctx.cancel,
+                    **with_approved(ctx))
         ctx.check_cancel()
         return dict(result)
     return run
@@ -192,7 +214,8 @@ REGISTRY: dict[str, Executor] = {
     "pipeline": Executor(run_pipeline_job, persist_pipeline,
                          description="the whole campaign pipeline; stores point models (provisional)",
                          check_params=check_identification_param),
-    "stitch": Executor(run_stitch, persist_stitch, description="stitched model from accepted point models"),
+    "stitch": Executor(run_stitch, persist_stitch, description="stitched model from accepted point models",
+                       approved_param="point_model_ids"),
 }
 for _kind in ("frequency_responses", "identify", "verify", "lss", "validate_stitched"):
     REGISTRY[_kind] = Executor(stage_executor(f"flightid.pipeline:run_{_kind}"),

@@ -7,6 +7,7 @@ from typing import Annotated
 from fastapi import APIRouter, Query, Request
 from fastapi.responses import FileResponse, JSONResponse, PlainTextResponse
 
+from flightid.api.auth import CurrentUser
 from flightid.api.deps import IdempotencyKey, ReadDb, State, WriteDb
 from flightid.api.schemas import JobCreate, JobOut, JobStatus
 from flightid.api.services import jobs as svc
@@ -17,10 +18,13 @@ router = APIRouter(prefix="/api/jobs", tags=["jobs"])
 
 @router.post("", status_code=202, response_model=JobOut,
              responses={200: {"model": JobOut, "description": "the same job already succeeded: its result is reused"}})
-def create_job(body: JobCreate, request: Request, state: State, db: WriteDb, key: IdempotencyKey = None):
+def create_job(body: JobCreate, request: Request, user: CurrentUser, state: State, db: WriteDb,
+               key: IdempotencyKey = None):
     """Queue a job: 202 + Location + Retry-After; 200 with the earlier job when the same kind,
-    parameters and input files already succeeded. Poll the Location until ``status`` is final."""
-    return respond(state, db, key, "POST", request.url.path, lambda: svc.create_job(state, db, body, key))
+    parameters and input files already succeeded. Poll the Location until ``status`` is final.
+    ``params.only_approved`` (pipeline and stage kinds) is a list of ids of accepted point models
+    of the campaign; the job stitches exactly those."""
+    return respond(state, db, key, "POST", request.url.path, lambda: svc.create_job(state, db, body, user, key))
 
 
 @router.get("", response_model=list[JobOut])

@@ -6,7 +6,8 @@ from typing import Annotated, Literal
 
 from fastapi import APIRouter, Header, Query, Response
 
-from flightid.api.deps import ReadDb, WriteDb
+from flightid.api.auth import Reviewer
+from flightid.api.deps import ReadDb, State, WriteDb
 from flightid.api.schemas import PointModelDetail, PointModelOut, ReviewIn, ReviewOut, ReviewResult
 from flightid.api.services import point_models as svc
 
@@ -33,10 +34,12 @@ def get_point_model(pm_id: int, db: ReadDb, response: Response,
 
 
 @router.post("/{pm_id}/review", response_model=ReviewResult)
-def review_point_model(pm_id: int, body: ReviewIn, db: WriteDb, response: Response,
+def review_point_model(pm_id: int, body: ReviewIn, user: Reviewer, state: State, db: WriteDb, response: Response,
                        if_match: Annotated[str | None, Header(alias="If-Match")] = None) -> ReviewResult:
-    """Accept or reject. Needs ``If-Match: <ETag>``: 428 without it, 412 when stale."""
-    out = svc.review(db, pm_id, if_match, body)
+    """Accept or reject, as the signed-in reviewer (the audit trail names them). Needs
+    ``If-Match: <ETag>``: 428 without it, 412 when stale; 403 for a model of a job the reviewer
+    started (unless the setting ``allow_self_approval``)."""
+    out = svc.review(db, pm_id, if_match, body, user, allow_self_approval=state.settings.allow_self_approval)
     response.headers["ETag"] = out.point_model.etag
     return out
 

@@ -6,6 +6,7 @@ from typing import Annotated, Literal
 
 from fastapi import APIRouter, Query, Request, Response
 
+from flightid.api.auth import CurrentUser
 from flightid.api.deps import IdempotencyKey, ReadDb, State, WriteDb
 from flightid.api.schemas import JobOut, StitchCreate, StitchedOut
 from flightid.api.services import stitched as svc
@@ -15,10 +16,11 @@ router = APIRouter(prefix="/api/stitched-models", tags=["stitched models"])
 
 
 @router.post("", status_code=202, response_model=JobOut)
-def build_stitched(body: StitchCreate, request: Request, state: State, db: WriteDb, key: IdempotencyKey = None):
+def build_stitched(body: StitchCreate, request: Request, user: CurrentUser, state: State, db: WriteDb,
+                   key: IdempotencyKey = None):
     """Queue a ``stitch`` job over the newest accepted point model of each test point and axis;
     409 when none is accepted. The job's result names the new stitched model."""
-    return respond(state, db, key, "POST", request.url.path, lambda: svc.build(state, db, body.campaign_id))
+    return respond(state, db, key, "POST", request.url.path, lambda: svc.build(state, db, body.campaign_id, user))
 
 
 @router.get("", response_model=list[StitchedOut])

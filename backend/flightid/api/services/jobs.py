@@ -7,9 +7,11 @@ from pathlib import Path
 from sqlalchemy import select
 from sqlalchemy.orm import Session, defer
 
+from flightid.api.auth import Principal
 from flightid.api.deps import AppState
 from flightid.api.problems import ApiError
 from flightid.api.schemas import JobCreate, JobOut
+from flightid.api.services.point_models import check_accepted
 from flightid.db import models
 from flightid.jobs import queue
 
@@ -21,6 +23,7 @@ def job_out(job: models.Job, reused: bool = False) -> JobOut:
                   progress=job.progress, stage=job.stage, result=job.result,
                   result_url=f"/api/jobs/{job.id}/result" if has_result else None, log_url=f"/api/jobs/{job.id}/log",
                   error=job.error, attempts=job.attempts, cancel_requested=job.cancel_requested, reused=reused,
+                  created_by=job.creator.name if job.creator else None,
                   created_at=job.created_at, started_at=job.started_at, finished_at=job.finished_at)
 
 
@@ -31,10 +34,12 @@ def get_job(session: Session, job_id: int) -> models.Job:
     return job
 
 
-def create_job(state: AppState, session: Session, body: JobCreate, idempotency_key: str | None = None) -> tuple[int, JobOut, dict[str, str]]:
-    """Queue a job. 202 Accepted with Location and Retry-After for a new (or still running)
-    computation; 200 with the finished job when the same kind, parameters and inputs already
-    succeeded (``reused`` true)."""
+def create_job(state: AppState, session: Session, body: JobCreate, user: Principal,
+               idempotency_key: str | None = None) -> tuple[int, JobOut, dict[str, str]]:
+    """Queue a job started by ``user``. 202 Accepted with Location and Retry-After for a new (or
+    still running) computation; 200 with the finished job when the same kind, parameters and
+    inputs already succeeded (``reused`` true). Point models to stitch (the executor's
+    ``approved_param``) must be accepted point models of the campaign (422 naming the id)."""
     executor = state.registry.get(body.kind)
     if executor is None:
         raise ApiError(422, "unknown_job_kind", f"unknown job kind {body.kind!r}", field="kind",
@@ -49,8 +54,13 @@ def create_job(state: AppState, session: Session, body: JobCreate, idempotency_k
         inputs = dict(campaign.files or {})
     elif executor.needs_campaign:
         raise ApiError(422, "missing_campaign", f"a {body.kind} job needs a campaign_id", field="campaign_id")
+    if executor.approved_param is not None and executor.approved_param in body.params:
+        check_accepted(session, body.campaign_id, body.params[executor.approved_param],
+                       f"params.{executor.approved_param}")
     job, reused = queue.enqueue(session, kind=body.kind, params=body.params, campaign_id=body.campaign_id,
                                 input_hashes=inputs, idempotency_key=None if reused_key(session, idempotency_key) else idempotency_key)
+    if not reused:
+        job.created_by = user.id
     session.commit()
     headers = {"Location": f"/api/jobs/{job.id}"}
     if job.status == "succeeded":

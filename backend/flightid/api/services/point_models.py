@@ -7,6 +7,7 @@ from typing import Any
 from sqlalchemy import select
 from sqlalchemy.orm import Session, defer
 
+from flightid.api.auth import Principal
 from flightid.api.problems import ApiError
 from flightid.api.schemas import PointModelDetail, PointModelOut, ReviewIn, ReviewOut, ReviewResult
 from flightid.db import models
@@ -75,21 +76,55 @@ def list_point_models(session: Session, campaign_id: int | None, test_point: str
     return [point_model_out(pm) for pm in rows]
 
 
+MAX_ID = 2**63 - 1
+
+
+def check_accepted(session: Session, campaign_id: int | None, ids: Any, field: str) -> list[int]:
+    """``ids`` as a job parameter naming point models to stitch: a non-empty list of distinct ids
+    of accepted point models of ``campaign_id``, else 422 naming the field and the first bad id."""
+    if (not isinstance(ids, list) or not ids
+            or not all(isinstance(i, int) and not isinstance(i, bool) and 0 < i <= MAX_ID for i in ids)):
+        raise ApiError(422, "invalid_point_model_ids", f"{field} must be a non-empty list of ids of accepted point "
+                       "models (GET /api/point-models?status=accepted), not point-model documents", field=field)
+    if len(set(ids)) != len(ids):
+        raise ApiError(422, "invalid_point_model_ids", f"{field} names a point model twice", field=field)
+    if campaign_id is None:
+        raise ApiError(422, "missing_campaign", f"{field} needs the campaign_id of its point models", field="campaign_id")
+    found = {pm.id: pm for pm in session.scalars(summaries().where(models.PointModel.id.in_(ids)))}
+    for i in ids:
+        pm = found.get(i)
+        if pm is None or pm.campaign_id != campaign_id:
+            raise ApiError(422, "unknown_point_model", f"{field}: point model {i} does not exist in campaign "
+                           f"{campaign_id}", field=field, point_model_id=i)
+        if pm.status != "accepted":
+            raise ApiError(422, "not_accepted", f"{field}: point model {i} is {pm.status}, not accepted",
+                           field=field, point_model_id=i)
+    return ids
+
+
 def _strip(tag: str) -> str:
     tag = tag.strip()
     return tag[2:] if tag.startswith("W/") else tag
 
 
-def review(session: Session, pm_id: int, if_match: str | None, body: ReviewIn) -> ReviewResult:
-    """Record an accept/reject decision. ``If-Match`` must carry the model's current ETag:
-    missing -> 428, stale -> 412. Each decision is a new audit row; the ETag changes."""
+def review(session: Session, pm_id: int, if_match: str | None, body: ReviewIn, user: Principal, *,
+           allow_self_approval: bool = False) -> ReviewResult:
+    """Record ``user``'s accept/reject decision. ``If-Match`` must carry the model's current ETag:
+    missing -> 428, stale -> 412. A reviewer who started the job that identified the model may
+    not decide on it (403 ``self_approval``) unless ``allow_self_approval``. Each decision is a
+    new audit row; the ETag changes."""
     pm = get_point_model(session, pm_id, for_update=True, with_data=False)
+    if not allow_self_approval and user.id is not None and pm.job_id is not None:
+        started_by = session.scalar(select(models.Job.created_by).where(models.Job.id == pm.job_id))
+        if started_by == user.id:
+            raise ApiError(403, "self_approval", f"{user.name} started job {pm.job_id}, which identified this "
+                           "point model: another reviewer must decide on it")
     if not if_match:
         raise ApiError(428, "precondition_required", "send If-Match with the point model's ETag (GET it first)")
     if pm.etag not in {_strip(t) for t in if_match.split(",")}:
         raise ApiError(412, "etag_mismatch", "the point model changed since you read it: GET it again and re-decide")
-    row = models.Review(point_model_id=pm.id, decision=body.decision, reviewer=body.reviewer, note=body.note,
-                        etag_before=pm.etag)
+    row = models.Review(point_model_id=pm.id, decision=body.decision, reviewer=user.name, reviewer_id=user.id,
+                        note=body.note, etag_before=pm.etag)
     session.add(row)
     session.flush()
     pm.status = STATUS_OF_DECISION[body.decision]
