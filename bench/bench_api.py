@@ -1,5 +1,6 @@
 """Latency of the dashboard's read endpoints under 20 concurrent clients, and job throughput,
-against a live ``flightid serve`` (uvicorn, 127.0.0.1, temporary data directory, 2 workers).
+against a live ``flightid serve`` (uvicorn, 127.0.0.1, temporary data directory, 2 workers;
+``--no-auth``: a loopback benchmark, so no credential lookup in the figures).
 
 1. upload the quick synthetic campaign (the test suite's cached copy; built when missing) and run
    ``--pipeline-jobs`` pipeline jobs at once (different parameters, so none is reused): seconds
@@ -38,7 +39,7 @@ from apihelpers import campaign_files, campaign_zip, free_port, zip_folder  # no
 def serve(data_dir: Path, workers: int) -> tuple[subprocess.Popen, str]:
     port = free_port()
     proc = subprocess.Popen([sys.executable, "-m", "flightid", "serve", "--port", str(port), "--data-dir",
-                             str(data_dir), "--workers", str(workers)], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+                             str(data_dir), "--workers", str(workers), "--no-auth"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     base = f"http://127.0.0.1:{port}"
     for _ in range(600):
         try:
@@ -125,7 +126,7 @@ def prepare(c: httpx.Client, campaign_dir: Path, n_pipeline: int) -> dict:
     pm_ids = jobs[0]["result"]["point_model_ids"]
     for i in c.get("/api/point-models", params={"campaign_id": cid, "latest": True}).json():
         etag = c.get(f"/api/point-models/{i['id']}").headers["etag"]
-        c.post(f"/api/point-models/{i['id']}/review", json={"decision": "accept", "reviewer": "bench"},
+        c.post(f"/api/point-models/{i['id']}/review", json={"decision": "accept"},
                headers={"If-Match": etag})
     st = c.post("/api/stitched-models", json={"campaign_id": cid})
     (sj,) = wait_all(c, [st.json()["id"]])

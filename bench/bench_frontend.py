@@ -64,6 +64,7 @@ def main() -> int:
                 cold, warm = [], []
                 for _ in range(args.runs):
                     ctx = browser.new_context(viewport={"width": 1280, "height": 800})
+                    live.sign_in(ctx, "bench reviewer")  # the session cookie, as after the login view
                     page = ctx.new_page()
                     cold.append(measure(page, url))
                     page.goto("about:blank")

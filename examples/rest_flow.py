@@ -1,7 +1,11 @@
 """The whole flightid flow over REST with httpx, as a flight-test engineer's script would run it.
 
-    python examples/rest_flow.py CAMPAIGN_DIR [--base http://127.0.0.1:8000] [--out exports]
-                                 [--reviewer NAME] [--max-j-ave 100]
+    FLIGHTID_TOKEN=... python examples/rest_flow.py CAMPAIGN_DIR [--base http://127.0.0.1:8000]
+                                 [--out exports] [--max-j-ave 100]
+
+The token is a reviewer's API token (``flightid users add NAME --role reviewer --token``): the
+audit trail names that user. A reviewer may not decide on point models of a job they started, so
+on a service where the same user ran the pipeline before, the reviews are refused (403).
 
 1. upload the campaign folder (``campaign.toml`` and its records, zipped; ``truth.json`` is left
    out) with an ``Idempotency-Key`` derived from its content, so a re-run stores nothing twice;
@@ -13,6 +17,7 @@
 5. download the stitched model in every export format (csv zip, json, hdf5) into ``--out``.
 
 Start a service first: ``flightid serve --data-dir DIR`` (or ``flightid demo``). Needs only httpx.
+Without ``FLIGHTID_TOKEN`` it works against ``flightid serve --no-auth`` only.
 """
 
 from __future__ import annotations
@@ -20,6 +25,7 @@ from __future__ import annotations
 import argparse
 import hashlib
 import io
+import os
 import sys
 import time
 import zipfile
@@ -93,7 +99,7 @@ def run_job(client: httpx.Client, body: dict[str, Any], path: str = "/api/jobs",
     return wait(client, r.headers["location"], job["kind"])
 
 
-def review_all(client: httpx.Client, campaign_id: int, reviewer: str, max_j_ave: float) -> dict[str, list[int]]:
+def review_all(client: httpx.Client, campaign_id: int, max_j_ave: float) -> dict[str, list[int]]:
     """Accept or reject the newest version of every point model, each under its ETag."""
     decided: dict[str, list[int]] = {"accept": [], "reject": []}
     listed = check(client.get("/api/point-models", params={"campaign_id": campaign_id, "latest": True}), 200).json()
@@ -108,7 +114,7 @@ def review_all(client: httpx.Client, campaign_id: int, reviewer: str, max_j_ave:
         decision = "accept" if good else "reject"
         note = f"J_ave {j_ave:.1f} {'<=' if good else '>'} {max_j_ave:g}" if j_ave is not None else "no J_ave"
         r = client.post(f"/api/point-models/{pm['id']}/review", headers={"If-Match": etag},
-                        json={"decision": decision, "reviewer": reviewer, "note": note})
+                        json={"decision": decision, "note": note})
         if r.status_code == 412:  # someone decided since our GET: leave their decision standing
             print(f"  point model {pm['id']}: changed meanwhile (412), not reviewed")
             continue
@@ -131,17 +137,18 @@ def export_all(client: httpx.Client, sm_id: int, out_dir: Path) -> dict[str, Pat
     return written
 
 
-def run_flow(base: str, campaign_dir: Path, out_dir: Path, *, reviewer: str = "example-script",
+def run_flow(base: str, campaign_dir: Path, out_dir: Path, *, token: str | None = None,
              max_j_ave: float = J_AVE_GUIDELINE, timeout_s: float = 60.0) -> dict[str, Any]:
-    """The five steps above; returns the ids and files it made."""
-    with httpx.Client(base_url=base, timeout=timeout_s) as client:
+    """The five steps above, with the API token ``token``; returns the ids and files it made."""
+    headers = {"Authorization": f"Bearer {token}"} if token else {}
+    with httpx.Client(base_url=base, timeout=timeout_s, headers=headers) as client:
         check(client.get("/api/health"), 200)
         campaign = upload(client, campaign_dir)
         print("pipeline:")
         job = run_job(client, {"kind": "pipeline", "campaign_id": campaign["id"]})
         print(f"  {job['result']['n_point_models']} point models stored (provisional)")
         print("review:")
-        decided = review_all(client, campaign["id"], reviewer, max_j_ave)
+        decided = review_all(client, campaign["id"], max_j_ave)
         print("stitch:")
         accepted = sorted(p["id"] for p in check(client.get("/api/point-models", params={
             "campaign_id": campaign["id"], "status": "accepted", "latest": True}), 200).json())
@@ -162,13 +169,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("campaign_dir", type=Path, help="folder with campaign.toml and its records")
     ap.add_argument("--base", default="http://127.0.0.1:8000", help="service URL (default http://127.0.0.1:8000)")
     ap.add_argument("--out", type=Path, default=Path("exports"), help="folder for the exports (default ./exports)")
-    ap.add_argument("--reviewer", default="example-script")
     ap.add_argument("--max-j-ave", type=float, default=J_AVE_GUIDELINE, help="accept up to this J_ave (default 100)")
     args = ap.parse_args(argv)
     if not (args.campaign_dir / "campaign.toml").is_file():
         print(f"rest_flow: no campaign.toml in {args.campaign_dir}", file=sys.stderr)
         return 2
-    out = run_flow(args.base, args.campaign_dir, args.out, reviewer=args.reviewer, max_j_ave=args.max_j_ave)
+    out = run_flow(args.base, args.campaign_dir, args.out, token=os.environ.get("FLIGHTID_TOKEN"),
+                   max_j_ave=args.max_j_ave)
     print(f"done: campaign {out['campaign_id']}, stitched model {out['stitched_model_id']}, "
           f"{len(out['decisions']['accept'])} accepted, {len(out['decisions']['reject'])} rejected")
     return 0

@@ -1,9 +1,10 @@
 // Hash router: every view has its own URL (#/campaign/1/point-model/5) that survives a reload.
-import { get } from './api.js';
+import { currentUser, get, signOut } from './api.js';
 import { h, problemBox } from './dom.js';
 
 const ROUTES = [
   { re: /^\/?$/, view: 'home' },
+  { re: /^\/login$/, view: 'login' },
   { re: /^\/upload$/, view: 'upload' },
   { re: /^\/jobs(?:\/(\d+))?$/, view: 'jobs', keys: ['jobId'] },
   { re: /^\/campaign\/(\d+)$/, view: 'overview', keys: ['campaignId'] },
@@ -52,12 +53,31 @@ function renderNav(view, campaignId) {
     h('a', { href: href(campaignId), 'aria-current': v === view ? 'page' : null }, label)));
 }
 
+// The header's account box: who is signed in, with which role, and a way out.
+function renderUser(user) {
+  const box = document.getElementById('user');
+  if (!user) { box.replaceChildren(); return; }
+  const out = h('button', { id: 'logout', class: 'link' }, 'Sign out');
+  out.addEventListener('click', async () => { await signOut(); renderUser(null); navigate('#/login'); });
+  box.replaceChildren(h('span', { id: 'user-name' }, user.name), ' ', h('span', { id: 'user-role', class: 'role' }, user.role),
+    user.via === 'session' ? out : null);
+}
+
+function toLogin() {
+  const next = location.hash && !location.hash.startsWith('#/login') ? `?next=${encodeURIComponent(location.hash)}` : '';
+  navigate(`#/login${next}`);
+}
+
 async function route() {
   const main = document.getElementById('view');
-  const parsed = parseHash(location.hash);
+  let parsed = parseHash(location.hash);
   if (current?.cleanup) current.cleanup();
   current = null;
   delete document.body.dataset.ready;
+  const user = await currentUser().catch(() => null);
+  renderUser(user);
+  if (!user && parsed?.view !== 'login') { toLogin(); return; }
+  if (user && parsed?.view === 'login') parsed = { view: 'home', params: {} };
   if (!parsed) {
     renderNav(null, lastCampaign);
     main.replaceChildren(h('h1', {}, 'Not found'), h('p', {}, `No view at ${location.hash}. `, h('a', { href: '#/' }, 'Campaigns')));
@@ -76,7 +96,7 @@ async function route() {
     current = mod;
     const root = h('section', { id: `view-${view}`, 'aria-labelledby': `title-${view}` });
     main.replaceChildren(root);
-    await mod.render(root, params, { navigate });
+    await mod.render(root, params, { navigate, user });
   } catch (err) {
     if (route.token !== token) return;
     main.replaceChildren(h('h1', {}, 'Could not show this view'), err.problem ? problemBox(err) : h('div', { class: 'error', role: 'alert' }, String(err)));
@@ -91,6 +111,7 @@ export function navigate(hash) {
 // Long work anywhere shows progress: the header follows every queued or running job.
 async function pollActivity() {
   try {
+    if (!await currentUser()) throw new Error('signed out');
     const running = [...await get('/api/jobs?status=running&limit=5'), ...await get('/api/jobs?status=queued&limit=5')];
     const box = document.getElementById('activity');
     if (running.length) {
@@ -106,5 +127,6 @@ async function pollActivity() {
 }
 
 window.addEventListener('hashchange', route);
+window.addEventListener('flightid:signed-out', () => { renderUser(null); toLogin(); });
 route();
 pollActivity();

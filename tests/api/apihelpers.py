@@ -15,6 +15,7 @@ from fastapi import FastAPI
 from fastapi.testclient import TestClient
 
 from flightid.api.app import run_queued
+from flightid.api.auth.accounts import ensure_user_token
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
@@ -22,11 +23,22 @@ EXTRA = "jobkinds_for_tests:EXECUTORS"
 MAX_UPLOAD = 2_000_000
 
 
+def bearer(token: str) -> dict[str, str]:
+    return {"Authorization": f"Bearer {token}"}
+
+
 @dataclass
 class Service:
+    """``client`` acts as the first admin (the token ``create_app`` made on the new data directory);
+    :meth:`as_user` as anybody else."""
+
     app: FastAPI
     client: TestClient
     data_dir: Path
+
+    def as_user(self, name: str, role: str = "reviewer") -> TestClient:
+        """A client acting as user ``name`` (created with ``role`` if missing)."""
+        return TestClient(self.app, headers=bearer(ensure_user_token(self.app.state.flightid.factory, name, role)))
 
     def drain(self, job_id: int | None = None) -> int:
         return run_queued(self.app, job_id)
@@ -129,13 +141,15 @@ def free_port() -> int:
 
 class LiveServer:
     """``create_app(settings)`` under a real uvicorn on a free port, in a daemon thread (the
-    lifespan starts the settings' worker processes); ``base`` is its URL."""
+    lifespan starts the settings' worker processes); ``base`` is its URL, ``headers`` authenticate
+    as its first admin."""
 
     def __init__(self, settings) -> None:
         import uvicorn
 
         from flightid.api.app import create_app
         self.app = create_app(settings)
+        self.headers = bearer(self.app.state.flightid.initial_admin_token)
         self.port = free_port()
         self.base = f"http://127.0.0.1:{self.port}"
         self.server = uvicorn.Server(uvicorn.Config(self.app, host="127.0.0.1", port=self.port, log_level="warning"))
@@ -152,6 +166,12 @@ class LiveServer:
                 raise RuntimeError(f"uvicorn on port {self.port} did not start")
             time.sleep(0.05)
         return self
+
+    def client(self, user: str | None = None, role: str = "reviewer", **kw):
+        """An httpx client of the service acting as the admin, or as ``user`` (created with ``role``)."""
+        import httpx
+        headers = self.headers if user is None else bearer(ensure_user_token(self.app.state.flightid.factory, user, role))
+        return httpx.Client(base_url=self.base, headers=headers, **{"timeout": 60, **kw})
 
     def __exit__(self, *exc) -> None:
         self.server.should_exit = True

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 from fastapi.testclient import TestClient
 
-from apihelpers import EXTRA, MAX_UPLOAD, LiveServer, Service, engine_fingerprint, wait_job, zip_folder
+from apihelpers import EXTRA, MAX_UPLOAD, LiveServer, Service, bearer, engine_fingerprint, wait_job, zip_folder
 from flightid.api.app import create_app
 from flightid.api.settings import Settings
 
@@ -19,7 +19,7 @@ from flightid.api.settings import Settings
 def service(tmp_path: Path) -> Iterator[Service]:
     settings = Settings(data_dir=tmp_path / "data", workers=0, extra_executors=EXTRA, max_upload_bytes=MAX_UPLOAD)
     app = create_app(settings)
-    with TestClient(app) as client:
+    with TestClient(app, headers=bearer(app.state.flightid.initial_admin_token)) as client:
         yield Service(app, client, settings.data_dir)
     app.state.flightid.engine.dispose()
 
@@ -39,11 +39,9 @@ def quick_flow(live: LiveServer, quick_campaign: Path) -> dict:
     """The quick synthetic campaign uploaded to ``live`` (zip of its folder without truth.json,
     with and without Idempotency-Key) and its pipeline job run by the worker process, polled to
     the end. Every response on the way is kept for the tests to check; the pipeline runs once."""
-    import httpx
-
     rec: dict = {}
     body = zip_folder(quick_campaign.parent)
-    with httpx.Client(base_url=live.base, timeout=120) as c:
+    with live.client(timeout=120) as c:
         files = {"files": ("quick.zip", body, "application/zip")}
         rec["upload"] = c.post("/api/campaigns/upload", files=files, headers={"Idempotency-Key": "quick-upload"})
         rec["upload_replay"] = c.post("/api/campaigns/upload", files=files, headers={"Idempotency-Key": "quick-upload"})
@@ -66,23 +64,22 @@ def quick_flow(live: LiveServer, quick_campaign: Path) -> dict:
 @pytest.fixture(scope="session")
 def quick_stitched(live: LiveServer, quick_flow: dict) -> dict:
     """On ``quick_flow``'s point models: the ETag rules on the first one (428 without If-Match,
-    412 stale, reject, 412 with the ETag read before the rejection, accept), accept the others,
-    build the stitched model (stitch job), download its exports. The only_approved list the stitch
-    job handed to the pipeline is rebuilt from the database the same way (for the offline run)."""
-    import httpx
-
+    412 stale, reject, 412 with the ETag read before the rejection, accept), accept the others (as
+    the reviewer ``t.reviewer``: the admin started the pipeline job), build the stitched model
+    (stitch job), download its exports. The only_approved list the stitch job handed to the
+    pipeline is rebuilt from the database the same way (for the offline run)."""
     from flightid.db import models
     from flightid.db.session import read_session
     from flightid.jobs.executors import _approved
 
     cid = quick_flow["campaign_id"]
     rec: dict = {"review": {}, "accept_rest": []}
-    with httpx.Client(base_url=live.base, timeout=120) as c:
+    with live.client("t.reviewer", timeout=120) as c:
         pms = c.get("/api/point-models", params={"campaign_id": cid, "latest": True}).json()
         url = f"/api/point-models/{pms[0]['id']}"
         etag0 = c.get(url).headers["etag"]
-        reject = {"decision": "reject", "reviewer": "t.reviewer", "note": "first look: Mq band too narrow"}
-        accept = {"decision": "accept", "reviewer": "t.reviewer", "note": "re-checked: fine"}
+        reject = {"decision": "reject", "note": "first look: Mq band too narrow"}
+        accept = {"decision": "accept", "note": "re-checked: fine"}
         rv = rec["review"]
         rv["no_if_match"] = c.post(f"{url}/review", json=reject)
         rv["stale"] = c.post(f"{url}/review", json=reject, headers={"If-Match": '"00000000000000000000"'})

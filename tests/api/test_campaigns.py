@@ -7,7 +7,7 @@ import io
 import h5py
 import numpy as np
 
-from apihelpers import MANIFEST, assert_problem, campaign_files, campaign_zip, csv_text, manifest_text, upload_campaign
+from apihelpers import MANIFEST, assert_problem, bearer, campaign_files, campaign_zip, csv_text, manifest_text, upload_campaign
 
 
 def test_create_and_list(service):
@@ -136,7 +136,7 @@ def test_campaign_size_limits(tmp_path):
     from flightid.api.settings import Settings
     settings = Settings(data_dir=tmp_path / "data", workers=0, max_upload_bytes=100_000, max_campaign_bytes=300_000)
     app = create_app(settings)
-    with TestClient(app) as client:
+    with TestClient(app, headers=bearer(app.state.flightid.initial_admin_token)) as client:
         svc = Service(app, client, settings.data_dir)
         ok = campaign_files(2, 1500)
         assert max(len(t) for t in ok.values()) < 100_000 < sum(len(t) for t in ok.values()) < 300_000

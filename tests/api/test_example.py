@@ -5,19 +5,21 @@ It runs after ``quick_stitched`` (the pipeline job is the session's one: the scr
 the finished job back, as a re-run of the script would). So that the script's review and stitch
 steps do real work, the point models are identified again first: a new version of each (what a
 new pipeline run of the same points stores, here the same numbers stored through the same
-service function), all provisional.
+service function), all provisional. The script acts as the reviewer ``example-script`` (its
+token in ``FLIGHTID_TOKEN``), who did not start the pipeline job.
 """
 
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
 
-import httpx
 import pytest
 
+from flightid.api.auth.accounts import ensure_user_token
 from flightid.db.store import store_point_models
 
 pytestmark = pytest.mark.slow
@@ -26,19 +28,21 @@ EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "rest_flow.py"
 
 def test_rest_flow_example_drives_the_whole_flow(live, quick_flow, quick_stitched, quick_campaign, tmp_path):
     cid = quick_flow["campaign_id"]
-    results = httpx.get(live.base + quick_flow["job"]["result_url"], timeout=60).json()
+    with live.client() as c:
+        results = c.get(quick_flow["job"]["result_url"]).json()
     with live.app.state.flightid.factory() as session:
         v2 = store_point_models(session, cid, quick_flow["job"]["id"], results)
         session.commit()
         v2_ids = sorted(r.id for r in v2)
     out = tmp_path / "exports"
+    token = ensure_user_token(live.app.state.flightid.factory, "example-script", "reviewer")
     proc = subprocess.run([sys.executable, str(EXAMPLE), str(quick_campaign.parent), "--base", live.base,
-                           "--out", str(out), "--reviewer", "example-script"],
+                           "--out", str(out)], env=dict(os.environ, FLIGHTID_TOKEN=token),
                           capture_output=True, text=True, timeout=900)
     print(proc.stdout[-4000:], proc.stderr[-4000:])
     assert proc.returncode == 0, proc.stderr
     assert "(stored before)" in proc.stdout and "reused" in proc.stdout  # upload and pipeline job: nothing twice
-    with httpx.Client(base_url=live.base, timeout=60) as c:
+    with live.client() as c:
         latest = c.get("/api/point-models", params={"campaign_id": cid, "latest": True}).json()
         assert sorted(p["id"] for p in latest) == v2_ids and {p["version"] for p in latest} == {2}
         for pm in latest:  # the script decided each one by the J_ave guideline, under its ETag

@@ -14,7 +14,6 @@ import json
 import zipfile
 
 import h5py
-import httpx
 import numpy as np
 import pytest
 
@@ -77,7 +76,8 @@ def test_results_equal_the_offline_pipeline(live, quick_flow, quick_results):
     """The job's results.json against ``run_pipeline(quick_campaign)`` run offline (fixture
     quick_pipeline): every key except the run's names and times, exactly."""
     same_engine(live)
-    served = httpx.get(live.base + quick_flow["job"]["result_url"], timeout=60).json()
+    with live.client() as c:
+        served = c.get(quick_flow["job"]["result_url"]).json()
     print("keys compared:", sorted(_strip(quick_results)))
     assert served["schema_version"] == quick_results["schema_version"]
     for key in sorted(_strip(quick_results)):
@@ -87,7 +87,7 @@ def test_results_equal_the_offline_pipeline(live, quick_flow, quick_results):
 def test_point_models_read_for_review(live, quick_flow, quick_results):
     same_engine(live)
     cid = quick_flow["campaign_id"]
-    with httpx.Client(base_url=live.base, timeout=60) as c:
+    with live.client() as c:
         ids = quick_flow["job"]["result"]["point_model_ids"]  # version 1 of each (test_example adds a version 2)
         listed = [p for p in c.get("/api/point-models", params={"campaign_id": cid}).json() if p["id"] in ids]
         offline = {(p["test_point"], p["loading"], p["axis"]): p for p in quick_results["point_models"]}
@@ -205,7 +205,7 @@ def test_identify_job_with_an_identification_override(live, quick_flow, quick_re
     dropped = ["Xq", "Zq", "Xdf"]
     spec = {"test_point": "TP3L", "axis": "longitudinal", "eliminated": dropped}
     params = {"test_points": ["TP3L"], "axes": ["longitudinal"], "identification": [spec]}
-    with httpx.Client(base_url=live.base, timeout=60) as c:
+    with live.client() as c:
         body = {"kind": "identify", "campaign_id": quick_flow["campaign_id"], "params": params}
         post = c.post("/api/jobs", json=body)
         assert post.status_code == 202, post.text

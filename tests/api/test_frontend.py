@@ -7,7 +7,7 @@ import hashlib
 
 from fastapi.testclient import TestClient
 
-from apihelpers import assert_problem
+from apihelpers import assert_problem, bearer
 from flightid.api.app import create_app
 from flightid.api.routes.frontend import plotly_js_path
 from flightid.api.settings import REPO_FRONTEND, Settings
@@ -15,7 +15,7 @@ from flightid.api.settings import REPO_FRONTEND, Settings
 
 def client_for(tmp_path, frontend_dir):
     app = create_app(Settings(data_dir=tmp_path / "data", workers=0, frontend_dir=frontend_dir))
-    return app, TestClient(app)
+    return app, TestClient(app, headers=bearer(app.state.flightid.initial_admin_token))
 
 
 def test_default_frontend_dir_is_the_repository_folder():

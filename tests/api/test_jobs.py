@@ -9,7 +9,7 @@ import time
 import pytest
 from fastapi.testclient import TestClient
 
-from apihelpers import EXTRA, assert_problem, campaign_files, upload_campaign
+from apihelpers import EXTRA, assert_problem, bearer, campaign_files, upload_campaign
 from flightid.api.app import create_app
 from flightid.api.settings import Settings
 from flightid.errors import FlightIdError
@@ -193,7 +193,7 @@ def test_stale_heartbeat_is_recovered(service):
 def test_real_worker_process_runs_jobs(tmp_path):
     settings = Settings(data_dir=tmp_path / "data", workers=1, extra_executors=EXTRA, heartbeat_s=0.2)
     app = create_app(settings)
-    with TestClient(app) as client:
+    with TestClient(app, headers=bearer(app.state.flightid.initial_admin_token)) as client:
         ids = [client.post("/api/jobs", json={"kind": "count", "params": {"n": i}}).json()["id"] for i in range(5)]
         slow = client.post("/api/jobs", json={"kind": "sleep", "params": {"seconds": 1.0, "steps": 5}}).json()["id"]
         deadline = time.monotonic() + 60

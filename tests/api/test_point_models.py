@@ -57,34 +57,35 @@ def test_review_needs_a_fresh_etag_and_keeps_an_audit_trail(service, campaign):
     pm_id = seed(service, results(), campaign["id"])[0]
     url = f"/api/point-models/{pm_id}"
     etag0 = service.client.get(url).headers["etag"]
-    accept = {"decision": "accept", "reviewer": "j.doe", "note": "coherent band fine"}
-    assert_problem(service.client.post(f"{url}/review", json=accept), 428, "precondition_required")
-    assert_problem(service.client.post(f"{url}/review", json=accept, headers={"If-Match": '"stale"'}), 412, "etag_mismatch")
-    r = service.client.post(f"{url}/review", json=accept, headers={"If-Match": etag0})
+    doe, smith = service.as_user("j.doe"), service.as_user("a.smith")
+    accept = {"decision": "accept", "note": "coherent band fine"}
+    assert_problem(doe.post(f"{url}/review", json=accept), 428, "precondition_required")
+    assert_problem(doe.post(f"{url}/review", json=accept, headers={"If-Match": '"stale"'}), 412, "etag_mismatch")
+    r = doe.post(f"{url}/review", json=accept, headers={"If-Match": etag0})
     assert r.status_code == 200, r.text
     etag1 = r.headers["etag"]
     assert etag1 != etag0 and r.json()["point_model"]["status"] == "accepted" and r.json()["point_model"]["etag"] == etag1
     # a second reviewer who read before the decision is refused
-    reject = {"decision": "reject", "reviewer": "a.smith", "note": "Mq looks off"}
-    assert_problem(service.client.post(f"{url}/review", json=reject, headers={"If-Match": etag0}), 412, "etag_mismatch")
-    r = service.client.post(f"{url}/review", json=reject, headers={"If-Match": f"W/{etag1}"})
+    reject = {"decision": "reject", "note": "Mq looks off"}
+    assert_problem(smith.post(f"{url}/review", json=reject, headers={"If-Match": etag0}), 412, "etag_mismatch")
+    r = smith.post(f"{url}/review", json=reject, headers={"If-Match": f"W/{etag1}"})
     assert r.status_code == 200 and r.json()["point_model"]["status"] == "rejected"
     assert service.client.get(url).headers["etag"] == r.headers["etag"] != etag1
     trail = service.client.get(f"{url}/reviews").json()
     print(trail)
     assert [(x["decision"], x["reviewer"], x["etag_before"]) for x in trail] == [
         ("accept", "j.doe", etag0), ("reject", "a.smith", etag1)]
-    assert_problem(service.client.post(f"{url}/review", json={"decision": "maybe", "reviewer": "x"},
+    assert_problem(smith.post(f"{url}/review", json={"decision": "maybe"},
                                        headers={"If-Match": r.headers["etag"]}), 422, "invalid_request")
-    assert_problem(service.client.post("/api/point-models/999/review", json=accept, headers={"If-Match": etag0}),
+    assert_problem(doe.post("/api/point-models/999/review", json=accept, headers={"If-Match": etag0}),
                    404, "not_found")
 
 
 def test_new_identification_is_a_new_version(service, campaign):
     v1 = seed(service, results(12.5), campaign["id"])
     url = f"/api/point-models/{v1[0]}"
-    service.client.post(f"{url}/review", json={"decision": "accept", "reviewer": "j.doe"},
-                        headers={"If-Match": service.client.get(url).headers["etag"]})
+    service.as_user("j.doe").post(f"{url}/review", json={"decision": "accept"},
+                                  headers={"If-Match": service.client.get(url).headers["etag"]})
     v2 = seed(service, results(9.0, axes=("longitudinal",)), campaign["id"])
     everything = service.client.get("/api/point-models", params={"campaign_id": campaign["id"]}).json()
     longi = [(p["version"], p["status"], p["j_ave"]) for p in everything if p["axis"] == "longitudinal"]
@@ -101,8 +102,8 @@ def test_stitch_needs_accepted_point_models(service, campaign):
                    "no_accepted_point_models")
     ids = seed(service, results(), campaign["id"])
     url = f"/api/point-models/{ids[0]}"
-    service.client.post(f"{url}/review", json={"decision": "accept", "reviewer": "j.doe"},
-                        headers={"If-Match": service.client.get(url).headers["etag"]})
+    service.as_user("j.doe").post(f"{url}/review", json={"decision": "accept"},
+                                  headers={"If-Match": service.client.get(url).headers["etag"]})
     r = service.client.post("/api/stitched-models", json={"campaign_id": campaign["id"]})
     assert r.status_code == 202 and r.json()["kind"] == "stitch"
     assert r.json()["params"]["point_model_ids"] == [ids[0]]  # only the accepted one
@@ -136,8 +137,8 @@ def test_provenance_names_models_reviewers_and_inputs(service, campaign):
     from flightid.api.services.stitched import provenance
     ids = seed(service, results(), campaign["id"])
     url = f"/api/point-models/{ids[0]}"
-    service.client.post(f"{url}/review", json={"decision": "accept", "reviewer": "j.doe"},
-                        headers={"If-Match": service.client.get(url).headers["etag"]})
+    service.as_user("j.doe").post(f"{url}/review", json={"decision": "accept"},
+                                  headers={"If-Match": service.client.get(url).headers["etag"]})
     with service.app.state.flightid.factory() as session:
         sm = store_stitched(session, campaign["id"], None, {"tables": {}}, ids[:1])
         session.commit()

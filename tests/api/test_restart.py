@@ -5,6 +5,7 @@ row or stored file is lost or duplicated."""
 from __future__ import annotations
 
 import os
+import re
 import signal
 import socket
 import subprocess
@@ -15,7 +16,7 @@ from pathlib import Path
 import httpx
 import pytest
 
-from apihelpers import EXTRA, HERE, csv_text
+from apihelpers import EXTRA, HERE, bearer, csv_text
 
 
 def free_port() -> int:
@@ -64,12 +65,14 @@ def test_kill_9_while_a_job_runs_then_restart(tmp_path):
     port = free_port()
     server = start(data_dir, port, log)
     base = f"http://127.0.0.1:{port}"
+    token = re.search(r"fid_[\w-]+", log.read_text()).group(0)  # the first admin's, printed once by serve
+    api = httpx.Client(base_url=base, headers=bearer(token), timeout=5)
     try:
-        up = httpx.post(f"{base}/api/records", files={"file": ("r.csv", csv_text(300).encode())})
+        up = api.post(f"/api/records", files={"file": ("r.csv", csv_text(300).encode())})
         assert up.status_code == 201, up.text
-        slow = httpx.post(f"{base}/api/jobs", json={"kind": "sleep", "params": {"seconds": 3.0, "steps": 30}}).json()
-        quick = httpx.post(f"{base}/api/jobs", json={"kind": "count", "params": {"n": 7}}).json()
-        running = wait_for(lambda: (j := httpx.get(f"{base}/api/jobs/{slow['id']}").json())["status"] == "running"
+        slow = api.post(f"/api/jobs", json={"kind": "sleep", "params": {"seconds": 3.0, "steps": 30}}).json()
+        quick = api.post(f"/api/jobs", json={"kind": "count", "params": {"n": 7}}).json()
+        running = wait_for(lambda: (j := api.get(f"/api/jobs/{slow['id']}").json())["status"] == "running"
                            and j["progress"] > 0 and j, 30, "the slow job to run")
         print("before the kill:", running["status"], running["progress"], running["stage"])
         worker_pid = _worker_pid(data_dir, slow["id"])
@@ -78,23 +81,24 @@ def test_kill_9_while_a_job_runs_then_restart(tmp_path):
         wait_for(lambda: not alive(worker_pid), 10, "the orphaned worker to notice and exit")
 
         server = start(data_dir, port, log)
-        done = wait_for(lambda: (j := httpx.get(f"{base}/api/jobs/{slow['id']}").json())["status"]
+        done = wait_for(lambda: (j := api.get(f"/api/jobs/{slow['id']}").json())["status"]
                         in ("succeeded", "failed") and j, 60, "the re-queued job")
         print("after the restart:", done["status"], done["attempts"], done["result"], done["error"])
-        job_log = httpx.get(f"{base}/api/jobs/{slow['id']}/log").text
+        job_log = api.get(f"/api/jobs/{slow['id']}/log").text
         print(job_log)
         assert done["status"] == "succeeded" and done["attempts"] == 2 and done["result"] == {"slept_s": 3.0}
         assert "died: re-queued" in job_log and job_log.count("succeeded") == 1
-        q = wait_for(lambda: (j := httpx.get(f"{base}/api/jobs/{quick['id']}").json())["status"] == "succeeded" and j,
+        q = wait_for(lambda: (j := api.get(f"/api/jobs/{quick['id']}").json())["status"] == "succeeded" and j,
                      30, "the queued job")
         assert q["result"] == {"n": 7} and q["attempts"] == 1
-        assert len(httpx.get(f"{base}/api/jobs").json()) == 2
-        records = httpx.get(f"{base}/api/records").json()
+        assert len(api.get(f"/api/jobs").json()) == 2
+        records = api.get(f"/api/records").json()
         assert [r["id"] for r in records] == [up.json()["records"][0]["id"]]
         stored = [p for p in (data_dir / "files").rglob("*") if p.is_file()]
         assert len(stored) == 1 and stored[0].name == up.json()["file"]["sha256"][2:]
         assert not any((data_dir / "tmp").iterdir())
     finally:
+        api.close()
         server.send_signal(signal.SIGTERM)
         try:
             server.wait(20)

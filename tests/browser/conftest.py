@@ -123,10 +123,16 @@ class Page:
         return path
 
 
+REVIEWER = "test pilot"
+"""The user the session's browser context is signed in as (role reviewer)."""
+
+
 @pytest.fixture(scope="session")
 def context(browser: object, live: LiveService) -> Iterator[object]:
-    """One browser context for the session: its HTTP cache keeps Plotly.js (4.8 MB) compiled."""
+    """One browser context for the session, signed in as the reviewer ``REVIEWER``: its HTTP
+    cache keeps Plotly.js (4.8 MB) compiled."""
     ctx = browser.new_context(viewport=VIEWPORT, accept_downloads=True)
+    live.sign_in(ctx, REVIEWER)
     yield ctx
     ctx.close()
 

@@ -26,9 +26,12 @@ import httpx
 import uvicorn
 
 from flightid.api.app import create_app, run_queued
+from flightid.api.auth.accounts import ensure_user_token
 from flightid.api.settings import Settings
 from flightid.jobs.executors import REGISTRY, Executor, JobContext, persist_pipeline
 
+PASSWORD = "correct horse battery"
+"""The password of every user the browser tests create."""
 CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
                  "--disable-background-networking", "--disable-component-update", "--disable-sync"]
 
@@ -75,8 +78,20 @@ class LiveService:
     pipeline_job_id: int | None = None
     _stop: threading.Event = field(default_factory=threading.Event)
 
-    def client(self) -> httpx.Client:
-        return httpx.Client(base_url=self.base_url, timeout=60)
+    def client(self, user: str | None = None, role: str = "reviewer") -> httpx.Client:
+        """A client acting as the first admin (who uploaded the campaign and started its pipeline
+        job), or as ``user`` (created with ``role`` if missing)."""
+        token = self.app.state.flightid.initial_admin_token if user is None else \
+            ensure_user_token(self.app.state.flightid.factory, user, role)
+        return httpx.Client(base_url=self.base_url, timeout=60, headers={"Authorization": f"Bearer {token}"})
+
+    def sign_in(self, context: Any, user: str, role: str = "reviewer") -> None:
+        """Sign the playwright browser ``context`` in as ``user`` (created with ``role`` and the
+        password ``PASSWORD`` if missing) through POST /api/auth/login: its cookies are the
+        context's, as after the login view."""
+        ensure_user_token(self.app.state.flightid.factory, user, role, PASSWORD)
+        r = context.request.post(f"{self.base_url}/api/auth/login", data={"name": user, "password": PASSWORD})
+        assert r.ok, r.text()
 
     def wait_job(self, job_id: int, timeout_s: float = 300) -> dict[str, Any]:
         with self.client() as c:

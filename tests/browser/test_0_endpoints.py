@@ -21,7 +21,7 @@ from test_2_workflows import GOOD_CSV, bad_csv  # noqa: E402
 @pytest.fixture
 def client(tmp_path):
     app = create_app(Settings(data_dir=tmp_path / "data", workers=0))
-    with TestClient(app) as c:
+    with TestClient(app, headers={"Authorization": f"Bearer {app.state.flightid.initial_admin_token}"}) as c:
         yield c
     app.state.flightid.engine.dispose()
 

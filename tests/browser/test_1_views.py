@@ -183,7 +183,7 @@ def test_keyboard_reaches_the_decision_buttons(page, live):
         seen.add(page.page.evaluate("() => document.activeElement.id || document.activeElement.textContent.trim()"))
         if {"accept", "reject"} <= seen:
             break
-    assert {"reviewer", "review-note", "accept", "reject"} <= seen
+    assert {"review-note", "accept", "reject"} <= seen
     outline = page.page.evaluate("() => getComputedStyle(document.activeElement).outlineStyle")
     assert outline != "none"  # visible focus
     assert page.errors == []

@@ -71,7 +71,7 @@ def test_accept_in_the_ui_changes_api_and_overview(page, live):
                   if p["status"] == "provisional")
         etag_before = c.get(f"/api/point-models/{pm['id']}").headers["etag"]
     page.open(f"#/campaign/{live.campaign_id}/point-model/{pm['id']}", "review")
-    page.page.fill("#reviewer", "test pilot")
+    assert "test pilot" in page.page.locator("#review-as").text_content()  # the signed-in reviewer
     page.page.fill("#review-note", "fits within the guidelines; verification J_rms acceptable")
     page.page.click("#accept")
     page.page.wait_for_selector("#pm-status .badge.accepted", timeout=20_000)
@@ -93,18 +93,17 @@ def test_stale_page_gets_412_and_is_told(page, live):
         pm = next(p for p in c.get("/api/point-models", params={"campaign_id": live.campaign_id, "latest": "true"}).json()
                   if p["status"] == "provisional")
     page.open(f"#/campaign/{live.campaign_id}/point-model/{pm['id']}", "review")
-    with live.client() as c:  # someone else decides meanwhile
+    with live.client("other engineer") as c:  # someone else decides meanwhile
         etag = c.get(f"/api/point-models/{pm['id']}").headers["etag"]
         assert c.post(f"/api/point-models/{pm['id']}/review", headers={"If-Match": etag},
-                      json={"decision": "reject", "reviewer": "other engineer", "note": "needs another look"}).status_code == 200
-    page.page.fill("#reviewer", "test pilot")
+                      json={"decision": "reject", "note": "needs another look"}).status_code == 200
     page.page.click("#accept")
     page.page.wait_for_selector("#review-message .notice", timeout=20_000)
     assert "Reload it" in page.page.locator("#review-message").text_content()
-    with live.client() as c:
+    with live.client("other engineer") as c:
         assert c.get(f"/api/point-models/{pm['id']}").json()["status"] == "rejected"
         # put it back for the other tests: accept with the current ETag
         etag = c.get(f"/api/point-models/{pm['id']}").headers["etag"]
         c.post(f"/api/point-models/{pm['id']}/review", headers={"If-Match": etag},
-               json={"decision": "accept", "reviewer": "other engineer", "note": "ok after all"}).raise_for_status()
+               json={"decision": "accept", "note": "ok after all"}).raise_for_status()
     assert [e for e in page.errors if "status of 412" not in e] == []

@@ -28,12 +28,12 @@ def test_export_disabled_with_reason_then_downloads_the_api_export(page, live):
             assert page.page.locator(f"#export-{fmt}").is_disabled()
         assert "no point model is accepted yet" in page.page.locator("#export-reason").text_content()
         assert page.page.locator("#build-stitched").is_disabled()
-    with live.client() as c:  # approve every point model (the UI path of one is test_workflows)
+    with live.client("export test") as c:  # approve every point model (the UI path of one is test_workflows)
         for pm in latest(live):
             if pm["status"] != "accepted":
                 etag = c.get(f"/api/point-models/{pm['id']}").headers["etag"]
                 c.post(f"/api/point-models/{pm['id']}/review", headers={"If-Match": etag},
-                       json={"decision": "accept", "reviewer": "export test", "note": ""}).raise_for_status()
+                       json={"decision": "accept", "note": ""}).raise_for_status()
     page.open(f"#/campaign/{live.campaign_id}/stitched", "stitched")
     assert "no stitched model has been built" in page.page.locator("#export-reason").text_content()
     assert page.page.locator("#export-json").is_disabled()

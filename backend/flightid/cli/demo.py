@@ -185,6 +185,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
     settings = Settings(data_dir=root / "data", workers=args.workers, host=args.host, port=args.port)
     app = create_app(settings)
     state = app.state.flightid
+    from flightid.cli.serve import banner
+    print(banner(False, state.initial_admin_token), file=sys.stderr, flush=True)
     campaign_id = ensure_uploaded(state, manifest)
     job = run_pipeline_job(app, campaign_id)
     if job.status != "succeeded":

@@ -48,6 +48,6 @@ def banner(no_auth: bool, admin_token: str | None) -> str:
                 "for this machine only (loopback host and clients)")
     if admin_token:
         return ("flightid serve: new data directory: created user 'admin' (role admin). Its API token, shown this "
-                f"once:\n    {admin_token}\n  send it as 'Authorization: Bearer <token>'; add people with "
-                "'flightid users add NAME --role ROLE' (the dashboard signs in with a password)")
+                f"once:\n    {admin_token}\n  send it as 'Authorization: Bearer <token>' or sign in with it in the dashboard; "
+                "add people with 'flightid users add NAME --role ROLE'")
     return "flightid serve: accounts on (flightid users list)"

@@ -1,12 +1,13 @@
 // View 6, point-model review: parameter table with Cramér-Rao and insensitivity columns and the
 // guideline highlighting (Table 2), costs per response (Table 1), modes (Table 3), frequency-
 // response fits (Fig. 16) and time-domain verification (Fig. 17); accept or reject with a note
-// (guarded by the model's ETag), version history and audit trail.
-import { ApiError, get, request } from '../api.js';
+// (guarded by the model's ETag) as the signed-in reviewer, version history and audit trail. A
+// viewer or engineer sees no decision buttons (the service refuses their decisions anyway: 403).
+import { ApiError, can, get, request } from '../api.js';
 import { badge, fmt, h, problemBox, table } from '../dom.js';
 import { bodeFigure, line, plot, stackedLayout, yref } from '../plots.js';
 
-export async function render(root, { campaignId, pointModelId }, { navigate }) {
+export async function render(root, { campaignId, pointModelId }, { navigate, user }) {
   const latest = await get(`/api/point-models?campaign_id=${campaignId}&latest=true`);
   if (!pointModelId) {
     if (latest.length) { navigate(`#/campaign/${campaignId}/point-model/${latest[0].id}`); return; }
@@ -23,18 +24,15 @@ export async function render(root, { campaignId, pointModelId }, { navigate }) {
   const g = plots.guidelines;
 
   // --- decision form ---------------------------------------------------------------------------
-  const reviewer = h('input', { id: 'reviewer', value: localStorage.getItem('flightid.reviewer') || '', required: true, 'aria-label': 'Reviewer' });
   const note = h('textarea', { id: 'review-note', 'aria-label': 'Note', placeholder: 'why (shown in the audit trail)' });
   const accept = h('button', { class: 'ok', id: 'accept' }, 'Accept');
   const reject = h('button', { class: 'danger', id: 'reject' }, 'Reject');
   const msg = h('div', { id: 'review-message', 'aria-live': 'polite' });
   async function decide(decision) {
-    if (!reviewer.value.trim()) { msg.replaceChildren(h('div', { class: 'problem', role: 'alert' }, 'Enter the reviewer name first.')); reviewer.focus(); return; }
-    localStorage.setItem('flightid.reviewer', reviewer.value.trim());
     accept.disabled = reject.disabled = true;
     try {
       const { body } = await request(`/api/point-models/${pointModelId}/review`, {
-        method: 'POST', json: { decision, reviewer: reviewer.value.trim(), note: note.value }, headers: { 'If-Match': etag },
+        method: 'POST', json: { decision, note: note.value }, headers: { 'If-Match': etag },
       });
       etag = body.point_model.etag;
       navigate(`#/campaign/${campaignId}/point-model/${pointModelId}`);
@@ -108,7 +106,10 @@ export async function render(root, { campaignId, pointModelId }, { navigate }) {
           h('p', { class: 'muted' }, `Loading ${pm.loading} · structure ${plots.structure || '—'} · J_ave ${fmt(pm.j_ave, 4)} · ${params.filter(p => p.flags?.length).length} parameter(s) beyond the guidelines`,
             (plots.flags.correlated_pairs || []).length ? ` · correlated pairs: ${plots.flags.correlated_pairs.map(p => p.join('/')).join(', ')}` : '',
             (plots.flags.high_cost_responses || []).length ? ` · high-cost responses: ${plots.flags.high_cost_responses.join(', ')}` : ''),
-          h('div', { class: 'toolbar' }, h('label', {}, 'Reviewer', reviewer)), note, h('div', { class: 'toolbar' }, accept, reject), msg),
+          ...(can(user, 'reviewer')
+            ? [h('p', { id: 'review-as' }, 'Deciding as ', h('strong', {}, user.name), ' (recorded in the audit trail)'),
+              note, h('div', { class: 'toolbar' }, accept, reject), msg]
+            : [h('p', { id: 'review-readonly', class: 'muted' }, `Signed in as ${user.name} (${user.role}): only reviewers accept or reject point models.`)])),
         h('div', { class: 'grid2' }, h('div', {}, paramTable), h('div', {}, costTable, modeTable, verTable)),
         h('h2', {}, 'Frequency responses: flight data vs identified model (fit band shaded)'), h('div', { class: 'grid2' }, fitBoxes),
         h('h2', {}, 'Time-domain verification'), verBoxes.length ? verBoxes : h('p', { class: 'muted' }, 'No verification time histories stored.'),

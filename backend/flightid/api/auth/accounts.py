@@ -154,13 +154,20 @@ def session_of_cookie(session: Session, cookie: str) -> tuple[models.User, model
     return row[0], row[1]
 
 
-def login(session: Session, name: str, password: str, ttl_s: float) -> tuple[models.User, models.AuthSession, str]:
-    """Check the password and open a session: (user, session row, cookie value). One answer
-    (401) for an unknown name, a token-only account and a wrong password, in the same time."""
-    user = session.scalar(select(models.User).where(models.User.name == name, models.User.active.is_(True)))
-    ok = _HASHER.verify(password, user.password_hash if user and user.password_hash else _DUMMY_HASH)
-    if user is None or user.password_hash is None or not ok:
-        raise ApiError(401, "invalid_credentials", "unknown user name or wrong password")
+def login(session: Session, name: str | None, password: str | None, token: str | None,
+          ttl_s: float) -> tuple[models.User, models.AuthSession, str]:
+    """Check a name and password (or an API token, e.g. the first admin's) and open a session:
+    (user, session row, cookie value). One answer (401) for an unknown name, a token-only
+    account and a wrong password, in about the same time."""
+    if token is not None:
+        user = user_of_token(session, token)
+    else:
+        user = session.scalar(select(models.User).where(models.User.name == name, models.User.active.is_(True)))
+        ok = _HASHER.verify(password or "", user.password_hash if user and user.password_hash else _DUMMY_HASH)
+        user = user if user is not None and user.password_hash is not None and ok else None
+    if user is None:
+        raise ApiError(401, "invalid_credentials", "unknown user name or wrong password" if token is None
+                       else "the token is unknown or revoked")
     cookie = secrets.token_urlsafe(32)
     now = _now()
     row = models.AuthSession(user_id=user.id, token_sha256=digest(cookie), csrf_token=secrets.token_urlsafe(32),
@@ -190,4 +197,17 @@ def bootstrap(factory: sessionmaker[Session]) -> str | None:
             session.commit()
         except ApiError:  # another process on the same database created it first
             return None
+        return token
+
+
+def ensure_user_token(factory: sessionmaker[Session], name: str, role: str, password: str | None = None,
+                      label: str = "") -> str:
+    """A new API token of user ``name``, created with ``role`` (and ``password``) if missing:
+    how tests, benchmarks and demos act as a given person on a service they started."""
+    with factory() as session:
+        user = session.scalar(select(models.User).where(models.User.name == name))
+        if user is None:
+            user = add_user(session, name, role, password)
+        _, token = issue_token(session, user, label)
+        session.commit()
         return token

@@ -6,7 +6,7 @@ from datetime import datetime
 from typing import Annotated, Literal
 
 from fastapi import APIRouter, Path, Request, Response
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from flightid.api.auth import Admin, CurrentUser
 from flightid.api.auth import accounts as acc
@@ -18,9 +18,18 @@ UserName = Annotated[str, Path(min_length=1, max_length=100)]
 
 
 class LoginIn(BaseModel):
+    """A name and password, or an API token (the first admin has only the token ``serve`` printed)."""
+
     model_config = ConfigDict(extra="forbid")
-    name: str = Field(min_length=1, max_length=100)
-    password: str = Field(min_length=1, max_length=1000)
+    name: str | None = Field(None, min_length=1, max_length=100)
+    password: str | None = Field(None, min_length=1, max_length=1000)
+    token: str | None = Field(None, min_length=1, max_length=200)
+
+    @model_validator(mode="after")
+    def _one_way(self) -> "LoginIn":
+        if (self.token is None) == (self.name is None or self.password is None):
+            raise ValueError("send name and password, or token")
+        return self
 
 
 class WhoOut(BaseModel):
@@ -74,7 +83,7 @@ def _who(user: acc.Principal | None) -> MeOut:
 def login(body: LoginIn, request: Request, response: Response, state: State, db: WriteDb) -> MeOut:
     """Open a browser session: an HttpOnly SameSite=Strict session cookie and the CSRF cookie whose
     value every changing request sends back as ``X-CSRF-Token`` (both Secure over https)."""
-    user, row, cookie = acc.login(db, body.name, body.password, state.settings.session_ttl_s)
+    user, row, cookie = acc.login(db, body.name, body.password, body.token, state.settings.session_ttl_s)
     db.commit()
     secure = state.settings.cookie_secure or request.url.scheme == "https"
     age = int(state.settings.session_ttl_s)

@@ -59,8 +59,8 @@ def create_job(state: AppState, session: Session, body: JobCreate, user: Princip
                        f"params.{executor.approved_param}")
     job, reused = queue.enqueue(session, kind=body.kind, params=body.params, campaign_id=body.campaign_id,
                                 input_hashes=inputs, idempotency_key=None if reused_key(session, idempotency_key) else idempotency_key)
-    if not reused:
-        job.created_by = user.id
+    if not reused:  # the relationship (not only the id), so nothing is read after the commit
+        job.creator = session.get(models.User, user.id) if user.id is not None else None
     session.commit()
     headers = {"Location": f"/api/jobs/{job.id}"}
     if job.status == "succeeded":
