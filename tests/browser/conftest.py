@@ -142,3 +142,12 @@ def page(context: object, live: LiveService) -> Iterator[Page]:
     p = Page(context.new_page(), live.base_url)
     yield p
     p.page.close()
+
+
+@pytest.fixture
+def fresh_page(browser: object, live: LiveService) -> Iterator[Page]:
+    """A page in a new browser context of its own: nobody signed in, no cache."""
+    ctx = browser.new_context(viewport=VIEWPORT)
+    p = Page(ctx.new_page(), live.base_url)
+    yield p
+    ctx.close()
