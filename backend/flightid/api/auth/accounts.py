@@ -12,6 +12,7 @@ import re
 import secrets
 from dataclasses import dataclass, field
 from datetime import datetime, timedelta, timezone
+from functools import cache
 
 from pwdlib import PasswordHash
 from pwdlib.hashers.argon2 import Argon2Hasher
@@ -29,7 +30,12 @@ TOKEN_PREFIX = "fid_"
 NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9 ._@-]{0,99}$")
 MIN_PASSWORD_CHARS = 8
 _HASHER = PasswordHash((Argon2Hasher(),))
-_DUMMY_HASH = _HASHER.hash("not a password of anyone")
+
+
+@cache
+def _dummy_hash() -> str:
+    """Verified against when the user is unknown, so that answer takes as long as a wrong password."""
+    return _HASHER.hash("not a password of anyone")
 
 
 @dataclass(frozen=True)
@@ -163,7 +169,7 @@ def login(session: Session, name: str | None, password: str | None, token: str |
         user = user_of_token(session, token)
     else:
         user = session.scalar(select(models.User).where(models.User.name == name, models.User.active.is_(True)))
-        ok = _HASHER.verify(password or "", user.password_hash if user and user.password_hash else _DUMMY_HASH)
+        ok = _HASHER.verify(password or "", user.password_hash if user and user.password_hash else _dummy_hash())
         user = user if user is not None and user.password_hash is not None and ok else None
     if user is None:
         raise ApiError(401, "invalid_credentials", "unknown user name or wrong password" if token is None
