@@ -187,6 +187,18 @@ def test_the_job_stitches_the_stored_rows_with_their_reviewer(service, campaign)
     assert params["axes"] == ["longitudinal"] and pm["point_model_id"] == ids[0]
     assert pm["source"]["reviewer"] == "j.doe" and pm["source"]["approved_at"]
     assert pm["parameters"]["Mq"]["value"] == -1.2
+    # what the pipeline returns for them is not stored again as new provisional versions
+    from flightid.db import models
+    from flightid.jobs.executors import persist_pipeline
+    with state.factory() as session:
+        job = models.Job(kind="pipeline", params={"only_approved": [ids[0]]}, campaign_id=campaign["id"],
+                         input_hashes={}, cache_key="k", software_version="t")
+        session.add(job)
+        session.flush()
+        summary = persist_pipeline(session, job, {"point_models": [pm]})
+        session.commit()
+    assert summary["point_model_ids"] == [] and summary["only_approved"] == [ids[0]]
+    assert service.count("point_model") == len(ids)
     assert decide(service.as_user("a.smith"), ids[0], "reject").status_code == 200
     with pytest.raises(FlightIdError, match="no longer"):
         with_approved(ctx)

@@ -145,10 +145,13 @@ def run_pipeline_job(ctx: JobContext) -> dict[str, Any]:
 
 
 def persist_pipeline(session: Session, job: models.Job, results: dict[str, Any]) -> dict[str, Any]:
-    """Store the point models of a pipeline result; the job keeps a summary and the file path."""
-    rows = store_point_models(session, job.campaign_id, job.id, results) if job.campaign_id else []
+    """Store the point models of a pipeline result; the job keeps a summary and the file path.
+    A run with ``only_approved`` identified nothing: its point models are the stored accepted
+    rows it stitched, not new versions."""
+    approved = job.params.get("only_approved")
+    rows = store_point_models(session, job.campaign_id, job.id, results) if job.campaign_id and approved is None else []
     stitched = results.get("stitched") or {}
-    return {"point_model_ids": [r.id for r in rows], "n_point_models": len(rows),
+    return {"point_model_ids": [r.id for r in rows], "n_point_models": len(rows), "only_approved": approved,
             "failures": [{k: f.get(k) for k in ("id", "stage", "error")} for f in results.get("failures") or []],
             "stitched": bool(stitched), "stitch_error": results.get("stitch_error"),
             "stitched_exports": stitched.get("exports") or {},
