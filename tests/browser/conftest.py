@@ -123,10 +123,16 @@ class Page:
         return path
 
 
+REVIEWER = "test pilot"
+"""The user the session's browser context is signed in as (role reviewer)."""
+
+
 @pytest.fixture(scope="session")
 def context(browser: object, live: LiveService) -> Iterator[object]:
-    """One browser context for the session: its HTTP cache keeps Plotly.js (4.8 MB) compiled."""
+    """One browser context for the session, signed in as the reviewer ``REVIEWER``: its HTTP
+    cache keeps Plotly.js (4.8 MB) compiled."""
     ctx = browser.new_context(viewport=VIEWPORT, accept_downloads=True)
+    live.sign_in(ctx, REVIEWER)
     yield ctx
     ctx.close()
 
@@ -136,3 +142,12 @@ def page(context: object, live: LiveService) -> Iterator[Page]:
     p = Page(context.new_page(), live.base_url)
     yield p
     p.page.close()
+
+
+@pytest.fixture
+def fresh_page(browser: object, live: LiveService) -> Iterator[Page]:
+    """A page in a new browser context of its own: nobody signed in, no cache."""
+    ctx = browser.new_context(viewport=VIEWPORT)
+    p = Page(ctx.new_page(), live.base_url)
+    yield p
+    ctx.close()

@@ -30,6 +30,8 @@ class AppState:
     store: BlobStore
     registry: dict[str, Executor]
     pool: WorkerPool | None = None  # the lifespan's worker processes (None before it starts)
+    initial_admin_token: str | None = None
+    """The first admin's API token when this start created it (shown once by ``flightid serve``)."""
 
 
 def get_state(request: Request) -> AppState:

@@ -46,6 +46,16 @@ class Settings(BaseSettings):
                                      "by another writer before it is answered 503 database_busy (s)")
     busy_retry_after_s: int = Field(2, ge=0, description="Retry-After sent with 503 database_busy (s)")
 
+    no_auth: bool = Field(False, description="no accounts: every request acts as the local admin; allowed on a "
+                          "loopback host only, and only loopback clients are answered")
+    allow_self_approval: bool = Field(False, description="let a reviewer accept or reject a point model of a job "
+                                      "they started (default: another reviewer must decide)")
+    session_ttl_s: float = Field(12 * 3600.0, gt=0, description="how long a browser login lasts (s)")
+    cookie_secure: bool = Field(False, description="always mark the session cookies Secure (they are whenever the "
+                                "request came over https, e.g. behind a TLS proxy sending X-Forwarded-Proto)")
+    trusted_origins: str = Field("", description="more origins (scheme://host:port, comma separated) a signed-in "
+                                 "browser may send changing requests from, e.g. the public URL behind a proxy")
+
     @property
     def hdf5_limits(self) -> Hdf5Limits:
         return Hdf5Limits(values=self.max_hdf5_values, attr_bytes=self.max_hdf5_attr_bytes,
