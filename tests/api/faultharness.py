@@ -87,11 +87,14 @@ class Harness:
 
     # --- the server ---------------------------------------------------------------------------
     def start(self) -> None:
+        # the faults are the subject here, not the accounts: the loopback server runs without them
+        # (every request is the local admin, who may then decide on the jobs it started)
         env = dict(os.environ, FLIGHTID_EXTRA_EXECUTORS=EXTRA, FLIGHTID_HEARTBEAT_S="0.2",
+                   FLIGHTID_ALLOW_SELF_APPROVAL="true",
                    PYTHONPATH=os.pathsep.join([str(HERE), os.environ.get("PYTHONPATH", "")]))
         with self.log.open("ab") as log:
             self.proc = subprocess.Popen([sys.executable, "-m", "flightid", "serve", "--port", str(self.port),
-                                          "--data-dir", str(self.data_dir), "--workers", "1"],
+                                          "--data-dir", str(self.data_dir), "--workers", "1", "--no-auth"],
                                          env=env, stdout=log, stderr=subprocess.STDOUT)
         deadline = time.monotonic() + 90
         while time.monotonic() < deadline:
@@ -174,7 +177,7 @@ class Harness:
                     etag = c.get(f"/api/point-models/{pm}").headers["etag"]
                     decision = "accept" if (i // len(pm_ids)) % 2 == 0 else "reject"
                     r = c.post(f"/api/point-models/{pm}/review", headers={"If-Match": etag},
-                               json={"decision": decision, "reviewer": "harness", "note": f"round {i}"})
+                               json={"decision": decision, "note": f"round {i}"})
                     if r.status_code == 200:
                         self.reviews[r.json()["review"]["id"]] = (pm, decision)
                     i += 1

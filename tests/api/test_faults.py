@@ -19,7 +19,7 @@ import pytest
 from fastapi.testclient import TestClient
 
 import faultharness
-from apihelpers import EXTRA, assert_problem, campaign_files, campaign_zip
+from apihelpers import EXTRA, assert_problem, bearer, campaign_files, campaign_zip
 from flightid.api.app import create_app
 from flightid.api.settings import Settings
 
@@ -62,6 +62,8 @@ def app_factory(tmp_path):
         settings = Settings(data_dir=tmp_path / "data", extra_executors=EXTRA, heartbeat_s=0.2, **kw)
         apps.append(create_app(settings))
         return apps[-1]
+
+    make.client = lambda app: TestClient(app, headers=bearer(app.state.flightid.initial_admin_token))
     yield make
     for app in apps:
         app.state.flightid.engine.dispose()
@@ -70,7 +72,7 @@ def app_factory(tmp_path):
 def test_busy_database_waits_up_to_the_bound_then_answers_503(app_factory, tmp_path):
     app = app_factory(workers=0, db_busy_timeout_s=1.5, busy_retry_after_s=3)
     db = tmp_path / "data" / "flightid.db"
-    with TestClient(app) as client:
+    with app_factory.client(app) as client:
         with write_lock(db, 0.5):  # shorter than the bound: the write waits and succeeds
             t0 = time.monotonic()
             r = client.post("/api/campaigns", json={"name": "waited"})
@@ -98,7 +100,7 @@ def test_busy_database_waits_up_to_the_bound_then_answers_503(app_factory, tmp_p
 def test_worker_survives_failed_transactions_and_keeps_claiming(app_factory, tmp_path):
     app = app_factory(workers=1, db_busy_timeout_s=0.3)
     db = tmp_path / "data" / "flightid.db"
-    with TestClient(app) as client:
+    with app_factory.client(app) as client:
         pool = app.state.flightid.pool
         pid = pool.processes[0].pid
         with write_lock(db, 2.0):  # the idle worker's claims fail for 2 s
@@ -121,7 +123,7 @@ def test_worker_survives_failed_transactions_and_keeps_claiming(app_factory, tmp
 
 def test_dead_worker_is_replaced_and_its_job_not_left_running(app_factory):
     app = app_factory(workers=1, stale_after_s=120)  # only the supervisor can notice in time
-    with TestClient(app) as client:
+    with app_factory.client(app) as client:
         pool = app.state.flightid.pool
         job = client.post("/api/jobs", json={"kind": "sleep", "params": {"seconds": 1.0, "steps": 10}}).json()
         url = f"/api/jobs/{job['id']}"
@@ -156,7 +158,7 @@ def test_kill_9_injections_lose_and_corrupt_nothing(tmp_path):
 
 def test_start_up_removes_stored_files_without_a_row_only(app_factory, tmp_path):
     data = tmp_path / "data"
-    with TestClient(app_factory(workers=0)) as client:
+    with app_factory.client(app_factory(workers=0)) as client:
         r = client.post("/api/records", files={"file": ("r.csv", campaign_files(1, 200)["records/tp3_doublet_1.csv"])})
         assert r.status_code == 201, r.text
     kept = data / "files" / r.json()["file"]["sha256"][:2] / r.json()["file"]["sha256"][2:]
