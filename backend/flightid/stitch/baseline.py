@@ -52,6 +52,9 @@ LAT_DERIVATIVES: tuple[str, ...] = (
 TRIM_KEYS: tuple[str, ...] = (
     "alpha_deg", "theta_deg", "de_deg", "df_deg", "da_deg", "dh_deg", "dr_deg", "thrust_lbf",
 )
+AXES: tuple[str, ...] = ("longitudinal", "lateral")
+AXIS_CONTROLS: dict[str, tuple[str, ...]] = {"longitudinal": ("de", "df", "dT"),
+                                             "lateral": ("da", "dh", "dr")}
 _COL = {**{s: ("A", i) for i, s in enumerate(STATES)},
         **{c: ("B", i) for i, c in enumerate(CONTROLS)}, "dt": ("B", 5)}
 
@@ -68,7 +71,10 @@ class PointModel:
 
     ``trim`` holds :data:`TRIM_KEYS` (deg, lbf; missing lateral surfaces are 0). ``delays`` are
     input time delays in s (``tau_de`` ...). ``source`` is provenance (model id, reviewer,
-    approved_at), passed through to exports.
+    approved_at), passed through to exports. ``axes``: the axes (:data:`AXES`) this model
+    carries; an axis that is not among them (rejected, not reviewed or not identified) has an
+    empty derivative dict and is bridged from the other anchors of that axis by
+    :func:`flightid.stitch.tables.build_tables`, never read as zeros.
     """
 
     test_point: str
@@ -81,6 +87,11 @@ class PointModel:
     lateral: Mapping[str, float]
     delays: Mapping[str, float] = field(default_factory=dict)
     source: Mapping[str, Any] = field(default_factory=dict)
+    axes: tuple[str, ...] = AXES
+
+    def axis_id(self, axis: str) -> str:
+        """``"TP2/heavy/lateral"``: how a point model of one axis is named to people."""
+        return f"{self.test_point}/{self.loading.name}/{axis}"
 
     @classmethod
     def from_linear_airframe(cls, lin: Any, test_point: str, trim: Any = None,
@@ -108,7 +119,8 @@ def point_models_from_results(results: Mapping[str, Any],
     Each entry: ``{test_point, loading, axis: "longitudinal"|"lateral", parameters: {name:
     {value, ...}}, trim: {alt_ft, kias, vtas_ftps, alpha_deg, ...}}`` plus optional provenance
     (``model_id``, ``reviewer``, ``approved_at`` or a ``source`` dict). The two axes of one
-    (test point, loading) are merged; an axis that is missing leaves its derivatives at 0.
+    (test point, loading) are merged; an axis that is missing is left out of ``axes`` (its
+    derivative dict empty, its input delays absent).
     Parameters ``tau_<control>`` (``tau_de`` ...) become input delays; sensor delays
     (``tau_alpha``, ``tau_beta``: the instrumentation, not the airframe) and other names outside
     Eqs. 7/8 (fixed gravity entries) are ignored.
@@ -158,12 +170,15 @@ def point_models_from_results(results: Mapping[str, Any],
             t["vtas_ftps"] = float(kias_to_vtas(t["kias"], t["alt_ft"]))
         trim = {k: float(t.get(k, t.get("alpha_deg", 0.0) if k == "theta_deg" else 0.0))
                 for k in TRIM_KEYS}
+        axes = tuple(a for a in AXES if a in g["source"])
         out.append(PointModel(
             test_point=tp, alt_ft=t["alt_ft"], kias=float(t.get("kias", math.nan)),
             vtas_ftps=t["vtas_ftps"], loading=loadings[ld], trim=trim,
-            longitudinal={k: g["longitudinal"].get(k, 0.0) for k in LON_DERIVATIVES},
-            lateral={k: g["lateral"].get(k, 0.0) for k in LAT_DERIVATIVES},
-            delays=g["delays"], source=g["source"]))
+            longitudinal=({k: g["longitudinal"].get(k, 0.0) for k in LON_DERIVATIVES}
+                          if "longitudinal" in axes else {}),
+            lateral=({k: g["lateral"].get(k, 0.0) for k in LAT_DERIVATIVES}
+                     if "lateral" in axes else {}),
+            delays=g["delays"], source=g["source"], axes=axes))
     return out
 
 
@@ -342,6 +357,10 @@ def baseline(pm: PointModel, reference: Loading, ref_alt_ft: float) -> AnchorMod
 
     Force form at the identification loading, aero scaled by ``rho_ref/rho_i`` at the same true
     airspeed, moments moved to the reference cg, trim re-solved for the reference loading.
+    The axes stay apart (the cg lies in the plane of symmetry, so the moment transfer maps
+    longitudinal entries onto longitudinal ones only). The trim needs the longitudinal
+    derivatives (X, Z, M equations): a model without that axis keeps its measured trim,
+    unchanged, and gives lateral table entries only.
     """
     A, B = to_force_form(pm.longitudinal, pm.lateral, pm.loading)
     ratio = _density(ref_alt_ft) / _density(pm.alt_ft) if pm.alt_ft != ref_alt_ft else 1.0
@@ -356,7 +375,8 @@ def baseline(pm: PointModel, reference: Loading, ref_alt_ft: float) -> AnchorMod
     d = cg_position_ft(pm.loading) - cg_position_ft(reference)
     A, B = move_moment_reference(A, B, d)
     F0 = transfer_matrix(d) @ F0
-    trim = linear_level_trim(A, B, pm.trim, pm.vtas_ftps, F0, pm.vtas_ftps, reference.mass_slug)
+    trim = (linear_level_trim(A, B, pm.trim, pm.vtas_ftps, F0, pm.vtas_ftps, reference.mass_slug)
+            if "longitudinal" in pm.axes else dict(pm.trim))
     return AnchorModel(test_point=pm.test_point, vtas_ftps=pm.vtas_ftps, A=A, B=B, trim=trim,
                        loading=reference, delays=dict(pm.delays),
                        source={"identified_loading": pm.loading.name, "alt_ft": pm.alt_ft,
@@ -393,7 +413,7 @@ def inertia_ratio_estimate(Lda_light: float, Lda_heavy: float, light: Loading | 
 
 
 __all__ = [
-    "AnchorModel", "CONTROLS", "InertiaRatio", "LAT_DERIVATIVES", "LON_DERIVATIVES",
+    "AXES", "AXIS_CONTROLS", "AnchorModel", "CONTROLS", "InertiaRatio", "LAT_DERIVATIVES", "LON_DERIVATIVES",
     "PointModel", "ROWS", "STATES", "SURFACES", "TRIM_KEYS", "baseline", "cg_position_ft",
     "cross_matrix", "from_force_form", "inertia_ratio_estimate", "linear_level_trim",
     "move_moment_reference", "point_models_from_results", "rescale_to_loading",

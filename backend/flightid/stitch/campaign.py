@@ -66,12 +66,14 @@ from flightid.errors import FlightIdError
 from flightid.io.campaign import Campaign, RecordEntry
 from flightid.io.records import Record
 from flightid.physics.atmosphere import kias_to_vtas, vtas_to_kias
-from flightid.stitch.baseline import (LAT_DERIVATIVES, LON_DERIVATIVES, TRIM_KEYS, PointModel,
-                                      baseline, inertia_ratio_estimate, point_models_from_results)
+from flightid.stitch.baseline import (AXES, LAT_DERIVATIVES, LON_DERIVATIVES, TRIM_KEYS,
+                                      PointModel, baseline, inertia_ratio_estimate,
+                                      point_models_from_results)
 from flightid.stitch.export import export_stitched
 from flightid.stitch.model import StitchedModel, validate_record
 from flightid.jsonutil import jsonable
-from flightid.stitch.tables import TABLE_NAMES, StitchTables, build_tables, unit_of
+from flightid.stitch.tables import (TABLE_NAMES, StitchTables, build_tables, coverage_refusal,
+                                    refused, unit_of)
 from flightid.stitch import trends as T
 
 Progress = Callable[[str], None]
@@ -226,35 +228,57 @@ def campaign_trim_data(campaign: Campaign, use_measured_lss: bool = False,
 
 # --- checks -------------------------------------------------------------------------------------
 
+ANCHOR_TOLERANCE = 0.01
+"""Largest relative error of an anchor's derivatives in the stitched linearization at that
+anchor (the stitch tests' 1 %); a stitched model outside it is refused, never exported."""
+JRMS_RISE_LIMIT = 0.5
+"""A validation J_rms more than 50 % above the build with all anchors is flagged."""
+
+
+def anchored_axes(tables: StitchTables) -> dict[str, tuple[int, list[str]]]:
+    """{test point/loading: (breakpoint index, axes it anchors)} from the tables' cells."""
+    out: dict[str, tuple[int, list[str]]] = {}
+    for i, cell in enumerate(tables.provenance.get("cells") or []):
+        for axis in AXES:
+            if cell[axis]["status"] == "anchor":
+                key = cell[axis]["point_model"].rsplit("/", 1)[0]
+                out.setdefault(key, (i, []))[1].append(axis)
+    return out
+
+
 def anchor_check(model: StitchedModel, point_models: Sequence[PointModel],
                  reference: Loading, ref_alt_ft: float,
                  floor: Mapping[str, float] | None = None) -> list[dict[str, Any]]:
-    """Per anchor: the stitched linearization at the anchor's airspeed, reference altitude and
-    loading against the baselined point model (Eq. 7/8 derivatives), relative errors.
+    """Per anchor: the stitched linearization at the anchor's breakpoint airspeed, reference
+    altitude and loading against the baselined point model (Eq. 7/8 derivatives of the axes it
+    anchors, ``axes``), relative errors.
 
     Derivatives below ``floor`` (per-mass units by row letter; default X/Y/Z 1e-5, L/N 1e-6,
     M 1e-7) are compared absolutely instead and not counted in ``max_rel_error``."""
     fl = dict(floor or {"X": 1e-5, "Y": 1e-5, "Z": 1e-5, "L": 1e-6, "M": 1e-7, "N": 1e-6})
-    chosen = set(model.tables.anchor_names)
+    anchored = anchored_axes(model.tables)
     out = []
     for pm in point_models:
-        if pm.test_point not in chosen:
+        where = anchored.get(f"{pm.test_point}/{pm.loading.name}")
+        if where is None:
             continue
+        i, axes = where
         a = baseline(pm, reference, ref_alt_ft)
         lon, lat = a.derivatives()
-        want = {**lon, **lat}
-        lin = model.linearize(model.trim(a.vtas_ftps, alt_ft=ref_alt_ft, loading=reference))
+        want = {**(lon if "longitudinal" in axes else {}), **(lat if "lateral" in axes else {})}
+        v = float(model.tables.anchor_vtas_ftps[i])
+        lin = model.linearize(model.trim(v, alt_ft=ref_alt_ft, loading=reference))
         got = {**lin.longitudinal, **lin.lateral}
         rel: dict[str, float] = {}
         small: dict[str, float] = {}
-        for n in (*LON_DERIVATIVES, *LAT_DERIVATIVES):
+        for n in want:
             if abs(want[n]) < fl[n[0]]:
                 small[n] = abs(got[n] - want[n])
             else:
                 rel[n] = abs(got[n] / want[n] - 1.0)
         worst = max(rel, key=rel.get) if rel else None
         out.append({"test_point": pm.test_point, "identified_loading": pm.loading.name,
-                    "kias": float(vtas_to_kias(a.vtas_ftps, ref_alt_ft)),
+                    "axes": axes, "kias": float(vtas_to_kias(v, ref_alt_ft)),
                     "max_rel_error": rel[worst] if worst else 0.0, "worst": worst,
                     "max_abs_error_small": max(small.values()) if small else 0.0,
                     "rel_error": rel, "stitched": {n: got[n] for n in want},
@@ -270,18 +294,21 @@ def scaling_check(model: StitchedModel, point_models: Sequence[PointModel],
     (:data:`flightid.stitch.trends.DEFAULT_PAIRS`, max |error| over 0.5-10 rad/s, dB and deg)
     and as relative derivative errors."""
     w = np.logspace(np.log10(0.5), 1.0, 40) if freq_radps is None else freq_radps
-    chosen = set(model.tables.anchor_names)
+    anchored = anchored_axes(model.tables)
     out = []
     for pm in point_models:
-        if pm.test_point in chosen:
+        skip = anchored.get(f"{pm.test_point}/{pm.loading.name}", (0, []))[1]
+        axes = [a for a in pm.axes if a not in skip]
+        if not axes:  # the axes it anchors are checked by anchor_check
             continue
         lin = model.linearize(model.trim(pm.vtas_ftps, alt_ft=pm.alt_ft, loading=pm.loading))
         kin_lon = {k: lin.longitudinal[k] for k in ("U0", "W0", "Theta0", "g")}
         kin_lat = {**kin_lon, "Vtot": lin.lateral["Vtot"]}
         delays = {k[4:]: v for k, v in pm.delays.items()}
-        got = T.bode(lin.longitudinal, lin.lateral, T.DEFAULT_PAIRS, w, lin.delays)
-        want = T.bode({**pm.longitudinal, **kin_lon}, {**pm.lateral, **kin_lat},
-                      T.DEFAULT_PAIRS, w, delays)
+        pairs = [pr for pr in T.DEFAULT_PAIRS if T.axis_of(*pr) in axes]
+        got = T.bode(lin.longitudinal, lin.lateral, pairs, w, lin.delays)
+        want = T.bode({**lin.longitudinal, **pm.longitudinal, **kin_lon},
+                      {**lin.lateral, **pm.lateral, **kin_lat}, pairs, w, delays)
         resp = {}
         for key in got:
             dm = np.abs(got[key][0] - want[key][0])
@@ -289,8 +316,9 @@ def scaling_check(model: StitchedModel, point_models: Sequence[PointModel],
             resp[key] = {"max_db": float(np.max(dm)) if np.all(np.isfinite(dm)) else None,
                          "max_deg": float(np.max(dp)) if np.all(np.isfinite(dp)) else None}
         rel = {n: abs(lin.longitudinal.get(n, lin.lateral.get(n, 0.0)) / v - 1.0)
-               for n, v in {**pm.longitudinal, **pm.lateral}.items() if abs(v) > 1e-6}
-        out.append({"test_point": pm.test_point, "loading": pm.loading.name,
+               for n, v in {**(pm.longitudinal if "longitudinal" in axes else {}),
+                            **(pm.lateral if "lateral" in axes else {})}.items() if abs(v) > 1e-6}
+        out.append({"test_point": pm.test_point, "loading": pm.loading.name, "axes": axes,
                     "kias": pm.kias, "responses": resp, "rel_error": rel})
     return out
 
@@ -503,6 +531,7 @@ class StitchResult:
     validation: dict[str, Any]
     trends: dict[str, Any]
     input_hashes: dict[str, str] = field(default_factory=dict)
+    checks: dict[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         prov = jsonable(self.model.tables.provenance)
@@ -515,6 +544,7 @@ class StitchResult:
             "scaling_check": self.scaling_check,
             "trim_check": self.trim_check, "validation": self.validation,
             "trends": self.trends, "provenance": prov, "input_hashes": self.input_hashes,
+            "checks": self.checks,
         })
 
 
@@ -528,26 +558,100 @@ def _file_hashes(campaign: Campaign, entries: Sequence[RecordEntry]) -> dict[str
     return out
 
 
-def stitch_campaign(point_models: Sequence[Mapping[str, Any]], campaign: Campaign,
-                    campaign_dir: str | Path | None = None, *, reference_loading: str = "heavy",
-                    tau_f_s: float = 1.0, use_measured_lss: bool = False,
-                    trend_kias: Sequence[float] | None = None,
-                    progress: Progress | None = None) -> StitchResult:
-    """Build, check, validate and trend the stitched model of a campaign (module docstring).
+def _reference_altitude(pms: Sequence[PointModel]) -> float:
+    alts = sorted({p.alt_ft for p in pms})
+    return alts[len(alts) // 2]
 
-    ``point_models``: results.json point-model dicts (both axes of a point merge). ``campaign``:
-    the loaded manifest (record paths relative to ``campaign.root``; ``campaign_dir`` is kept for
-    the call signature of the pipeline and must, if given, be that folder). ``reference_loading``
-    names a manifest loading. Raises FlightIdError ``stitch.*`` with the field at fault.
-    """
-    if campaign_dir is not None and Path(campaign_dir).resolve() != Path(campaign.root).resolve():
-        raise FlightIdError("stitch.bad_campaign_dir", f"campaign_dir {campaign_dir} is not the "
-                            f"manifest folder {campaign.root}", field="campaign_dir")
+
+def campaign_points(campaign: Campaign) -> list[str]:
+    """The campaign's points as ``"TP/loading"`` (how refusals name what is missing)."""
+    return [f"{tp}/{t.loading}" for tp, t in campaign.test_points.items()]
+
+
+def check_stitchable(point_models: Sequence[Mapping[str, Any]], campaign: Campaign,
+                     reference_loading: str = "heavy") -> StitchTables:
+    """The fast part of :func:`stitch_campaign`, before any record is read: every axis has an
+    accepted anchor, the longitudinal anchors trim, and the stitched model trims at every
+    breakpoint (tables from the point models' own LSS grids, without the trim shots). Returns
+    those tables; raises FlightIdError ``stitch_refused`` naming the point models, or the
+    ``stitch.*`` error of a malformed point model."""
     if reference_loading not in campaign.loadings:
         raise FlightIdError("stitch.unknown_loading", f"reference loading {reference_loading!r} "
                             f"not in the manifest ({', '.join(campaign.loadings)})",
                             field="reference_loading")
+    reference = campaign.loadings[reference_loading]
+    pms = point_models_from_results({"point_models": list(point_models)}, campaign.loadings)
+    h_ref = _reference_altitude(pms)
+    tables = build_tables(pms, reference, ref_alt_ft=h_ref,
+                          expected_points=campaign_points(campaign))
+    model = StitchedModel(tables)
+    for name, v, cell in zip(tables.anchor_names, tables.anchor_vtas_ftps,
+                             tables.provenance["cells"]):
+        try:
+            model.trim(float(v), alt_ft=h_ref, loading=reference)
+        except FlightIdError as err:
+            lon = cell["longitudinal"]
+            src = lon.get("point_model") or f"{lon['status']} longitudinal cells"
+            raise refused(f"cannot stitch: the stitched model does not trim at {name} "
+                          f"({src}): {err.problem.message}") from None
+    return tables
+
+
+def regression_check(validation: Mapping[str, Mapping[str, Any]],
+                     baseline_jrms: Mapping[str, float] | None, source: str) -> dict[str, Any]:
+    """Validation J_rms against the build with all anchors (``baseline_jrms`` {record: J_rms},
+    ``source`` saying where it comes from): a record is flagged when its J_rms rises by more
+    than :data:`JRMS_RISE_LIMIT`. Without a baseline the check says so and flags nothing."""
+    if baseline_jrms is None:
+        return {"available": False, "source": None, "limit_percent": 100.0 * JRMS_RISE_LIMIT,
+                "records": {}, "flagged": [],
+                "note": "no regression check: the J_rms of the build with all anchors is not "
+                        f"available ({source})"}
+    records = {}
+    for name, v in validation.items():
+        j, b = v.get("jrms"), baseline_jrms.get(name)
+        rise = (j / b - 1.0) if (j is not None and b) else None
+        records[name] = {"jrms": j, "baseline_jrms": b,
+                         "rise_percent": None if rise is None else 100.0 * rise,
+                         "flag": rise is not None and rise > JRMS_RISE_LIMIT}
+    flagged = [n for n, r in records.items() if r["flag"]]
+    note = (f"J_rms rose by more than {100 * JRMS_RISE_LIMIT:.0f} % over the build with all "
+            f"anchors in {', '.join(flagged)}" if flagged
+            else f"no validation J_rms rose by more than {100 * JRMS_RISE_LIMIT:.0f} % over the "
+                 "build with all anchors")
+    missing = [n for n, r in records.items() if r["baseline_jrms"] is None]
+    if missing:
+        note += f"; no baseline for {', '.join(missing)}"
+    return {"available": True, "source": source, "limit_percent": 100.0 * JRMS_RISE_LIMIT,
+            "records": records, "flagged": flagged, "note": note}
+
+
+def stitch_campaign(point_models: Sequence[Mapping[str, Any]], campaign: Campaign,
+                    campaign_dir: str | Path | None = None, *, reference_loading: str = "heavy",
+                    tau_f_s: float = 1.0, use_measured_lss: bool = False,
+                    trend_kias: Sequence[float] | None = None,
+                    progress: Progress | None = None,
+                    all_anchor_jrms: Mapping[str, float] | None = None,
+                    all_anchor_source: str = "not given") -> StitchResult:
+    """Build, check, validate and trend the stitched model of a campaign (module docstring).
+
+    ``point_models``: results.json point-model dicts (both axes of a point merge; a missing
+    axis is bridged, :func:`flightid.stitch.tables.build_tables`). ``campaign``: the loaded
+    manifest (record paths relative to ``campaign.root``; ``campaign_dir`` is kept for the call
+    signature of the pipeline and must, if given, be that folder). ``reference_loading`` names a
+    manifest loading. ``all_anchor_jrms`` ({validation record: J_rms} of the build with every
+    point model, ``all_anchor_source`` saying which) is the baseline of the regression flags
+    (:func:`regression_check`); when every campaign point gives both axes this build is that
+    baseline. Checks before anything is exported (``checks``): :func:`check_stitchable` before
+    any record is read, then every anchor's linearization within :data:`ANCHOR_TOLERANCE` of
+    its point model. Raises FlightIdError ``stitch_refused`` naming the point models when a
+    check fails, ``stitch.*`` with the field at fault for bad input.
+    """
+    if campaign_dir is not None and Path(campaign_dir).resolve() != Path(campaign.root).resolve():
+        raise FlightIdError("stitch.bad_campaign_dir", f"campaign_dir {campaign_dir} is not the "
+                            f"manifest folder {campaign.root}", field="campaign_dir")
     say = progress or (lambda _msg: None)
+    check_stitchable(point_models, campaign, reference_loading)
     reference = campaign.loadings[reference_loading]
     pms = point_models_from_results({"point_models": list(point_models)}, campaign.loadings)
     say(f"stitch: {len(pms)} point models "
@@ -555,20 +659,31 @@ def stitch_campaign(point_models: Sequence[Mapping[str, Any]], campaign: Campaig
     data = campaign_trim_data(campaign, use_measured_lss, progress)
     say(f"stitch: {sum(d.source == 'trim_shot' for d in data)} trim shots, "
         f"{sum(d.source == 'lss' for d in data)} LSS windows")
-    alts = sorted({p.alt_ft for p in pms})
-    h_ref = alts[len(alts) // 2]
+    h_ref = _reference_altitude(pms)
     tables = build_tables(pms, reference, ref_alt_ft=h_ref,
-                          trim_shots=[d.shot() for d in data])
+                          trim_shots=[d.shot() for d in data],
+                          expected_points=campaign_points(campaign))
     model = StitchedModel(tables, tau_f_s=tau_f_s)
     say(f"stitch: tables at {reference.name}, {h_ref:.0f} ft: anchors "
         f"{', '.join(tables.anchor_names)}; trim grid {tables.trim_vtas_ftps.size} speeds")
+    if tables.provenance["bridged"]:
+        say("stitch: cells bridged from the accepted anchors: "
+            + ", ".join(tables.provenance["bridged"]))
     from flightid.stitch.tables import repurpose_lss
-    model_lss = [p for pm in pms if pm.test_point in tables.anchor_names
+    lon_anchors = {c["longitudinal"]["point_model"] for c in tables.provenance["cells"]
+                   if c["longitudinal"]["status"] == "anchor"}
+    model_lss = [p for pm in pms if pm.axis_id("longitudinal") in lon_anchors
                  for p in repurpose_lss(baseline(pm, reference, h_ref))]
     figs = table_figures(tables, data, model_lss)
     checks = anchor_check(model, pms, reference, h_ref)
     say("stitch: anchor linearizations vs baselined point models, worst "
         + ", ".join(f"{c['test_point']} {100 * c['max_rel_error']:.3f} %" for c in checks))
+    bad = [c for c in checks if not c["max_rel_error"] <= ANCHOR_TOLERANCE]
+    if bad:
+        raise refused("the stitched model does not reproduce "
+                      + ", ".join(f"{c['test_point']}/{c['identified_loading']} ({c['worst']} "
+                                  f"{100 * c['max_rel_error']:.2f} %)" for c in bad)
+                      + f" within {100 * ANCHOR_TOLERANCE:g} % at its anchor")
     trim_check = []
     for d in data:
         if abs(d.values["alt_ft"] - h_ref) > 1000.0:
@@ -582,6 +697,25 @@ def stitch_campaign(point_models: Sequence[Mapping[str, Any]], campaign: Campaig
                            "alpha_stitched_deg": st.alpha_deg,
                            "de_measured_deg": d.values["de_deg"], "de_stitched_deg": st.de_deg})
     validation = validate_campaign(model, campaign, progress)
+    bad_j = [n for n, v in validation.items() if not math.isfinite(v["jrms"])]
+    if bad_j:
+        raise refused(f"the stitched model diverges in the validation records {', '.join(bad_j)}")
+    complete = not tables.provenance["bridged"] and all(
+        pm.axes == AXES for pm in pms) and {f"{p.test_point}/{p.loading.name}" for p in pms} >= set(
+        campaign_points(campaign))
+    if complete:
+        all_anchor_jrms = {n: v["jrms"] for n, v in validation.items()}
+        all_anchor_source = "this build: every point model of the campaign is an anchor"
+    regression = regression_check(validation, all_anchor_jrms, all_anchor_source)
+    if regression["flagged"]:
+        say(f"stitch: regression flag: {regression['note']}")
+    result_checks = {
+        "anchor": {"tolerance_percent": 100.0 * ANCHOR_TOLERANCE, "ok": True,
+                   "worst_percent": max((100.0 * c["max_rel_error"] for c in checks), default=0.0)},
+        "bridged": list(tables.provenance["bridged"]),
+        "regression": regression, "export_enabled": True,
+    }
+    tables.provenance["checks"] = result_checks  # travels with the export
     trends = campaign_trends(model, list(campaign.loadings.values()), trend_kias)
     say(f"stitch: trends at {len(trends['kias'])} airspeeds")
     used = [e for e in campaign.records
@@ -590,7 +724,7 @@ def stitch_campaign(point_models: Sequence[Mapping[str, Any]], campaign: Campaig
                         tables=figs, inertia_ratio=inertia_ratios(pms), anchor_check=checks,
                         scaling_check=scaling_check(model, pms),
                         trim_check=trim_check, validation=validation, trends=trends,
-                        input_hashes=_file_hashes(campaign, used))
+                        input_hashes=_file_hashes(campaign, used), checks=result_checks)
 
 
 def export_all(result: StitchResult, out_dir: str | Path,
@@ -626,8 +760,9 @@ def truth_point_models(truth: Mapping[str, Any]) -> list[dict[str, Any]]:
     return out
 
 
-__all__ = ["StitchResult", "TrimDatum", "VALIDATION_OUTPUTS_BY_AXIS", "anchor_check",
-           "scaling_check",
+__all__ = ["ANCHOR_TOLERANCE", "JRMS_RISE_LIMIT", "StitchResult", "TrimDatum",
+           "VALIDATION_OUTPUTS_BY_AXIS", "anchor_check", "anchored_axes", "campaign_points",
+           "check_stitchable", "regression_check", "scaling_check",
            "campaign_trends", "campaign_trim_data", "export_all", "inertia_ratios",
            "stitch_campaign", "steady_point", "table_figures", "truth_point_models",
            "validate_campaign"]

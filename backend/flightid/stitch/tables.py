@@ -10,7 +10,11 @@ Derivative table
     makes the per-step look-up one index and one multiply-add. Outside the anchor range the end
     values are HELD. Optional smoothing (``smooth_order``) replaces each entry by a least-squares
     polynomial over the anchor airspeeds (the paper smoothed Figs. 22-23); off by default, so
-    that the identified point models are reproduced exactly.
+    that the identified point models are reproduced exactly. Each axis's cells come from that
+    axis's accepted anchors only: where an axis has no anchor at a breakpoint (its point model
+    rejected or not reviewed) its cells follow the same rule, linear between the neighbouring
+    anchors of the axis or held beyond them, and the provenance says so per cell
+    (:func:`build_tables`); a cell is never filled with zeros.
 
 Trim table
     alpha0, theta0, de0, df0, da0, dh0, dr0 (deg) and thrust T0 (lbf) at the reference loading and
@@ -52,7 +56,8 @@ from flightid.aircraft import Loading
 from flightid.conventions import DEG, G_FTPS2, KT_TO_FTPS
 from flightid.errors import FlightIdError
 from flightid.jsonutil import jsonable
-from flightid.stitch.baseline import (CONTROLS, ROWS, STATES, TRIM_KEYS, AnchorModel, PointModel,
+from flightid.stitch.baseline import (AXES, AXIS_CONTROLS, CONTROLS, ROWS, STATES, TRIM_KEYS,
+                                      AnchorModel, PointModel,
                                       _density, baseline, cg_position_ft, linear_level_trim,
                                       transfer_matrix)
 
@@ -347,6 +352,72 @@ def _trim_shot_at_reference(shot: Mapping[str, Any], tables_vtas: NDArray[np.flo
     return {"vtas_ftps": v, **t}
 
 
+def column_axis(name: str) -> str | None:
+    """The axis (:data:`AXES`) a table column belongs to: ``"L_p"`` -> ``"lateral"``,
+    ``"tau_de"`` -> ``"longitudinal"``; None for the cross-coupling entries Eqs. 7/8 do not
+    have (longitudinal force on a lateral state and so on: zero in every anchor)."""
+    if name.startswith("tau_"):
+        return next(a for a in AXES if name[4:] in AXIS_CONTROLS[a])
+    row, col = name.split("_", 1)
+    for axis, rows, states in (("longitudinal", "XZM", ("u", "w", "q")),
+                               ("lateral", "YLN", ("v", "p", "r"))):
+        if row in rows and col in (*states, *AXIS_CONTROLS[axis]):
+            return axis
+    return None
+
+
+AXIS_COLUMNS: dict[str, tuple[str, ...]] = {a: tuple(n for n in TABLE_NAMES if column_axis(n) == a)
+                                            for a in AXES}
+"""The derivative-table columns each axis's point models fill."""
+CELL_STATUSES: tuple[str, ...] = ("anchor", "interpolated", "extrapolated-held")
+"""How a derivative-table cell got its value (``provenance["cells"]``)."""
+
+
+def refused(message: str) -> FlightIdError:
+    """The error of a stitched model that cannot be built correctly from the models given."""
+    return FlightIdError("stitch_refused", message, field="point_models")
+
+
+def coverage_refusal(accepted: Sequence[str], expected: Sequence[str] = ()) -> str | None:
+    """Why no stitched table can be built, or None: an axis without any accepted point model.
+
+    ``accepted``: ids ``"TP/loading/axis"`` of the point models to stitch; ``expected``: the
+    campaign's points ``"TP/loading"`` (those with no accepted axis at all are named too).
+    """
+    points = dict.fromkeys([*expected, *(a.rsplit("/", 1)[0] for a in accepted)])
+    have = set(accepted)
+    reasons = []
+    for axis in AXES:
+        if not any(a.endswith("/" + axis) for a in have):
+            missing = ", ".join(f"{pt}/{axis}" for pt in points) or "none given"
+            reasons.append(f"no accepted {axis} point model (not accepted: {missing})")
+    if not reasons:
+        return None
+    return ("cannot stitch: " + "; ".join(reasons) + ". A table is built only from accepted "
+            "anchors of its axis: accept at least one point model of each axis")
+
+
+def _condition_key(pm: PointModel) -> tuple[float, float]:
+    # one condition: the same nominal indicated airspeed (1 kt) and altitude (500 ft); the
+    # measured true airspeeds of two loadings at one test point differ by a few ft/s
+    return ((round(pm.alt_ft / 500.0), round(pm.kias)) if math.isfinite(pm.kias)
+            else (math.nan, round(pm.vtas_ftps / KT_TO_FTPS)))
+
+
+def _cell(axis: str, i: int, v: NDArray[np.float64], have: list[int],
+          pieces: list[dict[str, PointModel]], names: Sequence[str]) -> dict[str, Any]:
+    """Provenance of one breakpoint's cells of one axis (:data:`CELL_STATUSES`)."""
+    if i in have:
+        pm = pieces[i][axis]
+        return {"status": "anchor", "point_model": pm.axis_id(axis),
+                "model_id": (pm.source.get(axis) or {}).get("model_id")}
+    lower = [j for j in have if v[j] < v[i]]
+    upper = [j for j in have if v[j] > v[i]]
+    if lower and upper:
+        return {"status": "interpolated", "between": [names[lower[-1]], names[upper[0]]]}
+    return {"status": "extrapolated-held", "held_from": names[(lower or upper)[-1 if lower else 0]]}
+
+
 def build_tables(point_models: Sequence[PointModel], reference: Loading,
                  ref_alt_ft: float | None = None,
                  trim_shots: Sequence[Mapping[str, Any]] = (),
@@ -354,50 +425,100 @@ def build_tables(point_models: Sequence[PointModel], reference: Loading,
                  trim_degree: int = 3, trim_step_kt: float = 2.0,
                  smooth_order: int | None = None,
                  trim_variable: str = "inverse_square",
-                 trim_gradients: bool = True) -> StitchTables:
+                 trim_gradients: bool = True,
+                 expected_points: Sequence[str] = ()) -> StitchTables:
     """Baseline the point models and build the derivative and trim tables (module docstring).
 
     ``point_models`` at one or more loadings; where two share a condition (nominal KIAS within
-    1 kt and altitude within 500 ft, whatever their test-point names) the one identified at the loading closest in weight
-    to ``reference`` is the anchor (the others stay available for
-    the scaling checks). ``trim_shots``: plain dicts (``kias`` or ``vtas_ftps``, ``alt_ft``,
-    :data:`TRIM_KEYS`, optional ``loading``: :class:`Loading`) measured at constant altitude.
+    1 kt and altitude within 500 ft, whatever their test-point names) the one identified at the
+    loading closest in weight to ``reference`` is the anchor of each axis it carries (the others
+    stay available for the scaling checks). ``trim_shots``: plain dicts (``kias`` or
+    ``vtas_ftps``, ``alt_ft``, :data:`TRIM_KEYS`, optional ``loading``: :class:`Loading`)
+    measured at constant altitude.
+
+    Missing axes (:attr:`PointModel.axes`: rejected or unreviewed models are not given): each
+    condition with any anchor is a breakpoint; the cells of an axis without an anchor there
+    (:data:`AXIS_COLUMNS`) are interpolated linearly in airspeed between that axis's nearest
+    anchors, or held from the end anchor outside them - the table's own rule, so the result is
+    the table that axis's anchors alone define. The trim fit uses the longitudinal anchors only
+    (the trim equations are X, Z, M). ``provenance["cells"]`` states per breakpoint and axis
+    ``anchor`` (which point model), ``interpolated`` (between which) or ``extrapolated-held``.
+    Raises FlightIdError ``stitch_refused`` naming the point models when an axis has no anchor
+    (``expected_points``: the campaign's ``"TP/loading"`` points, named in the reason) or the
+    longitudinal anchors cannot trim.
     """
     if not point_models:
         raise FlightIdError("stitch.no_point_models", "no point models to stitch",
                             field="point_models")
+    why = coverage_refusal([pm.axis_id(a) for pm in point_models for a in pm.axes],
+                           expected_points)
+    if why:
+        raise refused(why)
     h_ref = float(point_models[0].alt_ft if ref_alt_ft is None else ref_alt_ft)
-    chosen: dict[tuple[float, float], PointModel] = {}
+    chosen: dict[tuple[float, float], dict[str, PointModel]] = {}
     for pm in point_models:
-        # one condition: the same nominal indicated airspeed (1 kt) and altitude (500 ft); the
-        # measured true airspeeds of two loadings at one test point differ by a few ft/s
-        key = ((round(pm.alt_ft / 500.0), round(pm.kias)) if math.isfinite(pm.kias)
-               else (math.nan, round(pm.vtas_ftps / KT_TO_FTPS)))
-        best = chosen.get(key)
-        if best is None or (abs(pm.loading.weight_lb - reference.weight_lb)
-                            < abs(best.loading.weight_lb - reference.weight_lb)):
-            chosen[key] = pm
-    anchors = sorted((baseline(pm, reference, h_ref) for pm in chosen.values()),
-                     key=lambda a: a.vtas_ftps)
-    v_a = np.array([a.vtas_ftps for a in anchors])
+        for axis in pm.axes:
+            best = chosen.setdefault(_condition_key(pm), {}).get(axis)
+            if best is None or (abs(pm.loading.weight_lb - reference.weight_lb)
+                                < abs(best.loading.weight_lb - reference.weight_lb)):
+                chosen[_condition_key(pm)][axis] = pm
+    based: dict[int, AnchorModel] = {}
+    for pm in {id(p): p for c in chosen.values() for p in c.values()}.values():
+        try:
+            based[id(pm)] = baseline(pm, reference, h_ref)
+        except FlightIdError as err:
+            if err.code not in ("stitch.trim_singular", "stitch.trim_failed"):
+                raise
+            raise refused(f"cannot stitch: {pm.axis_id('longitudinal')} does not trim at the "
+                          f"reference loading ({err.problem.message}); reject it or fix its "
+                          "longitudinal derivatives") from None
+    # the breakpoint of a condition is its longitudinal anchor (whose trim the table holds)
+    pieces = sorted(chosen.values(), key=lambda c: c.get("longitudinal", c.get("lateral")).vtas_ftps)
+    reps = [based[id(c.get("longitudinal", c.get("lateral")))] for c in pieces]
+    names = [a.test_point for a in reps]
+    v_a = np.array([a.vtas_ftps for a in reps])
     if np.any(np.diff(v_a) <= 1e-6):
         raise FlightIdError("stitch.duplicate_airspeed", "two anchors share one true airspeed",
                             field="point_models")
-    rows = np.array([anchor_row(a) for a in anchors])
-    if smooth_order is not None and v_a.size > smooth_order + 1:
-        x = (v_a - v_a.mean()) / max(np.ptp(v_a), 1.0)
-        V = np.vander(x, smooth_order + 1)
-        rows = V @ np.linalg.lstsq(V, rows, rcond=None)[0]
+    rows = np.array([anchor_row(a) for a in reps])
+    cells: list[dict[str, Any]] = [{"test_point": n, "vtas_ftps": float(v)}
+                                   for n, v in zip(names, v_a)]
+    for axis in AXES:
+        cols = [TABLE_NAMES.index(n) for n in AXIS_COLUMNS[axis]]
+        have = [i for i, c in enumerate(pieces) if axis in c]
+        for i in have:  # an axis from another loading's model at this condition
+            if based[id(pieces[i][axis])] is not reps[i]:
+                rows[i, cols] = anchor_row(based[id(pieces[i][axis])])[cols]
+        sub = rows[np.ix_(have, cols)]
+        if smooth_order is not None and len(have) > smooth_order + 1:
+            x = (v_a[have] - v_a[have].mean()) / max(np.ptp(v_a[have]), 1.0)
+            V = np.vander(x, smooth_order + 1)
+            sub = V @ np.linalg.lstsq(V, sub, rcond=None)[0]
+            rows[np.ix_(have, cols)] = sub
+        gaps = [i for i in range(len(pieces)) if i not in have]
+        if gaps:
+            rows[np.ix_(gaps, cols)] = _interp_rows(v_a[gaps], v_a[have], sub)
+        for i, cell in enumerate(cells):
+            cell[axis] = _cell(axis, i, v_a, have, pieces, names)
+    lon = [a for a, c in zip(reps, pieces) if "longitudinal" in c]
+    v_lon = np.array([a.vtas_ftps for a in lon])
     points: list[dict[str, float]] = []
-    for a in anchors:
+    for a in lon:
         points += [p for p in repurpose_lss(a, lss_offsets_kt)
                    if abs(p["vtas_ftps"] - a.vtas_ftps) > 1e-9]
     points += [_trim_shot_at_reference(s, v_a, rows, reference, h_ref, i)
                for i, s in enumerate(trim_shots)]
-    through = [{"vtas_ftps": a.vtas_ftps, **a.trim} for a in anchors]
-    slopes = [anchor_trim_gradient(a) for a in anchors] if trim_gradients else []
-    fits = fit_trim(points, v_a, trim_degree, through=through, slopes=slopes,
-                    variable=trim_variable)
+    through = [{"vtas_ftps": a.vtas_ftps, **a.trim} for a in lon]
+    slopes = [anchor_trim_gradient(a) for a in lon] if trim_gradients else []
+    try:
+        fits = fit_trim(points, v_lon, trim_degree, through=through, slopes=slopes,
+                        variable=trim_variable)
+    except FlightIdError as err:
+        if err.code != "stitch.trim_data":
+            raise
+        raise refused(f"cannot stitch: the trim table cannot be fitted from the longitudinal "
+                      f"anchors {', '.join(c['longitudinal'].axis_id('longitudinal') for c in pieces if 'longitudinal' in c)} "
+                      f"({err.problem.message})") from None
     v_all = np.array([p["vtas_ftps"] for p in (*points, *through)])
     step = trim_step_kt * KT_TO_FTPS
     n = max(2, int(math.ceil((v_all.max() - v_all.min()) / step)) + 1)
@@ -407,22 +528,30 @@ def build_tables(point_models: Sequence[PointModel], reference: Loading,
                         v_a)
     trim = np.column_stack([fits[k](v_grid) for k in TRIM_KEYS])
     trim[:, TRIM_KEYS.index("theta_deg")] = trim[:, TRIM_KEYS.index("alpha_deg")]
+    used = {id(p) for c in chosen.values() for p in c.values()}
     provenance = {
         "reference_loading": reference.name, "ref_alt_ft": h_ref,
         "anchors": [{"test_point": a.test_point, "vtas_ftps": a.vtas_ftps,
-                     "source": jsonable(a.source)} for a in anchors],
+                     "axes": [ax for ax in AXES if ax in c], "source": jsonable(a.source)}
+                    for a, c in zip(reps, pieces)],
         "point_models": [{"test_point": pm.test_point, "loading": pm.loading.name,
-                          "alt_ft": pm.alt_ft,
+                          "alt_ft": pm.alt_ft, "axes": list(pm.axes),
                           "kias": pm.kias if math.isfinite(pm.kias) else None,
-                          "role": ("anchor" if any(pm is c for c in chosen.values())
+                          "role": ("anchor" if id(pm) in used
                                    else "not stitched (same condition, other loading)"),
                           "source": jsonable(pm.source)} for pm in point_models],
+        "cells": cells,
+        "cell_columns": {**{a: list(AXIS_COLUMNS[a]) for a in AXES},
+                         "cross_coupling (zero in Eqs. 7/8)": [
+                             n for n in TABLE_NAMES if column_axis(n) is None]},
+        "bridged": [f"{c['test_point']}/{a}: {c[a]['status']}" for c in cells for a in AXES
+                    if c[a]["status"] != "anchor"],
         "trim_fits": {k: f.to_dict() for k, f in fits.items()},
-        "trim_data": {"lss_points": len(anchors) * len(lss_offsets_kt),
+        "trim_data": {"lss_points": len(lon) * len(lss_offsets_kt),
                       "trim_shots": len(trim_shots)},
         "smooth_order": smooth_order,
     }
     return StitchTables(reference=reference, ref_alt_ft=h_ref,
-                        anchor_names=tuple(a.test_point for a in anchors), anchor_vtas_ftps=v_a,
+                        anchor_names=tuple(names), anchor_vtas_ftps=v_a,
                         derivatives=rows, trim_vtas_ftps=v_grid, trim=trim,
                         provenance=provenance)

@@ -80,7 +80,7 @@ def state_space(derivatives: Mapping[str, float], axis: str,
                            outputs=outputs, input_delay_s=np.array(tau))
 
 
-def _axis_of(output: str, input: str) -> str:
+def axis_of(output: str, input: str) -> str:
     if input in LON_INPUTS and output in LON_OUTPUTS:
         return "longitudinal"
     if input in LAT_INPUTS and output in LAT_OUTPUTS:
@@ -98,7 +98,7 @@ def bode(lon: Mapping[str, float], lat: Mapping[str, float], pairs: Sequence[tup
               "lateral": state_space(lat, "lateral", delays)}
     out = {}
     for o, i in pairs:
-        H = models[_axis_of(o, i)].frequency_response(w, o, i)
+        H = models[axis_of(o, i)].frequency_response(w, o, i)
         out[f"{o}/{i}"] = (20.0 * np.log10(np.abs(H)), np.unwrap(np.angle(H)) / DEG)
     return out
 
