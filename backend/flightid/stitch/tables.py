@@ -496,8 +496,9 @@ def build_tables(point_models: Sequence[PointModel], reference: Loading,
             sub = V @ np.linalg.lstsq(V, sub, rcond=None)[0]
             rows[np.ix_(have, cols)] = sub
         gaps = [i for i in range(len(pieces)) if i not in have]
-        if gaps:
-            rows[np.ix_(gaps, cols)] = _interp_rows(v_a[gaps], v_a[have], sub)
+        if gaps:  # np.interp: linear between, the end anchor's value exactly beyond it
+            rows[np.ix_(gaps, cols)] = np.column_stack(
+                [np.interp(v_a[gaps], v_a[have], f) for f in sub.T])
         for i, cell in enumerate(cells):
             cell[axis] = _cell(axis, i, v_a, have, pieces, names)
     lon = [a for a, c in zip(reps, pieces) if "longitudinal" in c]
