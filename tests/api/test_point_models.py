@@ -103,9 +103,16 @@ def test_stitch_needs_accepted_point_models(service, campaign):
     url = f"/api/point-models/{ids[0]}"
     service.client.post(f"{url}/review", json={"decision": "accept", "reviewer": "j.doe"},
                         headers={"If-Match": service.client.get(url).headers["etag"]})
+    # one axis accepted, the other not: refused at once, naming the point model it lacks
+    r = assert_problem(service.client.post("/api/stitched-models", json={"campaign_id": campaign["id"]}), 409,
+                       "stitch_refused")
+    assert "no accepted lateral point model" in r["detail"] and "TP3/heavy/lateral" in r["detail"]
+    url = f"/api/point-models/{ids[1]}"
+    service.client.post(f"{url}/review", json={"decision": "accept", "reviewer": "j.doe"},
+                        headers={"If-Match": service.client.get(url).headers["etag"]})
     r = service.client.post("/api/stitched-models", json={"campaign_id": campaign["id"]})
     assert r.status_code == 202 and r.json()["kind"] == "stitch"
-    assert r.json()["params"]["point_model_ids"] == [ids[0]]  # only the accepted one
+    assert r.json()["params"]["point_model_ids"] == ids  # only the accepted ones
     service.drain()
     job = service.client.get(r.headers["location"]).json()
     print(job["status"], job["error"])

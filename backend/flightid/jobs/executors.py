@@ -127,6 +127,8 @@ def persist_pipeline(session: Session, job: models.Job, results: dict[str, Any])
             "failures": [{k: f.get(k) for k in ("id", "stage", "error")} for f in results.get("failures") or []],
             "stitched": bool(stitched), "stitch_error": results.get("stitch_error"),
             "stitched_exports": stitched.get("exports") or {},
+            # the all-anchor baseline a later stitch from accepted models is compared with
+            "stitched_jrms": {k: v.get("jrms") for k, v in (stitched.get("validation") or {}).items()},
             "timings_s": results.get("timings_s") or {}, "results_file": "out/results.json"}
 
 
@@ -151,19 +153,41 @@ def export_files(out_dir: Path, stitched: dict[str, Any]) -> dict[str, str]:
     return found
 
 
+def _all_anchor_baseline(session: Session, pms: list[models.PointModel]) -> dict[str, Any] | None:
+    """Validation J_rms of the stitched model the newest pipeline job of these point models built
+    from all of its point models (``stitched_jrms`` of its summary), or None."""
+    job_ids = sorted({pm.job_id for pm in pms if pm.job_id is not None}, reverse=True)
+    for job in (session.get(models.Job, j) for j in job_ids):
+        jrms = (job.result or {}).get("stitched_jrms") if job is not None else None
+        if jrms:
+            return {"jrms": jrms, "source": f"pipeline job {job.id}, stitched from all of its point models"}
+    return None
+
+
 def run_stitch(ctx: JobContext) -> dict[str, Any]:
-    """Stitch from the accepted point models named in ``params.point_model_ids``."""
+    """Stitch from the accepted point models named in ``params.point_model_ids``; refused
+    (``stitch_refused``, before any record is read) when they cannot make a correct model."""
     run_pipeline = library("flightid.pipeline:run_pipeline")
     ids = list(ctx.params.get("point_model_ids", []))
     with read_session(ctx.factory) as session:
         pms = session.scalars(select(models.PointModel).where(models.PointModel.id.in_(ids))).all()
         approved = [_approved(session, pm) for pm in sorted(pms, key=lambda p: p.id) if pm.status == "accepted"]
+        baseline = _all_anchor_baseline(session, list(pms))
     if len(approved) != len(ids):
         raise FlightIdError("not_accepted", "a point model named for stitching is not (or no longer) accepted")
+    ctx.progress(0.02, "stitch preflight")
+    try:
+        library("flightid.pipeline.stitching:preflight")(ctx.manifest_path(), approved)
+    except FlightIdError as err:
+        if err.code in ("stitch_refused", "not_available"):
+            raise
+        raise FlightIdError("stitch_failed", f"no stitched model: {err}") from None
     out_dir = ctx.work_dir / "out"
     results = run_pipeline(ctx.manifest_path(), out_dir, only_approved=approved,
-                           progress=ctx.progress, cancel=ctx.cancel, log=ctx.log)
+                           progress=ctx.progress, cancel=ctx.cancel, log=ctx.log, stitch_baseline=baseline)
     ctx.check_cancel()
+    if results.get("stitch_refused"):
+        raise FlightIdError("stitch_refused", results["stitch_refused"], field="point_models")
     if not results.get("stitched"):
         raise FlightIdError("stitch_failed", f"no stitched model: {results.get('stitch_error') or 'no reason given'}")
     return {"stitched": results["stitched"], "point_model_ids": ids,

@@ -77,7 +77,9 @@ per time history; NaN/inf are written null)
     ``stitched``: the dict of :meth:`flightid.stitch.campaign.StitchResult.to_dict` (tables,
         trim_fits, inertia_ratio, anchor_check, trim_check, ``validation`` {record: {jrms, ...}},
         trends, provenance) plus ``exports`` {json, hdf5, csv: paths relative to the out dir}
-        and ``point_models`` (ids used); or null with ``stitch_error``
+        and ``point_models`` (ids used); ``checks`` {anchor, bridged, regression,
+        export_enabled}; or null with ``stitch_error`` (and ``stitch_refused``, the reason,
+        when the point models given cannot make a correct stitched model)
     ``timings_s`` {stage: s}; ``messages`` [warnings]; ``cancelled`` bool
 
 Parameter units: each parameter's ``unit`` (:func:`flightid.identify.structures.parameter_unit`,
@@ -114,7 +116,8 @@ def run_pipeline(campaign_path: str | Path, out_dir: str | Path, *,
                  only_approved: Sequence[Mapping[str, Any]] | None = None,
                  identification: Sequence[Mapping[str, Any]] | None = None,
                  progress: Progress | None = None, cancel: Cancel | None = None,
-                 log: Any = None) -> dict[str, Any]:
+                 log: Any = None,
+                 stitch_baseline: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """Run every stage (module docstring) and write ``out_dir/results.json``; returns the dict.
 
     ``identification``: ``[[identification]]``-like tables (dicts with the manifest's keys:
@@ -122,7 +125,9 @@ def run_pipeline(campaign_path: str | Path, out_dir: str | Path, *,
     of the same test point and axis for this run. ``progress(fraction, stage)`` is called at
     each stage start, ``cancel()`` is polled between stages and point models (a cancelled run
     returns what it has, ``cancelled = True``, and writes nothing), ``log(message)`` receives
-    warnings as they happen.
+    warnings as they happen. ``stitch_baseline`` ({"jrms": {record: J_rms}, "source": str}):
+    the validation J_rms of the stitched model built from every point model, against which a
+    stitch from ``only_approved`` flags a rise of more than 50 % (``stitched.checks``).
     """
     from flightid.pipeline import stages
     try:
@@ -131,7 +136,7 @@ def run_pipeline(campaign_path: str | Path, out_dir: str | Path, *,
         return {"schema_version": SCHEMA_VERSION, "cancelled": True, "point_models": [],
                 "failures": [], "stitched": None}
     try:
-        stages.run_all(run, results, only_approved)
+        stages.run_all(run, results, only_approved, stitch_baseline)
     except Cancelled:
         results["cancelled"] = True
         results["timings_s"] = dict(run.timings_s)
@@ -165,7 +170,7 @@ def _stage(name: str, campaign_path: str | Path, out_dir: str | Path, progress: 
     keys = {"frequency_responses": ("frequency_responses", "checks"),
             "identify": ("point_models", "failures", "lss"),
             "verify": ("point_models", "failures"), "lss": ("lss",),
-            "validate_stitched": ("stitched", "stitch_error")}[name]
+            "validate_stitched": ("stitched", "stitch_error", "stitch_refused")}[name]
     out = {k: results.get(k) for k in keys}
     out["timings_s"] = dict(run.timings_s)
     out["messages"] = list(run.messages)

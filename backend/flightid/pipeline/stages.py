@@ -237,11 +237,12 @@ def run_until(run: Run, results: dict[str, Any], last: str, params: Mapping[str,
     if stop >= ORDER.index("stitch"):
         with run.stage("stitch", FRACTION["stitch"]):
             from flightid.pipeline.stitching import stitch_stage
-            stitch_stage(run, results, approved)
+            stitch_stage(run, results, approved, params.get("stitch_baseline"))
 
 
 def run_all(run: Run, results: dict[str, Any],
-            only_approved: Sequence[Mapping[str, Any]] | None) -> None:
-    run_until(run, results, "stitch", {}, only_approved)
+            only_approved: Sequence[Mapping[str, Any]] | None,
+            stitch_baseline: Mapping[str, Any] | None = None) -> None:
+    run_until(run, results, "stitch", {"stitch_baseline": stitch_baseline}, only_approved)
     run.report(FRACTION["write"], "write")
 

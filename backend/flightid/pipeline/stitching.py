@@ -4,15 +4,19 @@
 Point models go in as results.json dicts. Sensor delays (``tau_alpha``, ``tau_beta``) are
 properties of the instrumentation, not of the airframe, so they are left out of what is stitched;
 input delays stay. With ``only_approved`` the approved dicts are stitched exactly as given and
-their ``source`` provenance is carried into the export.
+their ``source`` provenance is carried into the export; an axis missing from them is bridged
+or the build refused (:func:`flightid.stitch.tables.build_tables`). :func:`preflight` is the
+refusal check alone, for a caller that wants it before the records are read.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
 from flightid.errors import FlightIdError
+from flightid.io.campaign import Campaign
 from flightid.pipeline.common import Run
 
 SENSOR_PARAMETERS = ("tau_alpha", "tau_beta")
@@ -30,9 +34,31 @@ def airframe_only(pm: Mapping[str, Any]) -> dict[str, Any]:
     return out
 
 
+def reference_loading(campaign: Campaign) -> str:
+    """The loading most test points were flown at: the stitched tables' reference."""
+    return max(campaign.loadings.values(), key=lambda ld: sum(
+        1 for tp in campaign.test_points.values() if tp.loading == ld.name)).name
+
+
+def preflight(campaign_path: str | Path, point_models: Sequence[Mapping[str, Any]]) -> None:
+    """Raise FlightIdError ``stitch_refused`` (naming the point models) when these point models
+    cannot give a stitched model: an axis without an accepted anchor, anchors that cannot trim
+    (:func:`flightid.stitch.campaign.check_stitchable`). Reads the manifest only."""
+    from flightid.io.campaign import load_campaign
+    from flightid.stitch.campaign import check_stitchable
+
+    campaign = load_campaign(campaign_path, check_files=False)
+    check_stitchable([airframe_only(p) for p in point_models], campaign,
+                     reference_loading(campaign))
+
+
 def stitch_stage(run: Run, results: dict[str, Any],
-                 only_approved: Sequence[Mapping[str, Any]] | None) -> None:
-    """Fill ``results["stitched"]`` (or ``stitch_error``) and write the exports."""
+                 only_approved: Sequence[Mapping[str, Any]] | None,
+                 baseline: Mapping[str, Any] | None = None) -> None:
+    """Fill ``results["stitched"]`` (or ``stitch_error``, and ``stitch_refused`` when the point
+    models cannot give a correct stitched model) and write the exports. ``baseline``:
+    ``{"jrms": {record: J_rms}, "source": str}`` of the build with all anchors, for the
+    regression flags (:func:`flightid.stitch.campaign.regression_check`)."""
     from flightid.stitch.campaign import export_all, stitch_campaign
 
     pms = [airframe_only(p) for p in (only_approved if only_approved is not None
@@ -42,16 +68,20 @@ def stitch_stage(run: Run, results: dict[str, Any],
         results["stitch_error"] = "no point models to stitch"
         run.note("stitch: no point models")
         return
-    ref = max(run.campaign.loadings.values(), key=lambda ld: sum(
-        1 for tp in run.campaign.test_points.values() if tp.loading == ld.name)).name
+    ref = reference_loading(run.campaign)
+    base = baseline or {}
     try:
         res = stitch_campaign(pms, run.campaign, reference_loading=ref,
-                              progress=lambda msg: run.log(msg) if run.log else None)
+                              progress=lambda msg: run.log(msg) if run.log else None,
+                              all_anchor_jrms=base.get("jrms"),
+                              all_anchor_source=str(base.get("source") or "none was given"))
         paths = export_all(res, run.out_dir, run.input_hashes())
     except Exception as err:  # noqa: BLE001 - the point models stand without a stitched model
         msg = str(err) if isinstance(err, FlightIdError) else f"{type(err).__name__}: {err}"
         results["stitched"] = None
         results["stitch_error"] = msg
+        if isinstance(err, FlightIdError) and err.code == "stitch_refused":
+            results["stitch_refused"] = err.problem.message
         run.note(f"stitch failed: {msg}")
         return
     st = res.to_dict()

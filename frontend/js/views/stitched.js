@@ -1,6 +1,8 @@
 // View 8, stitched model: trim tables over airspeed with the trim data (Fig. 24), loading
 // extrapolation (Figs. 32-33), validation doublets (Fig. 25), and the export buttons, disabled
-// with the reason until a stitched model has been built from approved point models.
+// with the reason until a stitched model has been built from approved point models. A build
+// the accepted point models cannot support is refused with the reason (kept after a reload:
+// the view asks the service each time); table cells bridged over a rejected axis are listed.
 import { ApiError, get, request } from '../api.js';
 import { fmt, h, problemBox, table } from '../dom.js';
 import { COLORS, bodeFigure, line, plot, stackedLayout, yref } from '../plots.js';
@@ -20,7 +22,9 @@ export async function render(root, { campaignId }, { navigate }) {
   const buttons = ex.formats.map(f => (ex.enabled
     ? h('a', { class: 'button', id: `export-${f}`, href: `/api/stitched-models/${ex.stitched_model_id}/export?format=${f}`, download: '' }, `Export ${f.toUpperCase()}`)
     : h('button', { id: `export-${f}`, disabled: true, 'aria-describedby': reasonId, title: ex.reason }, `Export ${f.toUpperCase()}`)));
-  const build = h('button', { id: 'build-stitched', class: ex.enabled ? 'secondary' : null, disabled: sv.accepted_point_model_ids.length ? null : true },
+  const refusal = sv.refusal;
+  const blocked = !sv.accepted_point_model_ids.length || (refusal && refusal.job_id == null);
+  const build = h('button', { id: 'build-stitched', class: ex.enabled ? 'secondary' : null, disabled: blocked ? true : null },
     ex.enabled ? 'Rebuild from the accepted point models' : 'Build from the accepted point models');
   build.addEventListener('click', async () => {
     build.disabled = true;
@@ -31,7 +35,8 @@ export async function render(root, { campaignId }, { navigate }) {
         msg.replaceChildren(h('p', {}, `Stitch job #${j.id}: ${j.stage || j.status} `, h('progress', { max: 1, value: j.progress })));
         if (j.status === 'succeeded') { navigate(`#/campaign/${campaignId}/stitched`); return; }
         if (['failed', 'cancelled'].includes(j.status)) {
-          msg.replaceChildren(h('div', { class: 'problem', role: 'alert' }, `Stitch job #${j.id} ${j.status}: ${j.error?.detail || ''} `, h('a', { href: `#/campaign/${campaignId}/jobs/${j.id}` }, 'log')));
+          const why = j.error?.problems?.[0]?.message || j.error?.detail || '';
+          msg.replaceChildren(h('div', { class: 'problem', role: 'alert', id: 'stitch-refusal' }, `Stitch job #${j.id} ${j.status}: ${why} `, h('a', { href: `#/campaign/${campaignId}/jobs/${j.id}` }, 'log')));
           build.disabled = false;
           return;
         }
@@ -44,6 +49,15 @@ export async function render(root, { campaignId }, { navigate }) {
     }
   });
   const c = sv.review_counts;
+  if (refusal) {
+    msg.replaceChildren(h('div', { class: 'problem', role: 'alert', id: 'stitch-refusal' },
+      h('strong', {}, refusal.job_id != null ? `Stitch job #${refusal.job_id} refused: ` : 'Cannot build: '), refusal.detail, ' ',
+      refusal.job_id != null ? h('a', { href: `#/campaign/${campaignId}/jobs/${refusal.job_id}` }, 'log') : null));
+  }
+  const reg = sv.checks?.regression;
+  const bridged = sv.bridged_cells || [];
+  const cellText = cell => (cell.status === 'anchor' ? `anchor (${cell.point_model})`
+    : cell.status === 'interpolated' ? `interpolated between ${cell.between.join(' and ')}` : `extrapolated-held from ${cell.held_from}`);
   root.append(
     h('h1', { id: 'title-stitched' }, 'Stitched model'),
     h('p', { class: sv.source.kind === 'approved' ? 'success' : 'notice', id: 'stitched-source' }, sv.source.note),
@@ -54,6 +68,12 @@ export async function render(root, { campaignId }, { navigate }) {
         : h('p', { class: 'notice', id: reasonId }, `Export disabled: ${ex.reason}`),
       msg),
     h('p', { class: 'muted' }, `Reference loading ${sv.reference_loading}, ${fmt(sv.ref_alt_ft)} ft. ${sv.interpolation || ''}`),
+    bridged.length ? table([
+      { label: 'Breakpoint', cell: r => r.test_point }, { label: 'Airspeed (ft/s TAS)', cell: r => fmt(r.vtas_ftps), num: true },
+      { label: 'Longitudinal cells', cell: r => cellText(r.longitudinal) }, { label: 'Lateral cells', cell: r => cellText(r.lateral) },
+    ], bridged, { id: 'bridged-cells', caption: 'Table cells bridged from the accepted anchors of their axis (a rejected or missing point model is never read as zero)' }) : null,
+    reg ? h('p', { id: 'regression-flag', class: reg.flagged?.length ? 'problem' : (reg.available ? 'muted' : 'notice') },
+      `Regression check: ${reg.note}.`) : null,
     h('h2', {}, 'Trim tables over airspeed'), h('div', { class: 'panel' }, h('div', { id: 'plot-trim', class: 'plot' })),
     h('h2', {}, `Loading extrapolation (${sv.loading.light} to ${sv.loading.heavy} at ${fmt(sv.loading.kias)} KIAS)`),
     h('div', { class: 'grid2' }, sv.loading.pairs.map((p, i) => h('div', { class: 'panel' }, h('div', { id: `plot-loading-${i}`, class: 'plot' })))),
@@ -61,7 +81,8 @@ export async function render(root, { campaignId }, { navigate }) {
     table([
       { label: 'Record', cell: v => v.record }, { label: 'Axis', cell: v => v.axis }, { label: 'Loading', cell: v => v.loading },
       { label: 'KIAS (kt)', cell: v => fmt(v.kias), num: true }, { label: 'Altitude (ft)', cell: v => fmt(v.alt_ft), num: true },
-      { label: 'J_rms', cell: v => fmt(v.jrms, 3), num: true, cls: v => (v.jrms > sv.guidelines.jrms ? 'flag-bad' : null) },
+      { label: 'J_rms', cell: v => fmt(v.jrms, 3), num: true, cls: v => (v.jrms > sv.guidelines.jrms || reg?.records?.[v.record]?.flag ? 'flag-bad' : null) },
+      { label: 'All-anchor J_rms', cell: v => fmt(reg?.records?.[v.record]?.baseline_jrms, 3), num: true },
     ], sv.validation, { id: 'validation-table', caption: `J_rms of the stitched model against each validation record (guideline ≤ ${sv.guidelines.jrms})` }),
     h('div', { class: 'grid2' }, sv.validation.map((v, i) => h('div', { class: 'panel' }, h('div', { id: `plot-validation-${i}`, class: 'plot' })))),
   );

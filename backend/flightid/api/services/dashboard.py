@@ -23,6 +23,7 @@ from flightid.api.deps import AppState
 from flightid.api.problems import ApiError
 from flightid.api.services.campaigns import get_campaign
 from flightid.api.services.stitched import accepted_point_models
+from flightid.api.services.stitched import refusal as stitch_refusal
 from flightid.api.services.uploads import receive, safe_relpath, scratch
 from flightid.db import models
 from flightid.errors import FlightIdError
@@ -433,7 +434,13 @@ def stitched_view(session: Session, campaign_id: int) -> dict[str, Any]:
     source, st = stitched_source(session, campaign_id)
     counts = _review_counts(session, campaign_id)
     accepted = accepted_point_models(session, campaign_id)
-    if source["kind"] == "approved":
+    refusal = _stitch_refusal(session, campaign_id, accepted, source.get("job_id") if source["kind"] == "approved" else None)
+    stale = sorted(set(source["point_model_ids"]) - {p.id for p in accepted})
+    if source["kind"] == "approved" and stale:
+        export = {"enabled": False, "stitched_model_id": None,
+                  "reason": f"stitched model {source['stitched_model_id']} was built from point models that are no longer "
+                            f"accepted (ids {', '.join(map(str, stale))}): rebuild it from the accepted ones"}
+    elif source["kind"] == "approved":
         export = {"enabled": True, "reason": None, "stitched_model_id": source["stitched_model_id"]}
     elif not accepted:
         export = {"enabled": False, "stitched_model_id": None,
@@ -472,4 +479,25 @@ def stitched_view(session: Session, campaign_id: int) -> dict[str, Any]:
             "export": export, "reference_loading": tab.get("reference_loading"), "ref_alt_ft": tab.get("ref_alt_ft"),
             "interpolation": tab.get("interpolation"), "trim": trim_panels, "loading": loading,
             "validation": validation, "trim_check": st.get("trim_check") or [], "anchor_check": st.get("anchor_check") or [],
+            "refusal": refusal, "checks": st.get("checks") or {},
+            "bridged_cells": [c for c in (st.get("provenance") or {}).get("cells") or []
+                              if any((c.get(a) or {}).get("status") != "anchor" for a in ("longitudinal", "lateral"))],
             "guidelines": GUIDELINES}
+
+
+def _stitch_refusal(session: Session, campaign_id: int, accepted: list[models.PointModel],
+                    built_by_job: int | None) -> dict[str, Any] | None:
+    """Why the accepted point models give no stitched model: the axis check (recomputed, so it
+    holds after a reload), else the reason stored on the newest stitch job when it failed after
+    the stitched model shown was built."""
+    why = stitch_refusal(session, campaign_id, accepted) if accepted else None
+    if why:
+        return {"code": "stitch_refused", "detail": why, "job_id": None}
+    job = session.scalar(select(models.Job).options(defer(models.Job.log))
+                         .where(models.Job.campaign_id == campaign_id, models.Job.kind == "stitch")
+                         .order_by(models.Job.id.desc()).limit(1))
+    if job is None or job.status != "failed" or (built_by_job is not None and job.id < built_by_job):
+        return None
+    err = job.error or {}
+    detail = ((err.get("problems") or [{}])[0].get("message")) or err.get("detail") or "no reason given"
+    return {"code": err.get("code"), "detail": detail, "job_id": job.id}

@@ -22,6 +22,7 @@ from flightid.api.problems import ApiError
 from flightid.api.schemas import JobCreate, JobOut, StitchedOut
 from flightid.api.services.jobs import create_job
 from flightid.db import models
+from flightid.stitch.tables import coverage_refusal
 
 EXPORT_MEDIA = {"json": "application/json", "csv": "application/zip", "hdf5": "application/x-hdf5"}
 
@@ -35,6 +36,16 @@ def accepted_point_models(session: Session, campaign_id: int) -> list[models.Poi
     return sorted(newest.values(), key=lambda p: p.id)
 
 
+def refusal(session: Session, campaign_id: int, accepted: list[models.PointModel]) -> str | None:
+    """Why no stitched model can be built from the accepted point models (an axis without
+    any), naming the point models that are not accepted; None when a build may go ahead
+    (the job then checks that the anchors trim before it reads any record)."""
+    q = select(models.PointModel.test_point, models.PointModel.loading).where(
+        models.PointModel.campaign_id == campaign_id).distinct()
+    points = sorted(f"{tp}/{ld}" for tp, ld in session.execute(q))
+    return coverage_refusal([f"{p.test_point}/{p.loading}/{p.axis}" for p in accepted], points)
+
+
 def build(state: AppState, session: Session, campaign_id: int) -> tuple[int, JobOut, dict[str, str]]:
     if session.get(models.Campaign, campaign_id) is None:
         raise ApiError(404, "not_found", f"campaign {campaign_id} does not exist")
@@ -42,6 +53,9 @@ def build(state: AppState, session: Session, campaign_id: int) -> tuple[int, Job
     if not pms:
         raise ApiError(409, "no_accepted_point_models",
                        f"campaign {campaign_id} has no accepted point model: review the point models first")
+    why = refusal(session, campaign_id, pms)
+    if why:
+        raise ApiError(409, "stitch_refused", why, field="point_models")
     params = {"point_model_ids": [p.id for p in pms], "etags": [p.etag for p in pms]}
     return create_job(state, session, JobCreate(kind="stitch", campaign_id=campaign_id, params=params))
 
