@@ -413,7 +413,8 @@ def inertia_ratio_estimate(Lda_light: float, Lda_heavy: float, light: Loading | 
 
 
 __all__ = [
-    "AXES", "AXIS_CONTROLS", "AnchorModel", "CONTROLS", "InertiaRatio", "LAT_DERIVATIVES", "LON_DERIVATIVES",
+    "AXES", "AXIS_CONTROLS", "AnchorModel", "CONTROLS", "InertiaRatio",
+    "LAT_DERIVATIVES", "LON_DERIVATIVES",
     "PointModel", "ROWS", "STATES", "SURFACES", "TRIM_KEYS", "baseline", "cg_position_ft",
     "cross_matrix", "from_force_form", "inertia_ratio_estimate", "linear_level_trim",
     "move_moment_reference", "point_models_from_results", "rescale_to_loading",

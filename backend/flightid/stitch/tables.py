@@ -473,8 +473,11 @@ def build_tables(point_models: Sequence[PointModel], reference: Loading,
                           f"reference loading ({err.problem.message}); reject it or fix its "
                           "longitudinal derivatives") from None
     # the breakpoint of a condition is its longitudinal anchor (whose trim the table holds)
-    pieces = sorted(chosen.values(), key=lambda c: c.get("longitudinal", c.get("lateral")).vtas_ftps)
-    reps = [based[id(c.get("longitudinal", c.get("lateral")))] for c in pieces]
+    def rep_of(c: Mapping[str, PointModel]) -> PointModel:
+        return c.get("longitudinal", c.get("lateral"))
+
+    pieces = sorted(chosen.values(), key=lambda c: rep_of(c).vtas_ftps)
+    reps = [based[id(rep_of(c))] for c in pieces]
     names = [a.test_point for a in reps]
     v_a = np.array([a.vtas_ftps for a in reps])
     if np.any(np.diff(v_a) <= 1e-6):
@@ -517,9 +520,10 @@ def build_tables(point_models: Sequence[PointModel], reference: Loading,
     except FlightIdError as err:
         if err.code != "stitch.trim_data":
             raise
+        ids = ", ".join(c["longitudinal"].axis_id("longitudinal") for c in pieces
+                        if "longitudinal" in c)
         raise refused(f"cannot stitch: the trim table cannot be fitted from the longitudinal "
-                      f"anchors {', '.join(c['longitudinal'].axis_id('longitudinal') for c in pieces if 'longitudinal' in c)} "
-                      f"({err.problem.message})") from None
+                      f"anchors {ids} ({err.problem.message})") from None
     v_all = np.array([p["vtas_ftps"] for p in (*points, *through)])
     step = trim_step_kt * KT_TO_FTPS
     n = max(2, int(math.ceil((v_all.max() - v_all.min()) / step)) + 1)

@@ -57,7 +57,8 @@ def test_rejected_lateral_is_interpolated_not_zero(heavy_points: list[PointModel
     lat = _cols("lateral")
     v = t.anchor_vtas_ftps
     frac = (v[i] - v[i - 1]) / (v[i + 1] - v[i - 1])
-    want = t.derivatives[i - 1, lat] + frac * (t.derivatives[i + 1, lat] - t.derivatives[i - 1, lat])
+    lo, hi = t.derivatives[i - 1, lat], t.derivatives[i + 1, lat]
+    want = lo + frac * (hi - lo)
     np.testing.assert_allclose(back.derivatives[i, lat], want, rtol=1e-12, atol=0.0)
     for n in ("L_p", "N_r", "L_da", "Y_v", "N_v"):
         j = TABLE_NAMES.index(n)
