@@ -26,8 +26,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.signal import get_window
-
 from flightid.errors import FlightIdError
 from flightid.spectral.response import FrequencyResponse
 
@@ -53,7 +51,14 @@ def log_grid(band_radps: tuple[float, float], n_freq: int = N_FREQ) -> NDArray[n
 
 def window_samples(window: str | tuple, n: int) -> NDArray[np.float64]:
     """Window of ``n`` samples by scipy.signal.get_window name, SYMMETRIC form (methods.md 2.1:
-    Hann w[m] = 0.5 (1 - cos(2 pi m/(L-1))))."""
+    Hann w[m] = 0.5 (1 - cos(2 pi m/(L-1)))).
+
+    The default Hann is numpy's (equal to scipy's to 6e-16): importing scipy.signal for it alone
+    costs more than a whole composite, so scipy is imported only for the other windows."""
+    if window == "hann":
+        return np.hanning(n)
+    from scipy.signal import get_window
+
     try:
         return np.asarray(get_window(window, n, fftbins=False), dtype=float)
     except ValueError as err:
@@ -267,19 +272,31 @@ def windowed_dft(window: str | tuple, L: int, dt_s: float, freq_radps: tuple[flo
     For odd L the centre sample pairs with itself, so its weight is halved. Measured from the
     centre the transform lacks the factor e^{-j w (L-1) dt / 2} of the segment-start convention,
     common to all channels and segments at one frequency, which cancels in conj(X_i) X_j.
-    Cached: the trigonometry of a long window costs about as much as its matrix product with a
-    few channels, and the checks, both axes and every test point of a campaign use the same few
-    window lengths."""
+    Cached: even by angle sums the trigonometry of a long window costs a good part of its matrix
+    product with a few channels, and the checks, both axes and every test point of a campaign use
+    the same few window lengths."""
     m = np.arange(L // 2, L)
     w = window_samples(window, L)[m]
     if L % 2:
         w[0] *= 0.5
-    phase = np.outer(np.asarray(freq_radps), (m - (L - 1) / 2.0) * dt_s)
-    # in place: the two cached arrays are the only ones allocated, since on a cold process
-    # every fresh page costs a page fault (tens of MB per long window)
-    cw = np.cos(phase)
+    n_up, f = m.size, np.asarray(freq_radps, float)[:, None]
+    # t_m = t_0 + (b B + i) dt: the angle sum over blocks of B samples needs cos and sin of the
+    # n_f (B + n_up / B) angles only, not of all n_f n_up (they cost more than the products)
+    B = int(np.ceil(np.sqrt(n_up)))
+    nb = -(-n_up // B)
+    a = f * ((L // 2 - (L - 1) / 2.0 + np.arange(B)) * dt_s)  # (n_f, B) within a block
+    c = f * (np.arange(nb) * (B * dt_s))  # (n_f, nb) block starts
+    ca, sa, cc, sc = np.cos(a)[:, None], np.sin(a)[:, None], np.cos(c)[:, :, None], np.sin(c)[:, :, None]
+    shape = (f.shape[0], nb, B)
+    cw, sw, tmp = np.empty(shape), np.empty(shape), np.empty(shape)
+    np.multiply(cc, ca, out=cw)
+    cw -= np.multiply(sc, sa, out=tmp)
+    np.multiply(sc, ca, out=sw)
+    sw += np.multiply(cc, sa, out=tmp)
+    del tmp
+    # row stride nb B >= n_up: the products take the views without a copy
+    cw, sw = cw.reshape(f.shape[0], nb * B)[:, :n_up], sw.reshape(f.shape[0], nb * B)[:, :n_up]
     cw *= w
-    sw = np.sin(phase, out=phase)
     sw *= w
     cw.flags.writeable = sw.flags.writeable = False
     return cw, sw
