@@ -19,7 +19,7 @@ Growth with record length: the records are cut to half or tiled 2x, 4x (a record
 150 s inside a tiled record, irrelevant for timing).
 
 Times: wall-clock (perf_counter) and the process CPU time of the same run. Warm: best of
-``repeats`` after one untimed call, so the window DFT matrices (``spectra.windowed_dft``, an
+``repeats`` after one untimed call, so the window DFT matrices (``spectra.half_dft``, an
 lru_cache) are built. Cold: the first call in a fresh process (``--cold``: one subprocess per
 measurement, records read before the clock starts), so the matrices are built inside the timed
 call and the process touches its memory for the first time; ``repeats`` processes, each printed,

@@ -15,7 +15,7 @@ error (2.7) is the Welch equivalent number K_eq (2.7 item 3), summed over record
 
 The whole matrix (inputs and outputs) is computed at once: per window length two real matrix
 multiplies of half the window (the segments folded about their centre, even and odd parts, x the
-cos and sin DFT matrices, :func:`windowed_dft`), then one batched X^H X product per frequency. Not a chirp-z transform (CIFER's, methods.md 2.4):
+cos and sin DFT matrices, :func:`half_dft`), then one batched X^H X product per frequency. Not a chirp-z transform (CIFER's, methods.md 2.4):
 a chirp-z evaluates points equally spaced in frequency, and the log grid is not; its DFT matrix
 product runs at most of the machine's float64 matrix-product peak (bench/bench_race.py).
 """
@@ -37,8 +37,10 @@ N_FREQ: int = 300
 OVERLAP: float = 0.8
 WINDOW: str = "hann"
 DFT_CACHE_SIZE: int = 6
-"""Window DFT matrices kept (:func:`windowed_dft`): one campaign's 5 window lengths, about
-50 MB for 150 s records on the 300-point grid."""
+"""DFT matrices kept (:func:`half_dft`): one campaign's 5 window lengths, about 50 MB for 150 s
+records on the 300-point grid."""
+DFT_CHUNK_ROWS: int = 8
+"""Frequencies per step when :func:`half_dft` builds a matrix."""
 MIN_COHERENCE_FLOOR: float = 1e-12
 """Coherence floor in the random-error formula, so eps_r stays finite (and JSON-safe)."""
 
@@ -231,7 +233,7 @@ def spectral_matrices(
                 "window_too_long",
                 f"window {t_win} s is longer than every record ({max(m.shape[0] for m in mats) * dt_s:.1f} s)",
             )
-        # segments folded about their centre (sample m with L-1-m, see windowed_dft), written
+        # segments folded about their centre (sample m with L-1-m, see half_dft), written
         # once into (K, n_ch, n_up) from the record transposed to (channels, samples), time
         # innermost on both sides: the even part, segment mean removed, and the odd part (where
         # the mean cancels); the DFT products take their transposes without a copy
@@ -247,12 +249,17 @@ def spectral_matrices(
             e -= 2.0 * v.mean(axis=2, keepdims=True)
             np.subtract(up, down, out=odd[k0:k0 + k_i])
             k0 += k_i
+        w_up = w[L // 2:].copy()  # the window on the folded samples (half_dft)
+        if L % 2:
+            w_up[0] *= 0.5
+        even *= w_up
+        odd *= w_up
         valid = (w_grid >= 4.0 * np.pi / (L * dt_s)) & (w_grid <= hi) & (w_grid < np.pi / dt_s)
         # the DFT-matrix product is the whole cost: only where the window is valid, unless asked
         todo = np.ones(w_grid.size, bool) if compute_invalid else valid
         G = np.broadcast_to(np.eye(n_ch, dtype=complex), (w_grid.size, n_ch, n_ch)).copy()
         if todo.any():
-            cw, sw = windowed_dft(window, L, dt_s, tuple(w_grid[todo].tolist()))
+            cw, sw = half_dft(L, dt_s, tuple(w_grid[todo].tolist()))
             X = dt_s * ((cw @ even.reshape(K * n_ch, n_up).T)
                         - 1j * (sw @ odd.reshape(K * n_ch, n_up).T))
             X = X.reshape(-1, K, n_ch)
@@ -262,44 +269,40 @@ def spectral_matrices(
 
 
 @functools.lru_cache(maxsize=DFT_CACHE_SIZE)
-def windowed_dft(window: str | tuple, L: int, dt_s: float, freq_radps: tuple[float, ...]
-                 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """(w[m] cos(w_k t_m), w[m] sin(w_k t_m)), each (n_f, (L + 1) // 2), read-only: the DFT
-    matrix of one window length of L samples (``dt_s`` s, ``freq_radps`` rad/s) with the window
-    folded in, for the samples m >= (L - 1) / 2 only, t_m = (m - (L - 1) / 2) dt from the centre.
+def half_dft(L: int, dt_s: float, freq_radps: tuple[float, ...]
+             ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """(cos(w_k t_m), sin(w_k t_m)), each (n_f, (L + 1) // 2), read-only: the DFT matrix of one
+    window length of L samples (``dt_s`` s, ``freq_radps`` rad/s) for the samples
+    m >= (L - 1) / 2 only, t_m = (m - (L - 1) / 2) dt from the centre.
 
     The windows of :func:`window_samples` are symmetric (to rounding), so pairing sample m with
     L-1-m, sum_m w[m] x[m] e^{-j w t_m} = sum over the upper half of w[m] ((x[m] + x[L-1-m])
-    cos(w t_m) - j (x[m] - x[L-1-m]) sin(w t_m)): half the multiply-adds and half the matrix.
-    For odd L the centre sample pairs with itself, so its weight is halved. Measured from the
-    centre the transform lacks the factor e^{-j w (L-1) dt / 2} of the segment-start convention,
-    common to all channels and segments at one frequency, which cancels in conj(X_i) X_j.
-    Cached: even by angle sums the trigonometry of a long window costs a good part of its matrix
-    product with a few channels, and the checks, both axes and every test point of a campaign use
-    the same few window lengths."""
-    m = np.arange(L // 2, L)
-    w = window_samples(window, L)[m]
-    if L % 2:
-        w[0] *= 0.5
-    n_up, f = m.size, np.asarray(freq_radps, float)[:, None]
-    # t_m = t_0 + (b B + i) dt: the angle sum over blocks of B samples needs cos and sin of the
-    # n_f (B + n_up / B) angles only, not of all n_f n_up (they cost more than the products)
+    cos(w t_m) - j (x[m] - x[L-1-m]) sin(w t_m)): half the multiply-adds and half the matrix;
+    :func:`spectral_matrices` applies the window (halved at the centre sample of an odd L, which
+    pairs with itself) to the folded segments, which are smaller than this matrix. Measured from
+    the centre the transform lacks the factor e^{-j w (L-1) dt / 2} of the segment-start
+    convention, common to all channels and segments at one frequency, which cancels in
+    conj(X_i) X_j.
+
+    With t_m = t_0 + (b B + i) dt the angle sums over blocks of B ~ sqrt(n) samples need the cos
+    and sin of n_f (B + n / B) angles only, not of all n_f n: on a cold process the trigonometry
+    and the first touch of fresh pages cost more than the products. Cached: the checks, both axes
+    and every test point of a campaign use the same few window lengths."""
+    n_up, f = (L + 1) // 2, np.asarray(freq_radps, float)[:, None]
     B = int(np.ceil(np.sqrt(n_up)))
     nb = -(-n_up // B)
     a = f * ((L // 2 - (L - 1) / 2.0 + np.arange(B)) * dt_s)  # (n_f, B) within a block
     c = f * (np.arange(nb) * (B * dt_s))  # (n_f, nb) block starts
     ca, sa, cc, sc = np.cos(a)[:, None], np.sin(a)[:, None], np.cos(c)[:, :, None], np.sin(c)[:, :, None]
-    shape = (f.shape[0], nb, B)
-    cw, sw, tmp = np.empty(shape), np.empty(shape), np.empty(shape)
-    np.multiply(cc, ca, out=cw)
-    cw -= np.multiply(sc, sa, out=tmp)
-    np.multiply(sc, ca, out=sw)
-    sw += np.multiply(cc, sa, out=tmp)
-    del tmp
+    cw, sw = np.empty((f.shape[0], nb, B)), np.empty((f.shape[0], nb, B))
+    for r in range(0, f.shape[0], DFT_CHUNK_ROWS):  # row chunks: the temporaries stay in cache
+        k = slice(r, r + DFT_CHUNK_ROWS)
+        np.multiply(cc[k], ca[k], out=cw[k])
+        cw[k] -= sc[k] * sa[k]
+        np.multiply(sc[k], ca[k], out=sw[k])
+        sw[k] += cc[k] * sa[k]
     # row stride nb B >= n_up: the products take the views without a copy
     cw, sw = cw.reshape(f.shape[0], nb * B)[:, :n_up], sw.reshape(f.shape[0], nb * B)[:, :n_up]
-    cw *= w
-    sw *= w
     cw.flags.writeable = sw.flags.writeable = False
     return cw, sw
 
