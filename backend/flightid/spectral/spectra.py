@@ -260,10 +260,12 @@ def spectral_matrices(
         G = np.broadcast_to(np.eye(n_ch, dtype=complex), (w_grid.size, n_ch, n_ch)).copy()
         if todo.any():
             cw, sw = half_dft(L, dt_s, tuple(w_grid[todo].tolist()))
-            X = dt_s * ((cw @ even.reshape(K * n_ch, n_up).T)
-                        - 1j * (sw @ odd.reshape(K * n_ch, n_up).T))
+            # X / dt = C even - j S odd, assembled in one complex array (no complex temporaries)
+            X = (cw @ even.reshape(K * n_ch, n_up).T).astype(complex)
+            X.imag = sw @ odd.reshape(K * n_ch, n_up).T
+            np.negative(X.imag, out=X.imag)
             X = X.reshape(-1, K, n_ch)
-            G[todo] = np.conj(X.transpose(0, 2, 1)) @ X * (2.0 / (U * L * dt_s * K))
+            G[todo] = np.conj(X.transpose(0, 2, 1)) @ X * (2.0 * dt_s / (U * L * K))
         out.append(SpectralMatrix(w_grid, L * dt_s, G, names, K, K_eq, valid))
     return out
 
@@ -320,14 +322,11 @@ def data_fraction(w: NDArray[np.float64], step: int, n_segments: int, n_pad: int
     """Mean share of the window energy (sum w^2) that falls on recorded samples, over the
     segments of a record padded by ``n_pad`` samples at each end: a segment that is half padding
     carries about half a segment of information, so n_d counts it so."""
-    e = w * w
-    total = float(e.sum())
-    fr = []
-    for k in range(n_segments):
-        lo = max(0, n_pad - k * step)
-        hi = min(w.size, n_pad + n_data - k * step)
-        fr.append(float(e[lo:hi].sum()) / total if hi > lo else 0.0)
-    return float(np.mean(fr))
+    cum = np.concatenate([[0.0], np.cumsum(w * w)])
+    shift = np.arange(n_segments) * step
+    lo = np.clip(n_pad - shift, 0, w.size)
+    hi = np.clip(n_pad + n_data - shift, 0, w.size)
+    return float(np.mean(np.where(hi > lo, cum[hi] - cum[np.minimum(lo, hi)], 0.0) / cum[-1]))
 
 
 def random_error(coherence: ArrayLike, n_d: ArrayLike) -> NDArray[np.float64]:
