@@ -164,6 +164,8 @@ def main(repeats: int = 3) -> None:
     print(f"ours: warm, best of {repeats} with the DFT matrices cached, and cold (best process);"
           f" baseline: best of {repeats} (one run for the tiled records)")
     print(" record length   ours (warm)     baseline csd        ratio wall (cpu)   responses")
+    md = ["| record length s | flightid s (CPU s) | scipy.signal.csd loops s (CPU s) | ratio (CPU) "
+          "| responses |", "| ---: | ---: | ---: | ---: | ---: |"]
     for factor in (0.5, 1.0, 2.0, 4.0):
         def scaled(recs: list[dict]) -> list[dict]:
             if factor < 1:
@@ -177,7 +179,11 @@ def main(repeats: int = 3) -> None:
         t_rec = len(data['lateral'][0]['p']) * DT
         print(f" {t_rec:8.1f} s     {t_ours:6.3f} ({c_ours:5.3f})   {t_base:7.2f} ({c_base:6.2f})"
               f"     {t_base / t_ours:5.1f}x ({c_base / c_ours:5.1f}x)    {n}")
+        md.append(f"| {t_rec:.1f} | {t_ours:.3f} ({c_ours:.3f}) | {t_base:.2f} ({c_base:.2f}) | "
+                  f"{t_base / t_ours:.1f}x ({c_base / c_ours:.1f}x) | {n} |")
         if factor == 1.0:
+            md.append(f"| {t_rec:.1f}, first call | {t_cold:.3f} ({c_cold:.3f}) | {t_base:.2f} "
+                      f"({c_base:.2f}) | {t_base / t_cold:.1f}x ({c_base / c_cold:.1f}x) | {n} |")
             print(f" {t_rec:8.1f} s cold {t_cold:6.3f} ({c_cold:5.3f})   {t_base:7.2f}"
                   f" ({c_base:6.2f})     {t_base / t_cold:5.1f}x ({c_base / c_cold:5.1f}x)    {n}")
     # the two spectral paths agree at the grid points where the FFT bins fall (sanity)
@@ -189,6 +195,15 @@ def main(repeats: int = 3) -> None:
     print(f"longest window: median |q/de (ours) / q/de (csd, interpolated) - 1| = "
           f"{np.median(np.abs(h_a[m] / h_b[m] - 1)):.3f}")
     print(f"load average {os.getloadavg()[0]:.2f}")
+    out = Path(__file__).resolve().parent / "out"
+    out.mkdir(exist_ok=True)
+    (out / "bench_spectral.md").write_text(
+        "## Spectra of one test point\n\nAll responses of the quick campaign's TP3 (both axes, JIO "
+        "with window-wise responses and direct, 5 windows, 300-point grid) against per-pair "
+        f"scipy.signal.csd loops; warm best of {repeats}, first call in a fresh process; "
+        f"OPENBLAS_NUM_THREADS={os.environ['OPENBLAS_NUM_THREADS']}, {os.cpu_count()} cores, "
+        f"load average {os.getloadavg()[0]:.2f}.\n\n" + "\n".join(md) + "\n", encoding="utf-8")
+    print(f"written {out / 'bench_spectral.md'}")
 
 
 DT = 1.0 / 64.0

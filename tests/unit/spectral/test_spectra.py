@@ -90,3 +90,28 @@ def test_valid_mask_and_bad_input() -> None:
     with pytest.raises(FlightIdError) as err:
         spectral_matrices([{"x": x_bad, "y": y}], 1 / FS, [20.0], channels=["x", "y"])
     assert err.value.problem.channel == "x"
+
+
+@pytest.mark.parametrize("n", [8, 9, 720, 5761])
+def test_hann_is_scipys_symmetric_hann(n: int) -> None:
+    """numpy's Hann stands in for scipy.signal.get_window('hann', fftbins=False) (methods.md 2.1)."""
+    np.testing.assert_allclose(window_samples("hann", n),
+                               signal.get_window("hann", n, fftbins=False), rtol=0, atol=1e-15)
+    np.testing.assert_allclose(window_samples("hamming", n),
+                               signal.get_window("hamming", n, fftbins=False), rtol=0, atol=0)
+
+
+@pytest.mark.parametrize("L", [9, 720, 1211, 5760])
+def test_half_dft_by_angle_sums_equals_direct_trigonometry(L: int) -> None:
+    """The block angle sums of half_dft equal cos/sin of every angle to rounding: an angle of
+    up to 900 rad is itself rounded to 1e-13 rad, so the tolerance scales with the largest."""
+    from flightid.spectral.spectra import half_dft
+
+    freq = np.geomspace(0.3, 20.0, 300)
+    c, s = half_dft(L, 1 / FS, tuple(freq.tolist()))
+    t = (np.arange(L // 2, L) - (L - 1) / 2.0) / FS
+    angle = np.outer(freq, t)
+    tol = 4e-16 * max(1.0, float(np.abs(angle).max()))
+    np.testing.assert_allclose(c, np.cos(angle), rtol=0, atol=tol)
+    np.testing.assert_allclose(s, np.sin(angle), rtol=0, atol=tol)
+    assert c.shape == (300, (L + 1) // 2) and not c.flags.writeable
