@@ -15,7 +15,7 @@ error (2.7) is the Welch equivalent number K_eq (2.7 item 3), summed over record
 
 The whole matrix (inputs and outputs) is computed at once: per window length two real matrix
 multiplies of half the window (the segments folded about their centre, even and odd parts, x the
-cos and sin DFT matrices, :func:`half_dft`), then one batched X^H X product per frequency. Not a chirp-z transform (CIFER's, methods.md 2.4):
+cos and sin DFT matrices, :func:`half_dft`), then one batched X^H X product per frequency. Not a chirp-z transform (CIFER's, docs/method.md §2.4):
 a chirp-z evaluates points equally spaced in frequency, and the log grid is not; its DFT matrix
 product runs at most of the machine's float64 matrix-product peak (bench/bench_race.py).
 """

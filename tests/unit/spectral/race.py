@@ -1,7 +1,7 @@
 """Race-like closed-loop records with exact truth: three 90 s pitch sweeps at 64 Hz (issue 22).
 
 A short-period pitch-rate plant with a transport delay, flown by a pitch-rate feedback
-``de = dlon - K_Q q_measured`` on exponential sweeps of the pilot input (methods.md 12.1), with
+``de = dlon - K_Q q_measured`` on exponential sweeps of the pilot input (docs/method.md §12.1), with
 an output disturbance (turbulence, first-order filtered) and sensor noise on q and de. The plant is
 simulated in discrete time (Tustin form of the continuous model, the delay a whole number of
 samples), so its exact response at the sampled data is the discrete transfer function on the unit

@@ -94,7 +94,7 @@ def test_valid_mask_and_bad_input() -> None:
 
 @pytest.mark.parametrize("n", [8, 9, 720, 5761])
 def test_hann_is_scipys_symmetric_hann(n: int) -> None:
-    """numpy's Hann stands in for scipy.signal.get_window('hann', fftbins=False) (methods.md 2.1)."""
+    """numpy's Hann stands in for scipy.signal.get_window('hann', fftbins=False) (docs/method.md §2.1)."""
     np.testing.assert_allclose(window_samples("hann", n),
                                signal.get_window("hann", n, fftbins=False), rtol=0, atol=1e-15)
     np.testing.assert_allclose(window_samples("hamming", n),
