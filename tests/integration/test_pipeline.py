@@ -14,6 +14,8 @@ from flightid.errors import FlightIdError
 from flightid.identify.structures import TABLE2_LONGITUDINAL
 from flightid.pipeline import SCHEMA_VERSION, run_identify, summary
 
+ROOT = Path(__file__).resolve().parents[2]
+
 PM_KEYS = ("id", "test_point", "loading", "axis", "trim", "parameters", "costs", "j_ave",
            "modes", "verification", "responses", "flags", "structure_log", "correlation")
 
@@ -277,39 +279,34 @@ def test_stage_functions_on_a_campaign_without_sweeps_or_lss(quick_campaign: Pat
     assert fr["frequency_responses"] == {}
 
 
-def _doublets_only(quick_campaign: Path, tmp_path: Path) -> Path:
-    import shutil
-    import tomllib
+def test_recorder_files_go_to_the_transient_path(quick_campaign: Path, tmp_path: Path) -> None:
+    """The worked example of docs/user-guide.md (bringing your own data): TP3's doublets as a
+    data system writes them (its own column names, rad/s as ``rps``, g, the control law's command
+    in g, airspeed from the test card's true airspeed) with a manifest mapping the names. The
+    run says why the frequency-response path has nothing, identifies by output error
+    (docs/method.md §T8) and records the method and its diagnostics; Mde, Zw and Mq, which one
+    pitch doublet determines, come out near the truth."""
+    import importlib.util
 
-    import tomli_w
-
-    doc = tomllib.loads(quick_campaign.read_text())
-    doc["record"] = [r for r in doc["record"]
-                     if r.get("test_point") == "TP3" and r["maneuver"] == "doublet"]
-    assert len(doc["record"]) == 3
-    for r in doc["record"]:
-        shutil.copy(quick_campaign.parent / r["file"], tmp_path / r["file"])
-    (tmp_path / "campaign.toml").write_text(tomli_w.dumps(doc))
-    return tmp_path / "campaign.toml"
-
-
-def test_doublets_only_go_to_the_transient_path(quick_campaign: Path, tmp_path: Path) -> None:
-    """Honest labels on data without sweeps: the run says why the frequency-response path has
-    nothing, identifies by output error (docs/method.md §T8) and records the method and its
-    diagnostics; Mde and Zw, which one pitch doublet determines, come out near the truth."""
-    manifest = _doublets_only(quick_campaign, tmp_path)
+    spec = importlib.util.spec_from_file_location("foreign_csv", ROOT / "examples" / "foreign_csv.py")
+    foreign = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(foreign)
+    manifest = foreign.write_foreign(quick_campaign.parent, tmp_path / "flight_17")
+    assert main(["validate", str(manifest)]) == 0
     got = run_identify(manifest, tmp_path / "out", test_points=["TP3"], axes=["longitudinal"])
     assert not got["failures"], got["failures"]
     assert any("TP3 longitudinal: no point model by frequency responses: no sweep or multisine "
                "of at least 20 s (records: doublet x1)" in m for m in got["messages"])
     (pm,) = got["point_models"]
     assert pm["method"] == "output_error" and "no sweep of 20 s" in pm["method_reason"]
-    assert pm["records"] == ["tp3_doublet_pitch"] and "inadequate" in pm["diagnostics"]
+    assert pm["records"] == ["flight_17_pitch_doublet"] and "inadequate" in pm["diagnostics"]
+    assert pm["kias"] == pytest.approx(300.0, abs=0.5)
     truth = json.loads((quick_campaign.parent / "truth.json").read_text())
     lon = truth["conditions"]["TP3"]["longitudinal"]
     for k in ("Mde", "Zw", "Mq"):
         err = pm["parameters"][k]["value"] / lon[k] - 1.0
-        print(f"TP3 {k} from one doublet: {100 * err:+.1f} % (CR {pm['parameters'][k]['cr_percent']:.1f} %)")
+        print(f"TP3 {k} from one doublet: {100 * err:+.1f} % "
+              f"(CR {pm['parameters'][k]['cr_percent']:.1f} %)")
         assert abs(err) < 0.10, k
 
 
