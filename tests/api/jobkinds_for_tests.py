@@ -6,7 +6,7 @@ from __future__ import annotations
 import time
 from typing import Any
 
-from flightid.jobs.executors import JobContext
+from flightid.jobs.executors import Executor, JobContext
 
 
 def sleep(ctx: JobContext) -> dict[str, Any]:
@@ -24,4 +24,5 @@ def count(ctx: JobContext) -> dict[str, Any]:
     return {"n": ctx.params.get("n", 0)}
 
 
-EXECUTORS = {"sleep": sleep, "count": count}
+EXECUTORS = {"sleep": Executor(sleep, needs_campaign=False, params=frozenset({"seconds", "steps"})),
+             "count": Executor(count, needs_campaign=False, params=frozenset({"n"}))}

@@ -54,14 +54,14 @@ def test_validate_job_reports_campaign_problems(service):
 
 def test_same_inputs_reuse_the_finished_result(service):
     campaign = upload_campaign(service.client)
-    first = post_job(service.client, kind="validate", campaign_id=campaign["id"])
-    again_while_queued = post_job(service.client, kind="validate", campaign_id=campaign["id"])
+    first = post_job(service.client, kind="count", campaign_id=campaign["id"], params={"n": 1})
+    again_while_queued = post_job(service.client, kind="count", campaign_id=campaign["id"], params={"n": 1})
     assert again_while_queued.status_code == 202 and again_while_queued.json()["id"] == first.json()["id"]
     service.drain()
-    again = post_job(service.client, kind="validate", campaign_id=campaign["id"])
+    again = post_job(service.client, kind="count", campaign_id=campaign["id"], params={"n": 1})
     assert again.status_code == 200 and again.json()["reused"] is True
     assert again.json()["id"] == first.json()["id"] and again.headers["location"] == first.headers["location"]
-    other = post_job(service.client, kind="validate", campaign_id=campaign["id"], params={"strict": True})
+    other = post_job(service.client, kind="count", campaign_id=campaign["id"], params={"n": 2})
     assert other.status_code == 202 and other.json()["id"] != first.json()["id"]
     assert service.drain() == 1 and service.count("job") == 2
 
@@ -148,6 +148,7 @@ def test_stage_kinds_call_the_pipeline_stage_functions(service):
 
 def test_claim_is_atomic_under_concurrent_workers(service):
     factory = service.app.state.flightid.factory
+    service.app.state.flightid.settings.max_active_jobs_per_client = 0  # 40 queued jobs of one client
     for i in range(40):
         post_job(service.client, kind="count", params={"n": i})
     claimed: list[int] = []

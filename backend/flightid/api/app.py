@@ -12,42 +12,26 @@ from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 
 from fastapi import FastAPI
-from starlette.types import ASGIApp, Receive, Scope, Send
 
 from flightid import __version__
 from flightid.api import problems
 from flightid.api.deps import AppState
-from flightid.api.routes import campaigns, dashboard, frontend, jobs, point_models, records, stitched
+from flightid.api.middleware import BodyGuard, RateLimit, SecurityHeaders
+from flightid.api.routes import (
+    campaigns,
+    dashboard,
+    frontend,
+    jobs,
+    point_models,
+    records,
+    stitched,
+)
 from flightid.api.settings import Settings
 from flightid.db.session import make_engine, make_sessionmaker, upgrade
 from flightid.db.store import BlobStore
 from flightid.jobs import queue
 from flightid.jobs.executors import load_registry
 from flightid.jobs.worker import WorkerPool, drain, run_one
-
-MULTIPART_SLACK_BYTES = 64 * 1024
-
-
-CAMPAIGN_UPLOAD_PATH = "/api/campaigns/upload"
-
-
-class UploadLimit:
-    """Refuse a request whose declared body exceeds the upload limit before reading it (413):
-    ``max_campaign_bytes`` for a campaign upload, ``max_bytes`` for anything else."""
-
-    def __init__(self, app: ASGIApp, max_bytes: int, max_campaign_bytes: int) -> None:
-        self.app, self.max_bytes, self.max_campaign_bytes = app, max_bytes, max_campaign_bytes
-
-    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
-        if scope["type"] == "http":
-            length = dict(scope["headers"]).get(b"content-length")
-            limit = self.max_campaign_bytes if scope["path"] == CAMPAIGN_UPLOAD_PATH else self.max_bytes
-            if length and length.isdigit() and int(length) > limit + MULTIPART_SLACK_BYTES:
-                response = problems.problem(413, "file_too_large",
-                                            f"request body of {int(length)} bytes exceeds the limit of {limit}")
-                await response(scope, receive, send)
-                return
-        await self.app(scope, receive, send)
 
 
 def build_state(settings: Settings) -> AppState:
@@ -84,9 +68,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
                   description="Closed-loop flight-test identification as a service: records, campaigns, "
                   "jobs, point models with review, stitched models. Errors are RFC 9457 problem documents.")
     app.state.flightid = state
-    problems.install(app)
+    problems.install(app, state.store.data_dir)
     for module in (campaigns, records, jobs, point_models, stitched, dashboard):
-        app.include_router(module.router)
+        app.include_router(module.router, responses=problems.COMMON_RESPONSES)
 
     @app.get("/api/health", tags=["service"])
     def health() -> dict[str, object]:
@@ -94,7 +78,11 @@ def create_app(settings: Settings | None = None) -> FastAPI:
                 "job_kinds": sorted(state.registry)}
 
     frontend.install(app, settings.frontend_dir)  # last: "/" must not shadow the API
-    app.add_middleware(UploadLimit, max_bytes=settings.max_upload_bytes, max_campaign_bytes=settings.max_campaign_bytes)
+    # the last added runs first: headers on every answer, then the rate limit, then the body limits
+    app.add_middleware(BodyGuard, max_json_bytes=settings.max_json_bytes, max_upload_bytes=settings.max_upload_bytes,
+                       max_campaign_bytes=settings.max_campaign_bytes, receive_timeout_s=settings.receive_timeout_s)
+    app.add_middleware(RateLimit, per_s=settings.rate_limit_per_s, burst=settings.rate_limit_burst)
+    app.add_middleware(SecurityHeaders)
     return app
 
 

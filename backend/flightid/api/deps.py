@@ -13,6 +13,7 @@ from sqlalchemy import Engine
 from sqlalchemy.orm import Session, sessionmaker
 
 from flightid.api.problems import ApiError
+from flightid.api.schemas import check_json_value
 from flightid.api.settings import Settings
 from flightid.db.session import read_session
 from flightid.db.store import BlobStore
@@ -50,7 +51,11 @@ def get_read_db(state: Annotated[AppState, Depends(get_state)]) -> Iterator[Sess
 State = Annotated[AppState, Depends(get_state)]
 WriteDb = Annotated[Session, Depends(get_db)]
 ReadDb = Annotated[Session, Depends(get_read_db)]
-IdempotencyKey = Annotated[str | None, Header(alias="Idempotency-Key", max_length=200)]
+IdempotencyKey = Annotated[str | None, Header(alias="Idempotency-Key", min_length=1, max_length=200)]
+FORM_JSON_DEPTH = 4
+"""Deepest nesting of a JSON form field (mapping, units, metadata: flat objects of names)."""
+FORM_JSON_BYTES = 64 * 1024
+"""Largest JSON form field (bytes)."""
 
 
 def json_form_field(name: str, text: str | None) -> dict[str, Any] | None:
@@ -62,6 +67,12 @@ def json_form_field(name: str, text: str | None) -> dict[str, Any] | None:
         value = json.loads(text)
     except json.JSONDecodeError as e:
         raise ApiError(422, "invalid_request", f"form field {name!r} is not JSON: {e}", field=name) from None
+    except RecursionError:
+        raise ApiError(422, "invalid_request", f"form field {name!r} is nested too deeply", field=name) from None
     if not isinstance(value, dict):
         raise ApiError(422, "invalid_request", f"form field {name!r} must be a JSON object", field=name)
+    try:
+        check_json_value(value, name, max_depth=FORM_JSON_DEPTH)
+    except ValueError as e:
+        raise ApiError(422, "invalid_request", f"form field {e}", field=name) from None
     return value

@@ -4,7 +4,10 @@ with ``type``, ``title``, ``status``, ``detail``, our ``code``, the place (``fil
 
 from __future__ import annotations
 
+import re
+from collections.abc import Callable
 from http import HTTPStatus
+from pathlib import Path
 from typing import Any
 
 from fastapi import FastAPI, Request
@@ -12,12 +15,33 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
+from flightid.api.schemas import ProblemOut
 from flightid.errors import FlightIdError, Problem
 
 MEDIA_TYPE = "application/problem+json"
 TYPE_BASE = "urn:flightid:problem:"
 STATUS_OF_CODE = {"file_too_large": 413, "not_available": 501}
 """FlightIdError codes whose HTTP status is not 422 (the input was understood but is unusable)."""
+CODE_OF_STATUS = {400: "bad_request", 404: "not_found", 405: "method_not_allowed", 408: "request_timeout",
+                  413: "body_too_large", 429: "rate_limited"}
+"""The code of a Starlette/FastAPI HTTPException that carries none of its own."""
+STATUS_DESCRIPTIONS = {400: "unreadable request (e.g. a malformed body)", 404: "no such resource",
+                       408: "the request body stopped arriving", 409: "conflicts with the resource's state",
+                       412: "the ETag sent in If-Match is stale", 413: "request body or file over its limit",
+                       422: "invalid request or input file (the code and place say what and where)",
+                       428: "If-Match is required", 429: "too many requests or queued jobs (see Retry-After)",
+                       501: "not available in this version"}
+
+
+def responses(*statuses: int) -> dict[int | str, dict[str, Any]]:
+    """OpenAPI ``responses=`` entries: each status answered with a problem document."""
+    return {s: {"model": ProblemOut, "description": STATUS_DESCRIPTIONS.get(s, HTTPStatus(s).phrase)}
+            for s in statuses}
+
+
+COMMON_RESPONSES = responses(400, 404, 408, 413, 422, 429)
+"""What any API route may answer besides its success: bad body, unknown id, slow client, size
+limit, validation, rate limit."""
 
 
 class ApiError(Exception):
@@ -29,7 +53,8 @@ class ApiError(Exception):
 
 
 def problem(status: int, code: str, detail: str, *, problems: list[Problem] | None = None,
-            headers: dict[str, str] | None = None, **extra: Any) -> JSONResponse:
+            headers: dict[str, str] | None = None, hide: Callable[[str], str] | None = None,
+            **extra: Any) -> JSONResponse:
     body: dict[str, Any] = {"type": TYPE_BASE + code, "title": HTTPStatus(status).phrase,
                             "status": status, "detail": detail, "code": code}
     if problems:
@@ -37,34 +62,91 @@ def problem(status: int, code: str, detail: str, *, problems: list[Problem] | No
         if len(problems) > 1:
             body["problems"] = [p.as_dict() for p in problems]
     body.update({k: v for k, v in extra.items() if v is not None})
+    if hide is not None:
+        body = _hide_in(body, hide)
     return JSONResponse(body, status_code=status, media_type=MEDIA_TYPE, headers=headers)
 
 
-def from_flightid_error(err: FlightIdError) -> JSONResponse:
+def path_hider(data_dir: Path) -> Callable[[str], str]:
+    """A function that removes the server's data directory from a message: a file in an
+    upload's scratch folder becomes its upload-relative name, anything else under the data
+    directory ``DATA_DIR/...``. Clients never learn server paths."""
+    roots = sorted({str(data_dir), str(data_dir.resolve())}, key=len, reverse=True)
+    alternatives = "|".join(re.escape(r) for r in roots)
+    scratch = re.compile(rf"(?:{alternatives})/tmp/[0-9a-f]{{32}}(?:/(?:in|zip))?/?")
+    anywhere = re.compile(rf"(?:{alternatives})")
+
+    def hide(text: str) -> str:
+        return anywhere.sub("DATA_DIR", scratch.sub("", text))
+    return hide
+
+
+def _hide_in(value: Any, hide: Callable[[str], str]) -> Any:
+    if isinstance(value, str):
+        return hide(value)
+    if isinstance(value, dict):
+        return {k: _hide_in(v, hide) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_hide_in(v, hide) for v in value]
+    return value
+
+
+def from_flightid_error(err: FlightIdError, hide: Callable[[str], str] | None = None) -> JSONResponse:
     status = STATUS_OF_CODE.get(err.code, 422)
     detail = err.problem.message if len(err.problems) == 1 else f"{len(err.problems)} problems: {err}"
-    return problem(status, err.code, detail, problems=err.problems)
+    return problem(status, err.code, detail, problems=err.problems, hide=hide)
 
 
-def install(app: FastAPI) -> None:
-    """Register the exception handlers that turn every error into a problem document."""
+def install(app: FastAPI, data_dir: Path) -> None:
+    """Register the exception handlers that turn every error into a problem document (with no
+    path under ``data_dir`` in it), and the OpenAPI that says so."""
+    hide = path_hider(data_dir)
 
     @app.exception_handler(FlightIdError)
     async def _flightid(_request: Request, err: FlightIdError) -> JSONResponse:
-        return from_flightid_error(err)
+        return from_flightid_error(err, hide)
 
     @app.exception_handler(ApiError)
     async def _api(_request: Request, err: ApiError) -> JSONResponse:
-        return problem(err.status, err.code, err.detail, **err.extra)
+        return problem(err.status, err.code, err.detail, hide=hide, **err.extra)
 
     @app.exception_handler(RequestValidationError)
     async def _validation(_request: Request, err: RequestValidationError) -> JSONResponse:
         problems = [Problem("invalid_request", e.get("msg", "invalid"),
                             field=".".join(str(x) for x in e.get("loc", ()))) for e in err.errors()]
         return problem(422, "invalid_request", "; ".join(f"{p.field}: {p.message}" for p in problems),
-                       problems=problems if len(problems) > 1 else None, field=problems[0].field if problems else None)
+                       problems=problems if len(problems) > 1 else None, field=problems[0].field if problems else None,
+                       hide=hide)
 
     @app.exception_handler(StarletteHTTPException)
     async def _http(_request: Request, err: StarletteHTTPException) -> JSONResponse:
-        code = {404: "not_found", 405: "method_not_allowed"}.get(err.status_code, "http_error")
-        return problem(err.status_code, code, str(err.detail), headers=getattr(err, "headers", None))
+        code = getattr(err, "code", None) or CODE_OF_STATUS.get(err.status_code, "http_error")
+        return problem(err.status_code, code, str(err.detail), headers=getattr(err, "headers", None), hide=hide)
+
+    @app.exception_handler(Exception)
+    async def _internal(_request: Request, _err: Exception) -> JSONResponse:
+        # the traceback goes to the server log, never to the client
+        return problem(500, "internal_error", "the server failed on this request; it is logged")
+
+    base_openapi = app.openapi
+
+    def openapi() -> dict[str, Any]:
+        if app.openapi_schema is None:
+            app.openapi_schema = problem_media_types(base_openapi())
+        return app.openapi_schema
+    app.openapi = openapi  # type: ignore[method-assign]
+
+
+def problem_media_types(spec: dict[str, Any]) -> dict[str, Any]:
+    """Every 4xx/5xx response of the OpenAPI as what is sent: ``application/problem+json`` with
+    the problem-document schema (FastAPI's own 422 validation schema included)."""
+    ref = {"$ref": "#/components/schemas/ProblemOut"}
+    for operations in spec.get("paths", {}).values():
+        for op in operations.values():
+            for status, resp in (op.get("responses") or {}).items():
+                if status[0] in "45":
+                    resp["content"] = {MEDIA_TYPE: {"schema": ref}}
+    schemas = spec.get("components", {}).get("schemas", {})
+    for unused in ("HTTPValidationError", "ValidationError"):
+        schemas.pop(unused, None)
+    return spec

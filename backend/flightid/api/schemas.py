@@ -2,19 +2,69 @@
 
 from __future__ import annotations
 
+import math
 from datetime import datetime
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 JobStatus = Literal["queued", "running", "succeeded", "failed", "cancelled"]
+MAX_ID = 2**53
+"""Largest id the API takes (the largest integer a JSON number carries exactly); anything
+above is refused by the schema, so no 2^63 or 2^70 reaches the database."""
+MAX_JSON_DEPTH = 16
+"""Deepest nesting of a client's free-form JSON (job params, metadata form fields)."""
+Id = Annotated[int, Field(strict=True, ge=1, le=MAX_ID)]
+"""An id in a JSON body: an integer (``true`` and ``"1"`` are refused), 1..2^53."""
+Name = Annotated[str, Field(max_length=200)]
+"""A name in a query (test point, axis, job kind)."""
+
+
+class In(BaseModel):
+    """A request body: unknown keys are refused (422 naming them), never silently dropped."""
+
+    model_config = ConfigDict(extra="forbid")
 
 
 class Out(BaseModel):
     model_config = ConfigDict(from_attributes=True)
 
 
-class CampaignCreate(BaseModel):
+class ProblemOut(BaseModel):
+    """An RFC 9457 problem document (``application/problem+json``): every 4xx and 5xx answer."""
+
+    model_config = ConfigDict(extra="allow")
+    type: str
+    title: str
+    status: int
+    detail: str
+    code: str = Field(description="what went wrong, e.g. not_found, invalid_request, unsafe_path")
+    file: str | None = None
+    row: int | None = None
+    column: str | None = None
+    channel: str | None = None
+    field: str | None = None
+    problems: list[dict[str, Any]] | None = Field(None, description="every problem when there are several")
+
+
+def check_json_value(value: Any, field: str, max_depth: int = MAX_JSON_DEPTH) -> None:
+    """Refuse what JSON from a client may carry but the service cannot use: NaN and
+    Infinity (Python's parser accepts them) and nesting deeper than ``max_depth``. Raises
+    ValueError naming the place (``params.identification.0.band``)."""
+    stack = [(value, field, 0)]
+    while stack:
+        v, where, depth = stack.pop()
+        if depth > max_depth:
+            raise ValueError(f"{where}: nested deeper than {max_depth} levels")
+        if isinstance(v, float) and not math.isfinite(v):
+            raise ValueError(f"{where}: {v} is not a finite number")
+        if isinstance(v, dict):
+            stack.extend((x, f"{where}.{k}", depth + 1) for k, x in v.items())
+        elif isinstance(v, list):
+            stack.extend((x, f"{where}.{i}", depth + 1) for i, x in enumerate(v))
+
+
+class CampaignCreate(In):
     name: str = Field(min_length=1, max_length=200)
 
 
@@ -62,10 +112,17 @@ class ChannelsOut(BaseModel):
     channels: dict[str, ChannelSeries]
 
 
-class JobCreate(BaseModel):
+class JobCreate(In):
     kind: str = Field(min_length=1, max_length=50)
-    campaign_id: int | None = None
-    params: dict[str, Any] = Field(default_factory=dict)
+    campaign_id: Id | None = None
+    params: dict[str, Any] = Field(default_factory=dict, description="parameters of the job kind (finite numbers "
+                                   "only; unknown names are refused)")
+
+    @field_validator("params")
+    @classmethod
+    def _finite_and_shallow(cls, params: dict[str, Any]) -> dict[str, Any]:
+        check_json_value(params, "params")
+        return params
 
 
 class JobOut(Out):
@@ -139,7 +196,7 @@ class PointModelDetail(PointModelOut):
     data: dict[str, Any] | None = Field(None, description="the stored dict as the pipeline returned it (include=data)")
 
 
-class ReviewIn(BaseModel):
+class ReviewIn(In):
     decision: Literal["accept", "reject"]
     reviewer: str = Field(min_length=1, max_length=200)
     note: str = Field("", max_length=10000)
@@ -183,8 +240,8 @@ class CampaignDetail(CampaignOut):
     review_counts: dict[str, int] = Field(description="point models (newest versions) per status")
 
 
-class StitchCreate(BaseModel):
-    campaign_id: int
+class StitchCreate(In):
+    campaign_id: Id
 
 
 class StitchedOut(Out):

@@ -31,6 +31,17 @@ class Settings(BaseSettings):
     stale_after_s: float = Field(30.0, gt=0, description="a running job silent this long is re-queued (s)")
     frontend_dir: Path = Field(REPO_FRONTEND, description="the dashboard's static files, served at /")
     retry_after_s: int = Field(1, ge=0, description="Retry-After sent with 202 Accepted (s)")
+    max_json_bytes: int = Field(1024 * 1024, gt=0, description="largest request body that is not a multipart "
+                                "upload (bytes): JSON bodies; 413 body_too_large beyond")
+    receive_timeout_s: float = Field(30.0, gt=0, description="longest wait for the next part of a request body (s): "
+                                     "a slow or lying client (Content-Length longer than what it sends) gets 408")
+    keep_alive_s: float = Field(5.0, gt=0, description="idle keep-alive connections are closed after this (s)")
+    rate_limit_per_s: float = Field(20.0, ge=0, description="sustained requests per second per client (user, "
+                                    "else IP address); 0 = no limit; 429 with Retry-After beyond")
+    rate_limit_burst: int = Field(200, ge=1, description="requests a client may send at once before the rate "
+                                  "limit applies")
+    max_active_jobs_per_client: int = Field(20, ge=0, description="queued or running jobs one client may have; "
+                                            "0 = no limit; 429 too_many_jobs beyond")
 
     @property
     def db_url(self) -> str:

@@ -125,6 +125,8 @@ class Job(Base):
     started_at: Mapped[datetime | None] = mapped_column(UTCDateTime, nullable=True)
     finished_at: Mapped[datetime | None] = mapped_column(UTCDateTime, nullable=True)
     idempotency_key: Mapped[str | None] = mapped_column(String(200), unique=True, nullable=True)
+    client: Mapped[str | None] = mapped_column(String(200), nullable=True, index=True)
+    """Who queued it (``user:...`` or ``ip:...``), for the per-client limit on active jobs."""
 
 
 class PointModel(Base):
@@ -180,6 +182,8 @@ class Idempotency(Base):
     key: Mapped[str] = mapped_column(String(200), primary_key=True)
     method: Mapped[str] = mapped_column(String(10))
     path: Mapped[str] = mapped_column(String(500))
+    fingerprint: Mapped[str | None] = mapped_column(String(64), nullable=True)
+    """sha256 of the request's content (None for rows stored before 0003: not checked)."""
     status_code: Mapped[int] = mapped_column(Integer)
     response: Mapped[dict[str, Any]] = mapped_column(JSON)
     headers: Mapped[dict[str, Any]] = mapped_column(JSON, default=dict)

@@ -69,13 +69,15 @@ class JobContext:
 @dataclass(frozen=True)
 class Executor:
     """``check_params(params)`` (optional) raises FlightIdError for parameters the job could not
-    use, so the service refuses the job (422) instead of queueing it to fail."""
+    use, so the service refuses the job (422) instead of queueing it to fail; ``params`` names
+    the parameters the kind takes (others are refused; None: not declared, any name passes)."""
 
     run: Callable[[JobContext], dict[str, Any]]
     persist: Callable[[Session, models.Job, dict[str, Any]], dict[str, Any] | None] | None = None
     needs_campaign: bool = True
     description: str = ""
     check_params: Callable[[Mapping[str, Any]], None] | None = None
+    params: frozenset[str] | None = None
 
 
 def library(target: str) -> Callable[..., Any]:
@@ -188,16 +190,19 @@ def stage_executor(target: str) -> Callable[[JobContext], dict[str, Any]]:
 
 
 REGISTRY: dict[str, Executor] = {
-    "validate": Executor(run_validate, description="validate_campaign on the stored campaign"),
+    "validate": Executor(run_validate, description="validate_campaign on the stored campaign", params=frozenset()),
     "pipeline": Executor(run_pipeline_job, persist_pipeline,
                          description="the whole campaign pipeline; stores point models (provisional)",
-                         check_params=check_identification_param),
-    "stitch": Executor(run_stitch, persist_stitch, description="stitched model from accepted point models"),
+                         check_params=check_identification_param,
+                         params=frozenset({"only_approved", "identification"})),
+    "stitch": Executor(run_stitch, persist_stitch, description="stitched model from accepted point models",
+                       params=frozenset({"point_model_ids", "etags"})),
 }
 for _kind in ("frequency_responses", "identify", "verify", "lss", "validate_stitched"):
     REGISTRY[_kind] = Executor(stage_executor(f"flightid.pipeline:run_{_kind}"),
                                description=f"flightid.pipeline.run_{_kind} (when available)",
-                               check_params=check_identification_param)
+                               check_params=check_identification_param,
+                               params=frozenset({"identification", "test_points", "axes", "only_approved"}))
 
 
 def _as_executor(value: Any) -> Executor:

@@ -7,8 +7,14 @@ from typing import Annotated
 from fastapi import APIRouter, File, Form, Request, UploadFile
 
 from flightid.api.deps import IdempotencyKey, ReadDb, State, WriteDb
+from flightid.api.params import IdPath
 from flightid.api.problems import ApiError
-from flightid.api.schemas import CampaignCreate, CampaignDetail, CampaignOut, CampaignUploadOut
+from flightid.api.schemas import (
+    CampaignCreate,
+    CampaignDetail,
+    CampaignOut,
+    CampaignUploadOut,
+)
 from flightid.api.services import campaigns as svc
 from flightid.api.services.idempotency import respond
 
@@ -28,7 +34,7 @@ def upload_campaign(request: Request, state: State, db: WriteDb, key: Idempotenc
                                      "or one zip of the campaign folder, or one HDF5 with the manifest in its "
                                      "root attribute 'campaign.toml'")] = None,
                     manifest: Annotated[UploadFile | None, File(description="the manifest, if not among files")] = None,
-                    name: Annotated[str | None, Form()] = None):
+                    name: Annotated[str | None, Form(max_length=200)] = None):
     """Upload a whole campaign; every record is validated before anything is stored. The same
     files uploaded again give the stored campaign (200, ``created`` false)."""
     parts = ([(manifest.filename or "campaign.toml", manifest.file)] if manifest else []) + \
@@ -39,7 +45,8 @@ def upload_campaign(request: Request, state: State, db: WriteDb, key: Idempotenc
     def compute():
         status, out = svc.upload_campaign(state, db, parts, name)
         return status, out, {"Location": f"/api/campaigns/{out.id}"}
-    return respond(state, db, key, "POST", request.url.path, compute)
+    return respond(state, db, key, "POST", request.url.path, compute,
+                   content=[name, *(x for part in parts for x in part)])
 
 
 @router.get("", response_model=list[CampaignOut])
@@ -48,6 +55,6 @@ def list_campaigns(db: ReadDb) -> list[CampaignOut]:
 
 
 @router.get("/{campaign_id}", response_model=CampaignDetail)
-def get_campaign(campaign_id: int, db: ReadDb) -> CampaignDetail:
+def get_campaign(campaign_id: IdPath, db: ReadDb) -> CampaignDetail:
     """The overview: test points with records and point-model review status, records, jobs."""
     return svc.campaign_detail(db, campaign_id)

@@ -69,7 +69,7 @@ def install(app: FastAPI, frontend_dir: Path) -> None:
     def plotly_js() -> FileResponse:
         path = plotly_js_path()
         if not path.is_file():
-            raise ApiError(404, "not_found", f"plotly.min.js is not in the installed plotly package ({path})")
+            raise ApiError(404, "not_found", "plotly.min.js is not in the installed plotly package")
         return FileResponse(path, media_type="text/javascript", headers={"Cache-Control": CACHE_STATIC})
 
     @app.get("/favicon.ico", include_in_schema=False)
@@ -103,5 +103,5 @@ class Frontend:
             response: Response = HTMLResponse(_missing_page(self.frontend_dir))
         else:
             response = problem(404, "not_found", f"{scope.get('path')} is not a file of the dashboard "
-                               f"(no dashboard installed in {self.frontend_dir})")
+                               "(no dashboard installed: setting FLIGHTID_FRONTEND_DIR)")
         await response(scope, receive, send)

@@ -7,14 +7,22 @@ from typing import Annotated, Literal
 from fastapi import APIRouter, Header, Query, Response
 
 from flightid.api.deps import ReadDb, WriteDb
-from flightid.api.schemas import PointModelDetail, PointModelOut, ReviewIn, ReviewOut, ReviewResult
+from flightid.api.params import IdPath, IdQuery, NameQuery
+from flightid.api.problems import responses
+from flightid.api.schemas import (
+    PointModelDetail,
+    PointModelOut,
+    ReviewIn,
+    ReviewOut,
+    ReviewResult,
+)
 from flightid.api.services import point_models as svc
 
 router = APIRouter(prefix="/api/point-models", tags=["point models"])
 
 
 @router.get("", response_model=list[PointModelOut])
-def list_point_models(db: ReadDb, campaign_id: int | None = None, test_point: str | None = None, axis: str | None = None,
+def list_point_models(db: ReadDb, campaign_id: IdQuery = None, test_point: NameQuery = None, axis: NameQuery = None,
                       status: Literal["provisional", "accepted", "rejected"] | None = None,
                       latest: bool = False) -> list[PointModelOut]:
     """All versions, or with ``latest=true`` the newest version of each (test point, loading, axis)."""
@@ -22,7 +30,7 @@ def list_point_models(db: ReadDb, campaign_id: int | None = None, test_point: st
 
 
 @router.get("/{pm_id}", response_model=PointModelDetail)
-def get_point_model(pm_id: int, db: ReadDb, response: Response,
+def get_point_model(pm_id: IdPath, db: ReadDb, response: Response,
                     include: Annotated[list[Literal["time_histories", "data"]], Query(
                         description="also the verification time histories and/or the whole stored dict")] = []) -> PointModelDetail:  # noqa: B006
     """Parameter table, costs, modes, flags, verification (JRMS), the frequency responses with
@@ -32,9 +40,9 @@ def get_point_model(pm_id: int, db: ReadDb, response: Response,
     return svc.point_model_detail(pm, set(include))
 
 
-@router.post("/{pm_id}/review", response_model=ReviewResult)
-def review_point_model(pm_id: int, body: ReviewIn, db: WriteDb, response: Response,
-                       if_match: Annotated[str | None, Header(alias="If-Match")] = None) -> ReviewResult:
+@router.post("/{pm_id}/review", response_model=ReviewResult, responses=responses(409, 412, 428))
+def review_point_model(pm_id: IdPath, body: ReviewIn, db: WriteDb, response: Response,
+                       if_match: Annotated[str | None, Header(alias="If-Match", max_length=200)] = None) -> ReviewResult:
     """Accept or reject. Needs ``If-Match: <ETag>``: 428 without it, 412 when stale."""
     out = svc.review(db, pm_id, if_match, body)
     response.headers["ETag"] = out.point_model.etag
@@ -42,6 +50,6 @@ def review_point_model(pm_id: int, body: ReviewIn, db: WriteDb, response: Respon
 
 
 @router.get("/{pm_id}/reviews", response_model=list[ReviewOut])
-def list_reviews(pm_id: int, db: ReadDb) -> list[ReviewOut]:
+def list_reviews(pm_id: IdPath, db: ReadDb) -> list[ReviewOut]:
     """The audit trail: every decision, oldest first."""
     return svc.list_reviews(db, pm_id)

@@ -381,6 +381,10 @@ def trends(session: Session, campaign_id: int, derivatives: list[str] | None) ->
     tab, tr = st.get("tables") or {}, st.get("trends") or {}
     ref = tab.get("reference_loading")
     all_names = list((tab.get("derivatives") or {}).keys())
+    unknown = [d for d in derivatives or () if d not in all_names]
+    if unknown:
+        raise ApiError(422, "unknown_derivative", f"the stitched model has no derivative {unknown[0]!r} "
+                       f"(it has {', '.join(all_names) or 'none'})", field="derivatives")
     shown = [d for d in (derivatives or DEFAULT_DERIVATIVES) if d in all_names]
     # data deferred: only the newest version of each point model is loaded below
     pms = session.scalars(select(models.PointModel).options(defer(models.PointModel.data))

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from sqlalchemy import select
+from sqlalchemy import func, select
 from sqlalchemy.orm import Session, defer
 
 from flightid.api.deps import AppState
@@ -31,14 +31,20 @@ def get_job(session: Session, job_id: int) -> models.Job:
     return job
 
 
-def create_job(state: AppState, session: Session, body: JobCreate, idempotency_key: str | None = None) -> tuple[int, JobOut, dict[str, str]]:
-    """Queue a job. 202 Accepted with Location and Retry-After for a new (or still running)
-    computation; 200 with the finished job when the same kind, parameters and inputs already
-    succeeded (``reused`` true)."""
+def create_job(state: AppState, session: Session, body: JobCreate, idempotency_key: str | None = None,
+               client: str | None = None) -> tuple[int, JobOut, dict[str, str]]:
+    """Queue a job for ``client`` (who asks, see :func:`flightid.api.middleware.client_key`).
+    202 Accepted with Location and Retry-After for a new (or still running) computation; 200
+    with the finished job when the same kind, parameters and inputs already succeeded
+    (``reused`` true); 429 ``too_many_jobs`` when the client has its limit of active jobs."""
     executor = state.registry.get(body.kind)
     if executor is None:
         raise ApiError(422, "unknown_job_kind", f"unknown job kind {body.kind!r}", field="kind",
                        known=sorted(state.registry))
+    unknown = sorted(set(body.params) - executor.params) if executor.params is not None else []
+    if unknown:
+        raise ApiError(422, "unknown_param", f"a {body.kind} job takes no parameter {unknown[0]!r} "
+                       f"(it takes {sorted(executor.params) or 'none'})", field=f"params.{unknown[0]}")
     if executor.check_params is not None:
         executor.check_params(body.params)  # FlightIdError -> 422 naming the field
     inputs: dict[str, str] = {}
@@ -49,13 +55,24 @@ def create_job(state: AppState, session: Session, body: JobCreate, idempotency_k
         inputs = dict(campaign.files or {})
     elif executor.needs_campaign:
         raise ApiError(422, "missing_campaign", f"a {body.kind} job needs a campaign_id", field="campaign_id")
+    limit = state.settings.max_active_jobs_per_client
+    if client is not None and limit and active_jobs(session, client) >= limit:
+        raise ApiError(429, "too_many_jobs", f"{limit} jobs of yours are queued or running: wait for one to end "
+                       "(or cancel one)", headers={"Retry-After": str(max(1, state.settings.retry_after_s) * 10)})
     job, reused = queue.enqueue(session, kind=body.kind, params=body.params, campaign_id=body.campaign_id,
                                 input_hashes=inputs, idempotency_key=None if reused_key(session, idempotency_key) else idempotency_key)
+    if not reused and job.client is None:
+        job.client = client
     session.commit()
     headers = {"Location": f"/api/jobs/{job.id}"}
     if job.status == "succeeded":
         return 200, job_out(job, reused), headers
     return 202, job_out(job, reused), headers | {"Retry-After": str(state.settings.retry_after_s)}
+
+
+def active_jobs(session: Session, client: str) -> int:
+    return session.scalar(select(func.count()).select_from(models.Job)
+                          .where(models.Job.client == client, models.Job.status.in_(("queued", "running")))) or 0
 
 
 def reused_key(session: Session, key: str | None) -> bool:

@@ -35,7 +35,8 @@ def accepted_point_models(session: Session, campaign_id: int) -> list[models.Poi
     return sorted(newest.values(), key=lambda p: p.id)
 
 
-def build(state: AppState, session: Session, campaign_id: int) -> tuple[int, JobOut, dict[str, str]]:
+def build(state: AppState, session: Session, campaign_id: int,
+          client: str | None = None) -> tuple[int, JobOut, dict[str, str]]:
     if session.get(models.Campaign, campaign_id) is None:
         raise ApiError(404, "not_found", f"campaign {campaign_id} does not exist")
     pms = accepted_point_models(session, campaign_id)
@@ -43,7 +44,8 @@ def build(state: AppState, session: Session, campaign_id: int) -> tuple[int, Job
         raise ApiError(409, "no_accepted_point_models",
                        f"campaign {campaign_id} has no accepted point model: review the point models first")
     params = {"point_model_ids": [p.id for p in pms], "etags": [p.etag for p in pms]}
-    return create_job(state, session, JobCreate(kind="stitch", campaign_id=campaign_id, params=params))
+    return create_job(state, session, JobCreate(kind="stitch", campaign_id=campaign_id, params=params),
+                      client=client)
 
 
 STITCHED_PARTS = ("tables", "validation", "trends", "anchor_check", "trim_check", "trim_fits", "inertia_ratio",
