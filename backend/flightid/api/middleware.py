@@ -18,10 +18,12 @@ from flightid.api import problems
 MULTIPART_SLACK_BYTES = 64 * 1024
 """Multipart framing (boundaries, part headers, small form fields) allowed on top of the file limit."""
 CAMPAIGN_UPLOAD_PATH = "/api/campaigns/upload"
-CSP = ("default-src 'self'; script-src 'self'; style-src 'self'; img-src 'self' data: blob:; "
+CSP = ("default-src 'self'; script-src 'self'; style-src 'self' 'unsafe-inline'; img-src 'self' data: blob:; "
        "font-src 'self'; connect-src 'self'; object-src 'none'; base-uri 'none'; form-action 'self'; "
        "frame-ancestors 'none'")
-"""The dashboard and Plotly.js are served from this origin; no inline script, no framing."""
+"""The dashboard and Plotly.js are served from this origin: no inline or foreign script, no
+framing. Inline styles stay allowed because Plotly.js writes its styles into a ``<style>``
+element and ``style`` attributes (plotly.js issue 2355); a style cannot run code."""
 DOCS_CSP = ("default-src 'self'; script-src 'self' 'unsafe-inline' https://cdn.jsdelivr.net; "
             "style-src 'self' 'unsafe-inline' https://cdn.jsdelivr.net; img-src 'self' data: https://fastapi.tiangolo.com; "
             "object-src 'none'; base-uri 'none'; frame-ancestors 'none'")

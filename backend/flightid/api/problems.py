@@ -73,11 +73,12 @@ def path_hider(data_dir: Path) -> Callable[[str], str]:
     directory ``DATA_DIR/...``. Clients never learn server paths."""
     roots = sorted({str(data_dir), str(data_dir.resolve())}, key=len, reverse=True)
     alternatives = "|".join(re.escape(r) for r in roots)
-    scratch = re.compile(rf"(?:{alternatives})/tmp/[0-9a-f]{{32}}(?:/(?:in|zip))?/?")
+    scratch = rf"(?:{alternatives})/tmp/[0-9a-f]{{32}}(?:/(?:in|zip))?"
+    inside, folder = re.compile(scratch + "/"), re.compile(scratch)
     anywhere = re.compile(rf"(?:{alternatives})")
 
     def hide(text: str) -> str:
-        return anywhere.sub("DATA_DIR", scratch.sub("", text))
+        return anywhere.sub("DATA_DIR", folder.sub("the upload", inside.sub("", text)))
     return hide
 
 

@@ -486,6 +486,8 @@ def _read_manifest(path: Path) -> tuple[Campaign | None, list[Problem]]:
         m = re.search(r"line (\d+)", str(e))
         return None, [Problem(Code.BAD_MANIFEST, f"not valid TOML: {e}", file=path.name,
                               row=int(m.group(1)) if m else None)]
+    except RecursionError:  # tomllib parses nested arrays and tables recursively
+        return None, [Problem(Code.BAD_MANIFEST, "not usable TOML: nested too deeply", file=path.name)]
     return _parse_doc(doc, path)
 
 
@@ -494,7 +496,7 @@ def _file_problems(campaign: Campaign) -> list[Problem]:
     for i, entry in enumerate(campaign.records, 1):
         if not campaign.record_path(entry).is_file():
             problems.append(Problem(Code.MISSING_FILE, f"record file {entry.file!r} not found "
-                                    f"under {campaign.root}", file=entry.file,
+                                    "next to the manifest", file=entry.file,
                                     field=f"record[{i}].file"))
     return problems
 

@@ -1,0 +1,1 @@
+"""The hostile-input corpus (issue 17): every input generated in code, nothing binary committed."""
