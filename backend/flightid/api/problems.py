@@ -14,6 +14,7 @@ from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException as StarletteHTTPException
+from starlette.routing import Match, Mount
 
 from flightid.api.schemas import ProblemOut
 from flightid.errors import FlightIdError, Problem
@@ -120,9 +121,12 @@ def install(app: FastAPI, data_dir: Path) -> None:
                        hide=hide)
 
     @app.exception_handler(StarletteHTTPException)
-    async def _http(_request: Request, err: StarletteHTTPException) -> JSONResponse:
+    async def _http(request: Request, err: StarletteHTTPException) -> JSONResponse:
         code = getattr(err, "code", None) or CODE_OF_STATUS.get(err.status_code, "http_error")
-        return problem(err.status_code, code, str(err.detail), headers=getattr(err, "headers", None), hide=hide)
+        headers = dict(getattr(err, "headers", None) or {})
+        if err.status_code == 405:
+            headers["Allow"] = ", ".join(allowed_methods(request))
+        return problem(err.status_code, code, str(err.detail), headers=headers or None, hide=hide)
 
     @app.exception_handler(Exception)
     async def _internal(_request: Request, _err: Exception) -> JSONResponse:
@@ -136,6 +140,20 @@ def install(app: FastAPI, data_dir: Path) -> None:
             app.openapi_schema = problem_media_types(base_openapi())
         return app.openapi_schema
     app.openapi = openapi  # type: ignore[method-assign]
+
+
+def allowed_methods(request: Request) -> list[str]:
+    """Every method some route takes at this path (Starlette's own 405 names only the first
+    route's, while e.g. GET and POST /api/campaigns are two routes)."""
+    return allowed_methods_of(request.scope)
+
+
+def allowed_methods_of(scope: Any) -> list[str]:
+    # asked route by route (routers included in the app match as a whole): which methods would
+    # an endpoint, not the dashboard's catch-all mount, take at this path?
+    routes = [r for r in scope["app"].router.routes if not isinstance(r, Mount)]
+    return [m for m in ("GET", "HEAD", "POST", "PUT", "PATCH", "DELETE")
+            if any(r.matches({**scope, "method": m})[0] == Match.FULL for r in routes)]
 
 
 def problem_media_types(spec: dict[str, Any]) -> dict[str, Any]:

@@ -6,7 +6,7 @@ import math
 from datetime import datetime
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, field_validator
 
 JobStatus = Literal["queued", "running", "succeeded", "failed", "cancelled"]
 MAX_ID = 2**53
@@ -14,8 +14,20 @@ MAX_ID = 2**53
 above is refused by the schema, so no 2^63 or 2^70 reaches the database."""
 MAX_JSON_DEPTH = 16
 """Deepest nesting of a client's free-form JSON (job params, metadata form fields)."""
-Id = Annotated[int, Field(strict=True, ge=1, le=MAX_ID)]
-"""An id in a JSON body: an integer (``true`` and ``"1"`` are refused), 1..2^53."""
+
+
+def _json_integer(value: Any) -> Any:
+    """A JSON integer as JSON Schema means it: a number with no fraction (``3`` or ``3.0``);
+    ``true`` and ``"3"`` are refused (pydantic's lax int would take both)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ValueError("must be an integer")  # noqa: TRY004 (pydantic reports ValueError, not TypeError)
+    if isinstance(value, float) and not value.is_integer():
+        raise ValueError("must be an integer, not a fraction")
+    return value
+
+
+Id = Annotated[int, Field(ge=1, le=MAX_ID), BeforeValidator(_json_integer)]
+"""An id in a JSON body: an integer 1..2^53 (``true``, ``"1"``, ``1.5`` are refused)."""
 Name = Annotated[str, Field(max_length=200)]
 """A name in a query (test point, axis, job kind)."""
 

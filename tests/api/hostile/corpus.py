@@ -220,7 +220,7 @@ def _zip_bomb() -> bytes:
 
 
 def _zip_many() -> bytes:
-    return zipped({f"demo/x{i}.txt": b"" for i in range(20_000)})
+    return zipped({f"demo/x{i}.txt": b"" for i in range(10_000)})
 
 
 def campaign_upload(content: bytes | Callable[[], bytes], filename: str = "c.zip") -> Build:
@@ -354,7 +354,7 @@ def cases() -> list[Case]:
              "unsafe_path", "fs"),
             ("zip_symlink_member", _zip_symlink, 422, "unsafe_path", "fs"),
             ("zip_bomb_ratio", _zip_bomb, 422, "file_too_large", "fs"),
-            ("zip_20000_members", _zip_many, 422, "file_too_large", "fs"),
+            ("zip_10000_members", _zip_many, 422, "file_too_large", "fs"),
             ("zip_in_zip", lambda: zipped({"inner.zip": zipped({"demo/campaign.toml": small["campaign.toml"]})}), 422,
              "missing_manifest", None)]:
         add(Case(f"archive-{cid}", "POST", "/api/campaigns/upload", status, code, campaign_upload(content), owner))
@@ -463,8 +463,10 @@ def cases() -> list[Case]:
                  "not_found", extra))
     for method, path in ID_ROUTES[:1] + ID_ROUTES[4:5] + ID_ROUTES[8:9]:
         for name, value in BAD_IDS.items():
+            # /api/campaigns/{id} takes digits only (so that /api/campaigns/upload is no id): 404 for others
+            status, code = (404, "not_found") if "campaigns" in path and not value.isdigit() else (422, "invalid_request")
             if name != "2^70":
-                add(Case(f"id-{_slug(path)}-{name}", method, path.replace("{id}", value), 422, "invalid_request"))
+                add(Case(f"id-{_slug(path)}-{name}", method, path.replace("{id}", value), status, code))
 
     # queries
     for cid, path, status, code in [

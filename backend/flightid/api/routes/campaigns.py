@@ -54,7 +54,7 @@ def list_campaigns(db: ReadDb) -> list[CampaignOut]:
     return svc.list_campaigns(db)
 
 
-@router.get("/{campaign_id}", response_model=CampaignDetail)
+@router.get("/{campaign_id:int}", response_model=CampaignDetail)
 def get_campaign(campaign_id: IdPath, db: ReadDb) -> CampaignDetail:
     """The overview: test points with records and point-model review status, records, jobs."""
     return svc.campaign_detail(db, campaign_id)

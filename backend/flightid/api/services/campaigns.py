@@ -16,9 +16,20 @@ from sqlalchemy.orm import Session, defer
 
 from flightid.api.deps import AppState
 from flightid.api.problems import ApiError
-from flightid.api.schemas import CampaignDetail, CampaignOut, CampaignUploadOut, TestPointOverview
+from flightid.api.schemas import (
+    CampaignDetail,
+    CampaignOut,
+    CampaignUploadOut,
+    TestPointOverview,
+)
 from flightid.api.services.jobs import job_out
-from flightid.api.services.records import MEDIA_TYPES, discard_new, record_out, record_row, store_files
+from flightid.api.services.records import (
+    MEDIA_TYPES,
+    discard_new,
+    record_out,
+    record_row,
+    store_files,
+)
 from flightid.api.services.uploads import extract_zip, receive, safe_relpath, scratch
 from flightid.db import models
 from flightid.db.session import read_session

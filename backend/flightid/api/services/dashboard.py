@@ -26,7 +26,12 @@ from flightid.api.services.stitched import accepted_point_models
 from flightid.api.services.uploads import receive, safe_relpath, scratch
 from flightid.db import models
 from flightid.errors import FlightIdError
-from flightid.identify.derivid import CR_MAX_PERCENT, INSENSITIVITY_MAX_PERCENT, J_AVE_MAX, J_RESPONSE_MAX
+from flightid.identify.derivid import (
+    CR_MAX_PERCENT,
+    INSENSITIVITY_MAX_PERCENT,
+    J_AVE_MAX,
+    J_RESPONSE_MAX,
+)
 from flightid.io.records import file_columns, read_records, sniff_format
 from flightid.physics.atmosphere import kias_to_vtas, mach
 

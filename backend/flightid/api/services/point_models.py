@@ -8,7 +8,13 @@ from sqlalchemy import select
 from sqlalchemy.orm import Session, defer
 
 from flightid.api.problems import ApiError
-from flightid.api.schemas import PointModelDetail, PointModelOut, ReviewIn, ReviewOut, ReviewResult
+from flightid.api.schemas import (
+    PointModelDetail,
+    PointModelOut,
+    ReviewIn,
+    ReviewOut,
+    ReviewResult,
+)
 from flightid.db import models
 from flightid.db.store import etag_of
 

@@ -15,7 +15,13 @@ from sqlalchemy.orm import Session
 
 from flightid.api.deps import AppState
 from flightid.api.problems import ApiError
-from flightid.api.schemas import ChannelSeries, ChannelsOut, FileOut, RecordOut, RecordUploadOut
+from flightid.api.schemas import (
+    ChannelSeries,
+    ChannelsOut,
+    FileOut,
+    RecordOut,
+    RecordUploadOut,
+)
 from flightid.api.services.uploads import receive, safe_relpath, scratch
 from flightid.db import models
 from flightid.db.store import BlobStore, ensure_file_row, sha256_file
