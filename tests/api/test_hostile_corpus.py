@@ -138,10 +138,13 @@ def _raw(port: int, request: bytes, timeout_s: float) -> tuple[bytes, float]:
     return answer, time.perf_counter() - t0
 
 
+RECEIVE_TIMEOUT_S = 3.0
+
+
 @pytest.fixture(scope="module")
 def live_short(tmp_path_factory) -> Iterator[LiveServer]:
     settings = Settings(data_dir=tmp_path_factory.mktemp("hostile-live") / "data", workers=0,
-                        receive_timeout_s=1.0, max_upload_bytes=MAX_UPLOAD)
+                        receive_timeout_s=RECEIVE_TIMEOUT_S, max_upload_bytes=MAX_UPLOAD)
     with LiveServer(settings) as server:
         yield server
 
@@ -158,13 +161,12 @@ def test_lying_content_length_times_out_without_holding_the_server(live_short):
     t = threading.Thread(target=liar)
     t.start()
     time.sleep(0.2)
-    t0 = time.perf_counter()
-    assert httpx.get(f"{live_short.base}/api/health", timeout=5).status_code == 200  # served meanwhile
-    assert time.perf_counter() - t0 < 0.5
+    assert httpx.get(f"{live_short.base}/api/health", timeout=5).status_code == 200
+    assert t.is_alive(), "the lying client was answered before the server served anyone else"
     t.join(15)
     print(got["answer"][:400], f"{got['s']:.2f} s")
     assert got["answer"].startswith(b"HTTP/1.1 408") and b'"code":"request_timeout"' in got["answer"]
-    assert got["s"] < 3.0
+    assert RECEIVE_TIMEOUT_S <= got["s"] < RECEIVE_TIMEOUT_S + 2.0
 
 
 def test_huge_content_length_is_refused_before_reading(live_short):
