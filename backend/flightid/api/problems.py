@@ -125,7 +125,7 @@ def install(app: FastAPI, data_dir: Path) -> None:
         code = getattr(err, "code", None) or CODE_OF_STATUS.get(err.status_code, "http_error")
         headers = dict(getattr(err, "headers", None) or {})
         if err.status_code == 405:
-            headers["Allow"] = ", ".join(allowed_methods(request))
+            headers["Allow"] = ", ".join(allowed_methods(request.scope))
         return problem(err.status_code, code, str(err.detail), headers=headers or None, hide=hide)
 
     @app.exception_handler(Exception)
@@ -142,15 +142,11 @@ def install(app: FastAPI, data_dir: Path) -> None:
     app.openapi = openapi  # type: ignore[method-assign]
 
 
-def allowed_methods(request: Request) -> list[str]:
-    """Every method some route takes at this path (Starlette's own 405 names only the first
-    route's, while e.g. GET and POST /api/campaigns are two routes)."""
-    return allowed_methods_of(request.scope)
-
-
-def allowed_methods_of(scope: Any) -> list[str]:
-    # asked route by route (routers included in the app match as a whole): which methods would
-    # an endpoint, not the dashboard's catch-all mount, take at this path?
+def allowed_methods(scope: Any) -> list[str]:
+    """Every method some endpoint takes at this path, for the ``Allow`` of a 405 (Starlette's
+    own names only the first route's, while e.g. GET and POST /api/campaigns are two routes).
+    Asked route by route, as routers included in the app match as a whole; the dashboard's
+    catch-all mount does not count."""
     routes = [r for r in scope["app"].router.routes if not isinstance(r, Mount)]
     return [m for m in ("GET", "HEAD", "POST", "PUT", "PATCH", "DELETE")
             if any(r.matches({**scope, "method": m})[0] == Match.FULL for r in routes)]

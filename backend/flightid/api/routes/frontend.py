@@ -18,7 +18,7 @@ from fastapi.responses import FileResponse, HTMLResponse, Response
 from fastapi.staticfiles import StaticFiles
 from starlette.types import Receive, Scope, Send
 
-from flightid.api.problems import ApiError, allowed_methods_of, problem
+from flightid.api.problems import ApiError, allowed_methods, problem
 
 CACHE_STATIC = "public, max-age=86400"
 FAVICON_NAMES = ("favicon.ico", "favicon.svg", "favicon.png")
@@ -96,11 +96,11 @@ class Frontend:
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         if scope["type"] == "http" and scope["path"].startswith("/api/"):
             # an API path no route took with this method: 405 naming the methods, else 404
-            allowed = allowed_methods_of(scope)
-            response_ = (problem(405, "method_not_allowed", f"{scope['method']} is not allowed here",
-                                 headers={"Allow": ", ".join(allowed)}) if allowed else
-                         problem(404, "not_found", f"no API endpoint {scope['path']}"))
-            await response_(scope, receive, send)
+            allowed = allowed_methods(scope)
+            refusal = (problem(405, "method_not_allowed", f"{scope['method']} is not allowed here",
+                               headers={"Allow": ", ".join(allowed)}) if allowed else
+                       problem(404, "not_found", f"no API endpoint {scope['path']}"))
+            await refusal(scope, receive, send)
             return
         if (self.frontend_dir / "index.html").is_file():
             if self._static is None:
