@@ -33,4 +33,7 @@ def point_models(ctx: JobContext) -> dict[str, Any]:
                                        "j_ave": 1.0 + i} for i, a in enumerate(axes)]}
 
 
-EXECUTORS = {"sleep": sleep, "count": count, "point_models": Executor(point_models, persist_pipeline)}
+EXECUTORS = {"sleep": Executor(sleep, needs_campaign=False, params=frozenset({"seconds", "steps"})),
+             "count": Executor(count, needs_campaign=False, params=frozenset({"n"})),
+             "point_models": Executor(point_models, persist_pipeline,
+                                      params=frozenset({"seconds", "steps", "axes"}))}

@@ -575,6 +575,8 @@ def _parse_manifest(path: Path) -> tuple[Campaign | None, list[Problem]]:
         m = re.search(r"line (\d+)", str(e))
         return None, [Problem(Code.BAD_MANIFEST, f"not valid TOML: {e}", file=path.name,
                               row=int(m.group(1)) if m else None)]
+    except RecursionError:  # tomllib parses nested arrays and tables recursively
+        return None, [Problem(Code.BAD_MANIFEST, "not usable TOML: nested too deeply", file=path.name)]
     return _parse_doc(doc, path)
 
 

@@ -69,10 +69,11 @@ class JobContext:
 @dataclass(frozen=True)
 class Executor:
     """``check_params(params)`` (optional) raises FlightIdError for parameters the job could not
-    use, so the service refuses the job (422) instead of queueing it to fail. ``approved_param``
-    names the parameter that lists point models to stitch: the service accepts only ids of
-    accepted point models of the job's campaign there, and the job stitches those rows (never
-    point-model documents sent by a client)."""
+    use, so the service refuses the job (422) instead of queueing it to fail; ``params`` names
+    the parameters the kind takes (others are refused; None: not declared, any name passes).
+    ``approved_param`` names the parameter that lists point models to stitch: the service
+    accepts only ids of accepted point models of the job's campaign there, and the job stitches
+    those rows (never point-model documents sent by a client)."""
 
     run: Callable[[JobContext], dict[str, Any]]
     persist: Callable[[Session, models.Job, dict[str, Any]], dict[str, Any] | None] | None = None
@@ -80,6 +81,7 @@ class Executor:
     description: str = ""
     check_params: Callable[[Mapping[str, Any]], None] | None = None
     approved_param: str | None = "only_approved"
+    params: frozenset[str] | None = None
 
 
 def library(target: str) -> Callable[..., Any]:
@@ -239,17 +241,19 @@ def stage_executor(target: str) -> Callable[[JobContext], dict[str, Any]]:
 
 
 REGISTRY: dict[str, Executor] = {
-    "validate": Executor(run_validate, description="validate_campaign on the stored campaign"),
+    "validate": Executor(run_validate, description="validate_campaign on the stored campaign", params=frozenset()),
     "pipeline": Executor(run_pipeline_job, persist_pipeline,
                          description="the whole campaign pipeline; stores point models (provisional)",
-                         check_params=check_identification_param),
+                         check_params=check_identification_param,
+                         params=frozenset({"only_approved", "identification"})),
     "stitch": Executor(run_stitch, persist_stitch, description="stitched model from accepted point models",
-                       approved_param="point_model_ids"),
+                       approved_param="point_model_ids", params=frozenset({"point_model_ids", "etags"})),
 }
 for _kind in ("frequency_responses", "identify", "verify", "lss", "validate_stitched"):
     REGISTRY[_kind] = Executor(stage_executor(f"flightid.pipeline:run_{_kind}"),
                                description=f"flightid.pipeline.run_{_kind} (when available)",
-                               check_params=check_identification_param)
+                               check_params=check_identification_param,
+                               params=frozenset({"identification", "test_points", "axes", "only_approved"}))
 
 
 def _as_executor(value: Any) -> Executor:

@@ -18,7 +18,7 @@ from fastapi.responses import FileResponse, HTMLResponse, Response
 from fastapi.staticfiles import StaticFiles
 from starlette.types import Receive, Scope, Send
 
-from flightid.api.problems import ApiError, problem
+from flightid.api.problems import ApiError, allowed_methods, problem
 
 CACHE_STATIC = "public, max-age=86400"
 FAVICON_NAMES = ("favicon.ico", "favicon.svg", "favicon.png")
@@ -69,7 +69,7 @@ def install(app: FastAPI, frontend_dir: Path) -> None:
     def plotly_js() -> FileResponse:
         path = plotly_js_path()
         if not path.is_file():
-            raise ApiError(404, "not_found", f"plotly.min.js is not in the installed plotly package ({path})")
+            raise ApiError(404, "not_found", "plotly.min.js is not in the installed plotly package")
         return FileResponse(path, media_type="text/javascript", headers={"Cache-Control": CACHE_STATIC})
 
     @app.get("/favicon.ico", include_in_schema=False)
@@ -94,6 +94,14 @@ class Frontend:
         self._static: StaticFiles | None = None
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] == "http" and scope["path"].startswith("/api/"):
+            # an API path no route took with this method: 405 naming the methods, else 404
+            allowed = allowed_methods(scope)
+            refusal = (problem(405, "method_not_allowed", f"{scope['method']} is not allowed here",
+                               headers={"Allow": ", ".join(allowed)}) if allowed else
+                       problem(404, "not_found", f"no API endpoint {scope['path']}"))
+            await refusal(scope, receive, send)
+            return
         if (self.frontend_dir / "index.html").is_file():
             if self._static is None:
                 self._static = StaticFiles(directory=self.frontend_dir, html=True)
@@ -103,5 +111,5 @@ class Frontend:
             response: Response = HTMLResponse(_missing_page(self.frontend_dir))
         else:
             response = problem(404, "not_found", f"{scope.get('path')} is not a file of the dashboard "
-                               f"(no dashboard installed in {self.frontend_dir})")
+                               "(no dashboard installed: setting FLIGHTID_FRONTEND_DIR)")
         await response(scope, receive, send)

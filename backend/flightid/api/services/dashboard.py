@@ -27,7 +27,12 @@ from flightid.api.services.stitched import refusal as stitch_refusal
 from flightid.api.services.uploads import receive, scratch, upload_name
 from flightid.db import models
 from flightid.errors import FlightIdError
-from flightid.identify.derivid import CR_MAX_PERCENT, INSENSITIVITY_MAX_PERCENT, J_AVE_MAX, J_RESPONSE_MAX
+from flightid.identify.derivid import (
+    CR_MAX_PERCENT,
+    INSENSITIVITY_MAX_PERCENT,
+    J_AVE_MAX,
+    J_RESPONSE_MAX,
+)
 from flightid.io.records import file_columns, read_records, sniff_format
 from flightid.physics.atmosphere import kias_to_vtas, mach
 
@@ -381,6 +386,10 @@ def trends(session: Session, campaign_id: int, derivatives: list[str] | None) ->
     tab, tr = st.get("tables") or {}, st.get("trends") or {}
     ref = tab.get("reference_loading")
     all_names = list((tab.get("derivatives") or {}).keys())
+    unknown = [d for d in derivatives or () if d not in all_names]
+    if unknown:
+        raise ApiError(422, "unknown_derivative", f"the stitched model has no derivative {unknown[0]!r} "
+                       f"(it has {', '.join(all_names) or 'none'})", field="derivatives")
     shown = [d for d in (derivatives or DEFAULT_DERIVATIVES) if d in all_names]
     # data deferred: only the newest version of each point model is loaded below
     pms = session.scalars(select(models.PointModel).options(defer(models.PointModel.data))

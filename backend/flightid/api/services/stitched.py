@@ -47,7 +47,8 @@ def refusal(session: Session, campaign_id: int, accepted: list[models.PointModel
     return coverage_refusal([f"{p.test_point}/{p.loading}/{p.axis}" for p in accepted], points)
 
 
-def build(state: AppState, session: Session, campaign_id: int, user: Principal) -> tuple[int, JobOut, dict[str, str]]:
+def build(state: AppState, session: Session, campaign_id: int, user: Principal,
+          client: str | None = None) -> tuple[int, JobOut, dict[str, str]]:
     if session.get(models.Campaign, campaign_id) is None:
         raise ApiError(404, "not_found", f"campaign {campaign_id} does not exist")
     pms = accepted_point_models(session, campaign_id)
@@ -58,7 +59,8 @@ def build(state: AppState, session: Session, campaign_id: int, user: Principal) 
     if why:
         raise ApiError(409, "stitch_refused", why, field="point_models")
     params = {"point_model_ids": [p.id for p in pms], "etags": [p.etag for p in pms]}
-    return create_job(state, session, JobCreate(kind="stitch", campaign_id=campaign_id, params=params), user)
+    return create_job(state, session, JobCreate(kind="stitch", campaign_id=campaign_id, params=params), user,
+                      client=client)
 
 
 STITCHED_PARTS = ("tables", "validation", "trends", "anchor_check", "trim_check", "trim_fits", "inertia_ratio",
