@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 import schemathesis
-from apihelpers import EXTRA, upload_campaign
+from apihelpers import EXTRA, bearer, upload_campaign
 from flightid.api.app import create_app
 from flightid.api.settings import Settings
 from hypothesis import HealthCheck, seed, settings
@@ -35,13 +35,16 @@ def build_app():
     settings = Settings(data_dir=data_dir, workers=0, extra_executors=EXTRA, rate_limit_per_s=0,
                         max_active_jobs_per_client=0, max_upload_bytes=2_000_000)
     app = create_app(settings)
-    with TestClient(app) as client:
+    with TestClient(app, headers=bearer(app.state.flightid.initial_admin_token)) as client:
         upload_campaign(client)
     return app
 
 
+APP = build_app()
 CONFIG = f"""
 seed = {SEED}
+# every call as the first admin: the accounts have their own tests (test_auth.py)
+headers = {{ Authorization = "Bearer {APP.state.flightid.initial_admin_token}" }}
 
 # The schema cannot say what a valid record file, campaign archive, JSON form field or job
 # parameter of a kind is: a schema-valid request there may be refused with a named 422.
@@ -55,7 +58,6 @@ checks.positive_data_acceptance.expected-statuses = ["2xx", "3xx", "401", "403",
 include-name = ["POST /api/point-models/{{pm_id}}/review"]
 checks.positive_data_acceptance.expected-statuses = ["2xx", "401", "403", "404", "409", "412", "428", "429"]
 """
-APP = build_app()
 schema = schemathesis.openapi.from_asgi("/openapi.json", APP, config=schemathesis.config.SchemathesisConfig.from_str(CONFIG))
 
 

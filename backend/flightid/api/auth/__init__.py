@@ -79,6 +79,9 @@ def install(app: "FastAPI", state: "AppState") -> None:
     """The guard middleware and the account routes."""
     from flightid.api.auth import routes
 
-    app.include_router(routes.router, responses=RESPONSES)
-    app.include_router(routes.users, responses=RESPONSES)
+    from flightid.api.problems import COMMON_RESPONSES, responses
+
+    app.include_router(routes.router, responses={**COMMON_RESPONSES, **RESPONSES})
+    # users: an unknown name is 404, a name taken or revoked 409
+    app.include_router(routes.users, responses={**COMMON_RESPONSES, **RESPONSES, **responses(409)})
     app.add_middleware(Guard, state=state)

@@ -6,7 +6,7 @@ from datetime import datetime
 from typing import Annotated, Literal
 
 from fastapi import APIRouter, Path, Request, Response
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field
 
 from flightid.api.auth import Admin, CurrentUser
 from flightid.api.auth import accounts as acc
@@ -17,19 +17,23 @@ Role = Literal["viewer", "engineer", "reviewer", "admin"]
 UserName = Annotated[str, Path(min_length=1, max_length=100)]
 
 
-class LoginIn(BaseModel):
-    """A name and password, or an API token (the first admin has only the token ``serve`` printed)."""
+class PasswordLogin(BaseModel):
+    """A user's name and password."""
 
     model_config = ConfigDict(extra="forbid")
-    name: str | None = Field(None, min_length=1, max_length=100)
-    password: str | None = Field(None, min_length=1, max_length=1000)
-    token: str | None = Field(None, min_length=1, max_length=200)
+    name: str = Field(min_length=1, max_length=100)
+    password: str = Field(min_length=1, max_length=1000)
 
-    @model_validator(mode="after")
-    def _one_way(self) -> "LoginIn":
-        if (self.token is None) == (self.name is None or self.password is None):
-            raise ValueError("send name and password, or token")
-        return self
+
+class TokenLogin(BaseModel):
+    """An API token (the first admin has only the token ``serve`` printed)."""
+
+    model_config = ConfigDict(extra="forbid")
+    token: str = Field(min_length=1, max_length=200)
+
+
+LoginIn = PasswordLogin | TokenLogin
+"""A name and password, or an API token: one of the two, as the OpenAPI's ``anyOf`` says."""
 
 
 class WhoOut(BaseModel):
@@ -44,7 +48,8 @@ class MeOut(BaseModel):
 
 class UserCreate(BaseModel):
     model_config = ConfigDict(extra="forbid")
-    name: str = Field(min_length=1, max_length=100)
+    name: str = Field(min_length=1, max_length=100, pattern=acc.NAME_RE.pattern,
+                      description="letters, digits, spaces or . _ @ -, starting with a letter or digit")
     role: Role
     password: str | None = Field(None, min_length=acc.MIN_PASSWORD_CHARS, max_length=1000,
                                  description="none: a token-only account")
@@ -83,7 +88,10 @@ def _who(user: acc.Principal | None) -> MeOut:
 def login(body: LoginIn, request: Request, response: Response, state: State, db: WriteDb) -> MeOut:
     """Open a browser session: an HttpOnly SameSite=Strict session cookie and the CSRF cookie whose
     value every changing request sends back as ``X-CSRF-Token`` (both Secure over https)."""
-    user, row, cookie = acc.login(db, body.name, body.password, body.token, state.settings.session_ttl_s)
+    if isinstance(body, PasswordLogin):
+        user, row, cookie = acc.login(db, body.name, body.password, None, state.settings.session_ttl_s)
+    else:
+        user, row, cookie = acc.login(db, None, None, body.token, state.settings.session_ttl_s)
     db.commit()
     secure = state.settings.cookie_secure or request.url.scheme == "https"
     age = int(state.settings.session_ttl_s)
