@@ -1,7 +1,6 @@
 """The hostile-input corpus (issue 17): every input of ``hostile/corpus.py`` gets a named 4xx
 problem document (its ``code``) within 5 s, no answer names a server path, and the service is
-healthy after each. Cases closed by the file-system work of issue 17 (``owner="fs"``) are
-expected failures until that is merged (``xfail``, not strict: they pass once it is).
+healthy after each.
 
 Below the corpus: the limits that need their own set-up (rate limit, active jobs per client, a
 lying or slow client on a real socket) and the security headers."""
@@ -14,7 +13,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-from apihelpers import EXTRA, MAX_UPLOAD, LiveServer, assert_problem, upload_campaign
+from apihelpers import EXTRA, MAX_UPLOAD, LiveServer, assert_problem, bearer, upload_campaign
 from fastapi.testclient import TestClient
 from flightid.api.app import create_app
 from flightid.api.settings import Settings
@@ -22,12 +21,10 @@ from hostile.corpus import Case, cases, setup_keys
 
 CASE_SECONDS = 5.0
 CASES = cases()
-FS_REASON = "fixed by the fs branch (issue 17 item 1: names resolved in the upload folder, zip and HDF5 limits)"
 
 
 def params() -> list:
-    return [pytest.param(c, id=c.id, marks=[pytest.mark.xfail(strict=False, reason=FS_REASON)] if c.owner == "fs" else [])
-            for c in CASES]
+    return [pytest.param(c, id=c.id) for c in CASES]
 
 
 @pytest.fixture(scope="module")
@@ -40,7 +37,8 @@ def hostile(tmp_path_factory) -> Iterator[tuple[TestClient, dict[str, int], Path
     settings = Settings(data_dir=data_dir, workers=0, extra_executors=EXTRA, max_upload_bytes=MAX_UPLOAD,
                         rate_limit_per_s=0, max_active_jobs_per_client=0)
     app = create_app(settings)
-    with TestClient(app, raise_server_exceptions=False) as client:
+    with TestClient(app, raise_server_exceptions=False,
+                    headers=bearer(app.state.flightid.initial_admin_token)) as client:
         campaign = upload_campaign(client)
         rid = client.get("/api/records", params={"campaign_id": campaign["id"]}).json()[0]["id"]
         with app.state.flightid.factory() as session:
@@ -84,7 +82,7 @@ def test_hostile_input_gets_a_named_4xx(hostile, case: Case):
 
 def service(tmp_path: Path, **settings) -> TestClient:
     app = create_app(Settings(data_dir=tmp_path / "data", workers=0, extra_executors=EXTRA, **settings))
-    return TestClient(app)
+    return TestClient(app, headers=bearer(app.state.flightid.initial_admin_token))
 
 
 def test_rate_limit_answers_429_with_retry_after(tmp_path):
@@ -146,6 +144,7 @@ def live_short(tmp_path_factory) -> Iterator[LiveServer]:
     settings = Settings(data_dir=tmp_path_factory.mktemp("hostile-live") / "data", workers=0,
                         receive_timeout_s=RECEIVE_TIMEOUT_S, max_upload_bytes=MAX_UPLOAD)
     with LiveServer(settings) as server:
+        server.auth_line = f"Authorization: {server.headers['Authorization']}\r\n".encode()
         yield server
 
 
@@ -156,7 +155,7 @@ def test_lying_content_length_times_out_without_holding_the_server(live_short):
     got: dict = {}
 
     def liar() -> None:
-        got["answer"], got["s"] = _raw(live_short.port, b"POST /api/campaigns HTTP/1.1\r\nHost: x\r\n"
+        got["answer"], got["s"] = _raw(live_short.port, b"POST /api/campaigns HTTP/1.1\r\nHost: x\r\n" + live_short.auth_line +
                                        b"Content-Type: application/json\r\nContent-Length: 1000\r\n\r\n{\"name\":", 10)
     t = threading.Thread(target=liar)
     t.start()
@@ -183,8 +182,8 @@ def test_chunked_body_over_the_json_limit_is_stopped_while_streaming(live_short)
         for _ in range(40):
             yield b"a" * 65536
         yield b'"}'
-    r = httpx.post(f"{live_short.base}/api/campaigns", content=chunks(), headers={"Content-Type": "application/json"},
-                   timeout=10)
+    r = httpx.post(f"{live_short.base}/api/campaigns", content=chunks(),
+                   headers={"Content-Type": "application/json", **live_short.headers}, timeout=10)
     assert_problem(r, 413, "body_too_large")
 
 

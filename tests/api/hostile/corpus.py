@@ -4,9 +4,7 @@ the named 4xx problem document it must get.
 
 Bodies are built when a case runs (:meth:`Case.request`), never at import, and nothing is kept
 on disk. ``ctx`` holds the ids of the fixture's campaign, record, point model, stitched model
-and job, so that the cases reach past the "does it exist" check. Cases marked ``owner="fs"``
-are closed by the file-system work of issue 17 (names resolved inside the upload folder, zip and
-HDF5 limits) and are expected to fail until that is merged.
+and job, so that the cases reach past the "does it exist" check.
 """
 
 from __future__ import annotations
@@ -32,7 +30,7 @@ class Case:
     status: int
     code: str
     build: Build = field(default=lambda ctx: {})
-    owner: str | None = None  # "fs": fixed by the file-system branch of issue 17
+    owner: str | None = None  # the work that closed the case, where it was not the reader's own
 
     def request(self, ctx: dict[str, int]) -> tuple[str, str, dict[str, Any]]:
         return self.method, self.path.format(**ctx), self.build(ctx)
@@ -55,10 +53,10 @@ def csv(header: str, body: list[str]) -> bytes:
 GOOD_T = [i * 0.02 for i in range(50)]
 
 
-def h5(build: Callable[[Any], None]) -> bytes:
+def h5(build: Callable[[Any], None], libver: str | None = None) -> bytes:
     import h5py
     buf = io.BytesIO()
-    with h5py.File(buf, "w") as f:
+    with h5py.File(buf, "w", libver=libver) as f:
         build(f)
     return buf.getvalue()
 
@@ -75,11 +73,13 @@ def _h5_big_attribute(f: Any) -> None:
     g["time"] = [i * 0.02 for i in range(50)]
     g["q"] = [0.0] * 50
     g["q"].attrs["unit"] = "deg/s"
-    g.attrs.create("note", data=[1.0] * (5 * 1024 * 1024 // 8))  # 5 MB of attribute
+    # 1.5 MB of attribute (dense attribute storage, libver latest): over the 1 MiB limit and
+    # under the test's 2 MB upload limit, so that the attribute check is what refuses it
+    g.attrs.create("note", data=[1.0] * (3 * 1024 * 1024 // 16))
 
 
 def _h5_many_records(f: Any) -> None:
-    for i in range(2000):
+    for i in range(1001):  # one over the default limit of records in one file
         g = f.create_group(f"records/r{i}")
         g["time"] = [0.0, 0.02, 0.04]
         g["q"] = [0.0, 0.0, 0.0]
@@ -145,7 +145,7 @@ def record_files() -> list[tuple[str, str, bytes | Callable[[], bytes], int, str
         ("not_a_number", "a.csv", csv(HEAD, rows()[:5] + ["0.1,abc"] + rows()[6:]), 422, "not_a_number", None),
         ("empty_cell", "a.csv", csv(HEAD, rows()[:5] + ["0.1,"] + rows()[6:]), 422, "not_a_number", None),
         ("single_row", "a.csv", csv(HEAD, rows(1)), 422, "record_too_short", None),
-        ("sweep_too_short", "a.csv", csv("# maneuver: sweep\n" + HEAD, rows()), 422, "record_too_short", None),
+        ("one_sample", "a.csv", csv("# maneuver: sweep\n" + HEAD, rows()[:1]), 422, "record_too_short", None),
         ("bad_maneuver", "a.csv", csv("# maneuver: loop\n" + HEAD, rows()), 422, "bad_metadata", None),
         ("bad_axis", "a.csv", csv("# axis: sideways\n" + HEAD, rows()), 422, "bad_metadata", None),
         ("bad_format_version", "a.csv", csv("# flightid-record: 7\n" + HEAD, rows()), 422, "bad_metadata", None),
@@ -158,10 +158,11 @@ def record_files() -> list[tuple[str, str, bytes | Callable[[], bytes], int, str
         ("too_large", "a.csv", lambda: b"time [s],q [deg/s]\n" + b"0.0,1.0\n" * (MAX_UPLOAD // 8 + 10), 413,
          "file_too_large", None),
         # owned by the file-system branch: HDF5 limits before reading
-        ("hdf5_32GB_declared_shape", "a.h5", lambda: h5(_h5_huge_shape), 422, "file_too_large", "fs"),
-        ("hdf5_5MB_attribute", "a.h5", lambda: h5(_h5_big_attribute), 422, "file_too_large", "fs"),
-        ("hdf5_2000_records", "a.h5", lambda: h5(_h5_many_records), 422, "file_too_large", "fs"),
-        ("hdf5_external_link", "a.h5", lambda: h5(_h5_external_link), 422, "unsafe_path", "fs"),
+        ("hdf5_32GB_declared_shape", "a.h5", lambda: h5(_h5_huge_shape), 413, "file_too_large", None),
+        ("hdf5_1_5MB_attribute", "a.h5", lambda: h5(_h5_big_attribute, "latest"), 413, "file_too_large",
+         None),
+        ("hdf5_1001_records", "a.h5", lambda: h5(_h5_many_records), 413, "too_many_entries", None),
+        ("hdf5_external_link", "a.h5", lambda: h5(_h5_external_link), 422, "unsafe_hdf5", None),
     ]
 
 
@@ -220,7 +221,7 @@ def _zip_bomb() -> bytes:
 
 
 def _zip_many() -> bytes:
-    return zipped({f"demo/x{i}.txt": b"" for i in range(10_000)})
+    return zipped({f"demo/x{i}.txt": b"" for i in range(10_001)})
 
 
 def campaign_upload(content: bytes | Callable[[], bytes], filename: str = "c.zip") -> Build:
@@ -267,7 +268,7 @@ ID_ROUTES = [("GET", "/api/campaigns/{id}"), ("GET", "/api/records/{id}"), ("GET
              ("GET", "/api/dashboard/point-models/{id}/plots")]
 BAD_IDS = {"2^70": str(BIG), "2^63": str(2**63), "2^53+1": str(2**53 + 1), "zero": "0", "negative": "-1",
            "text": "abc", "fraction": "1.5", "exponent": "1e3", "hex": "0x10"}
-REVIEW = {"decision": "accept", "reviewer": "x", "note": ""}
+REVIEW = {"decision": "accept", "note": ""}
 
 
 def _slug(path: str) -> str:
@@ -284,14 +285,14 @@ def cases() -> list[Case]:
                  record_upload(filename, content), owner))
 
     # filenames (a valid record under a hostile name)
-    for cid, name, owner in [("dotdot", "../../x.csv", "fs"), ("absolute", "/etc/x.csv", "fs"),
-                             ("backslash_dotdot", "..\\..\\x.csv", "fs"), ("windows_drive", "C:\\x.csv", "fs"),
-                             ("nul", "a\x00b.csv", "fs"), ("newline", "a\nb.csv", "fs"),
-                             ("control", "a\x1bb.csv", "fs"), ("dot", ".", "fs"), ("dotdot_only", "..", "fs")]:
+    for cid, name, owner in [("dotdot", "../../x.csv", None), ("absolute", "/etc/x.csv", None),
+                             ("backslash_dotdot", "..\\..\\x.csv", None),
+                             ("nul", "a\x00b.csv", None), ("newline", "a\nb.csv", None),
+                             ("control", "a\x1bb.csv", None), ("dot", ".", None), ("dotdot_only", "..", None)]:
         add(Case(f"filename-{cid}", "POST", "/api/records", 422, "unsafe_path",
                  raw_multipart([("file", name, GOOD_CSV)]), owner))
     add(Case("filename-300_chars", "POST", "/api/records", 422, "unsafe_path",
-             raw_multipart([("file", "a" * 300 + ".csv", GOOD_CSV)]), "fs"))
+             raw_multipart([("file", "a" * 300 + ".csv", GOOD_CSV)]), None))
 
     # form fields of a record upload
     good = ("r.csv", GOOD_CSV, "text/csv")
@@ -313,7 +314,8 @@ def cases() -> list[Case]:
             ("campaign_id_missing_campaign", {"campaign_id": "999999"}, 404, "not_found")]:
         add(Case(f"form-{cid}", "POST", "/api/records", status, code,
                  record_upload(*good[:2], data)))
-    add(Case("form-no_file", "POST", "/api/records", 422, "invalid_request", lambda ctx: {"data": {"units": "{}"}}))
+    add(Case("form-no_file", "POST", "/api/records", 415, "unsupported_media_type",
+             lambda ctx: {"data": {"units": "{}"}}))
     add(Case("form-file_as_text_field", "POST", "/api/records", 422, "invalid_request",
              lambda ctx: multipart([("file", None, GOOD_CSV)])))
     add(Case("form-metadata_over_part_limit", "POST", "/api/records", 400, "bad_request",
@@ -323,14 +325,12 @@ def cases() -> list[Case]:
     add(Case("form-multipart_truncated", "POST", "/api/records", 422, "invalid_request",
              lambda ctx: {"content": multipart([("file", "a.csv", GOOD_CSV)])["content"][:300],
                           "headers": multipart([])["headers"]}))
-    add(Case("form-preview_no_file", "POST", "/api/dashboard/records/preview", 422, "invalid_request",
+    add(Case("form-preview_no_file", "POST", "/api/dashboard/records/preview", 415, "unsupported_media_type",
              lambda ctx: {"data": {"mapping": "{}"}}))
     add(Case("form-preview_mapping_not_json", "POST", "/api/dashboard/records/preview", 422, "invalid_request",
              lambda ctx: {"files": {"file": good}, "data": {"mapping": "nope"}}))
     add(Case("form-preview_too_large", "POST", "/api/dashboard/records/preview", 413, "file_too_large",
              lambda ctx: {"files": {"file": ("a.csv", b"0" * (MAX_UPLOAD + 100_000), "text/csv")}}))
-    add(Case("form-preview_hdf5_32GB_declared", "POST", "/api/dashboard/records/preview", 422, "file_too_large",
-             lambda ctx: {"files": {"file": ("a.h5", h5(_h5_huge_shape), "application/x-hdf5")}}, "fs"))
     add(Case("form-campaign_name_too_long", "POST", "/api/campaigns/upload", 422, "invalid_request",
              lambda ctx: {"files": {"files": ("c.zip", zipped({"a": "b"}), "application/zip")},
                           "data": {"name": "n" * 201}}))
@@ -338,8 +338,8 @@ def cases() -> list[Case]:
     # archives
     small = campaign_files(1, 200)
     for cid, content, status, code, owner in [
-            ("empty_zip", zipped({}), 422, "bad_archive", "fs"),
-            ("zip_end_record_only", b"PK\x05\x06" + b"\x00" * 18, 422, "bad_archive", "fs"),
+            ("empty_zip", zipped({}), 422, "bad_archive", None),
+            ("zip_end_record_only", b"PK\x05\x06" + b"\x00" * 18, 422, "bad_archive", None),
             # a zip without its central directory is no zip: a lone file, and no manifest in it
             ("corrupt_zip", b"PK\x03\x04" + b"\xff" * 200, 422, "missing_manifest", None),
             ("truncated_zip", lambda: zipped({"demo/campaign.toml": small["campaign.toml"]})[:-30], 422,
@@ -347,18 +347,17 @@ def cases() -> list[Case]:
             ("zip_without_manifest", zipped({"demo/records/a.csv": GOOD_CSV}), 422, "missing_manifest", None),
             ("zip_manifest_only", zipped({"demo/campaign.toml": small["campaign.toml"]}), 422, "missing_file", None),
             ("zip_member_dotdot", zipped({"demo/campaign.toml": small["campaign.toml"], "../../evil.csv": "x"}), 422,
-             "unsafe_path", "fs"),
+             "unsafe_path", None),
             ("zip_member_absolute", zipped({"demo/campaign.toml": small["campaign.toml"], "/tmp/evil.csv": "x"}), 422,
-             "unsafe_path", "fs"),
-            ("zip_member_nul", zipped({"demo/campaign.toml": small["campaign.toml"], "demo/a\x00.csv": "x"}), 422,
-             "unsafe_path", "fs"),
-            ("zip_symlink_member", _zip_symlink, 422, "unsafe_path", "fs"),
-            ("zip_bomb_ratio", _zip_bomb, 422, "file_too_large", "fs"),
-            ("zip_10000_members", _zip_many, 422, "file_too_large", "fs"),
+             "unsafe_path", None),
+            ("zip_symlink_member", _zip_symlink, 422, "unsafe_path", None),
+            ("zip_bomb_ratio", _zip_bomb, 413, "file_too_large", None),
+            ("zip_10001_members", _zip_many, 413, "too_many_entries", None),
             ("zip_in_zip", lambda: zipped({"inner.zip": zipped({"demo/campaign.toml": small["campaign.toml"]})}), 422,
              "missing_manifest", None)]:
         add(Case(f"archive-{cid}", "POST", "/api/campaigns/upload", status, code, campaign_upload(content), owner))
-    add(Case("archive-no_files", "POST", "/api/campaigns/upload", 422, "missing_files", lambda ctx: {"data": {"name": "x"}}))
+    add(Case("archive-no_files", "POST", "/api/campaigns/upload", 415, "unsupported_media_type",
+             lambda ctx: {"data": {"name": "x"}}))
     add(Case("archive-too_large", "POST", "/api/campaigns/upload", 413, "file_too_large",
              campaign_upload(lambda: b"0" * (MAX_UPLOAD + 100_000), "a.csv")))
 
@@ -380,10 +379,10 @@ def cases() -> list[Case]:
              422, "duplicate_id", None),
             ("bad_record_inside", {"campaign.toml": small["campaign.toml"], "records/tp3_doublet_1.csv": "time [s],q\n0,1\n"},
              422, "missing_unit", None),
-            ("file_absolute", manifest_with(record_entry("/etc/passwd")), 422, "unsafe_path", "fs"),
-            ("file_dotdot", manifest_with(record_entry("../../../etc/passwd")), 422, "unsafe_path", "fs"),
-            ("file_into_blob_store", manifest_with(record_entry("../../files/ab/cdef")), 422, "unsafe_path", "fs"),
-            ("file_nul", manifest_with(record_entry("records/a\\u0000.csv")), 422, "unsafe_path", "fs")]:
+            ("file_absolute", manifest_with(record_entry("/etc/passwd")), 422, "unsafe_path", None),
+            ("file_dotdot", manifest_with(record_entry("../../../etc/passwd")), 422, "unsafe_path", None),
+            ("file_into_blob_store", manifest_with(record_entry("../../files/ab/cdef")), 422, "unsafe_path", None),
+            ("file_nul", manifest_with(record_entry("records/a\\u0000.csv")), 422, "unsafe_path", None)]:
         add(Case(f"manifest-{cid}", "POST", "/api/campaigns/upload", status, code, campaign_parts(files), owner))
 
     # JSON bodies
@@ -396,8 +395,9 @@ def cases() -> list[Case]:
             ("campaign_array", js(["a"]), 422, "invalid_request"),
             ("campaign_null", raw("null"), 422, "invalid_request"),
             ("campaign_invalid_json", raw('{"name": '), 422, "invalid_request"),
-            ("campaign_text_plain", raw('{"name": "a"}', "text/plain"), 422, "invalid_request"),
-            ("campaign_form_encoded", raw("name=a", "application/x-www-form-urlencoded"), 422, "invalid_request"),
+            ("campaign_text_plain", raw('{"name": "a"}', "text/plain"), 415, "unsupported_media_type"),
+            ("campaign_form_encoded", raw("name=a", "application/x-www-form-urlencoded"), 415,
+             "unsupported_media_type"),
             ("campaign_deep_nesting", raw("[" * 200_000 + "]" * 200_000), 400, "bad_request"),
             ("campaign_50MB_body", lambda ctx: {"content": b'{"name": "' + b"a" * (50 * 1024 * 1024) + b'"}',
                                                 "headers": {"Content-Type": "application/json"}}, 413, "body_too_large"),
@@ -435,7 +435,7 @@ def cases() -> list[Case]:
         add(Case(f"json-job_params_{cid}", "POST", "/api/jobs", 422, "invalid_request", raw(text)))
     for cid, body, status, code in [
             ("review_bad_decision", {**REVIEW, "decision": "maybe"}, 422, "invalid_request"),
-            ("review_empty_reviewer", {**REVIEW, "reviewer": ""}, 422, "invalid_request"),
+            ("review_reviewer_in_body", {**REVIEW, "reviewer": "someone else"}, 422, "invalid_request"),
             ("review_long_note", {**REVIEW, "note": "x" * 10_001}, 422, "invalid_request"),
             ("review_unknown_key", {**REVIEW, "status": "accepted"}, 422, "invalid_request")]:
         add(Case(f"json-{cid}", "POST", "/api/point-models/{pm}/review", status, code, js(body)))

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import re
 import shutil
+import stat
 import uuid
 import zipfile
 import zlib
@@ -108,7 +109,7 @@ def _declared_entries(archive: Path) -> int | None:
 
 def check_zip(zf: zipfile.ZipFile, archive: Path, settings: Settings) -> list[zipfile.ZipInfo]:
     """The file members of ``zf`` once they all pass, judged from the zip's directory alone:
-    ``too_many_entries``, ``unsafe_path`` names, ``duplicate_file``, ``bad_archive`` (encrypted,
+    ``too_many_entries``, ``unsafe_path`` names and symbolic links, ``duplicate_file``, ``bad_archive`` (encrypted,
     empty), ``file_too_large`` (a member over ``max_upload_bytes``, all over
     ``max_campaign_bytes``, or unpacking more than ``max_zip_ratio`` times its packed size)."""
     infos = [i for i in zf.infolist() if not i.filename.startswith("__MACOSX/")]
@@ -118,6 +119,9 @@ def check_zip(zf: zipfile.ZipFile, archive: Path, settings: Settings) -> list[zi
     seen: dict[str, str] = {}
     for info in infos:
         rel = safe_name(info.filename)
+        if stat.S_ISLNK(info.external_attr >> 16):  # unpacked it would be a file holding a path
+            raise FlightIdError("unsafe_path", "symbolic links are not allowed in a campaign zip",
+                                file=info.filename)
         if not info.is_dir() and rel in seen.values():
             raise FlightIdError("duplicate_file", "the zip holds this name twice", file=info.filename)
         seen[info.filename] = rel
