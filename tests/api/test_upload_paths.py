@@ -28,6 +28,7 @@ from apihelpers import (
     MANIFEST,
     Service,
     assert_problem,
+    bearer,
     campaign_files,
     campaign_zip,
     csv_text,
@@ -63,7 +64,7 @@ def small_service(tmp_path: Path):
     def make(**limits) -> Service:
         settings = Settings(data_dir=tmp_path / "small", workers=0, max_upload_bytes=2_000_000, **limits)
         app = create_app(settings)
-        clients.append((app, TestClient(app).__enter__()))
+        clients.append((app, TestClient(app, headers=bearer(app.state.flightid.initial_admin_token)).__enter__()))
         return Service(app, clients[-1][1], settings.data_dir)
     clients: list = []
     yield make
@@ -284,7 +285,7 @@ def test_the_ratio_limit_holds_under_the_size_limits(tmp_path, monkeypatch):
     assert settings.max_upload_bytes > 150 << 20
     app = create_app(settings)
     written = count_written(monkeypatch)
-    with TestClient(app) as client:
+    with TestClient(app, headers=bearer(app.state.flightid.initial_admin_token)) as client:
         bomb = zip_bomb("zeros.csv", 150)
         body = assert_problem(client.post("/api/campaigns/upload", files={"files": ("b.zip", bomb)}), 413,
                               "file_too_large")

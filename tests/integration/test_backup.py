@@ -13,8 +13,9 @@ import pytest
 from fastapi.testclient import TestClient
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "api"))
-from apihelpers import EXTRA, campaign_files, upload_campaign  # noqa: E402
+from apihelpers import EXTRA, bearer, campaign_files, upload_campaign  # noqa: E402
 from flightid.api.app import create_app, run_queued  # noqa: E402
+from flightid.api.auth.accounts import ensure_user_token  # noqa: E402
 from flightid.api.settings import Settings  # noqa: E402
 from flightid.cli import main  # noqa: E402
 from flightid.db.check import check_data_dir  # noqa: E402
@@ -43,7 +44,7 @@ def populated(tmp_path):
     the service is still open while the test runs (the backup is online)."""
     data = tmp_path / "data"
     app = create_app(Settings(data_dir=data, workers=0, extra_executors=EXTRA))
-    with TestClient(app) as client:
+    with TestClient(app, headers=bearer(app.state.flightid.initial_admin_token)) as client:
         campaign = upload_campaign(client, campaign_files(2, 400))
         r = client.post("/api/records", files={"file": ("extra.csv", campaign_files(1, 300)["records/tp3_doublet_1.csv"]
                                                         .replace("tp3_doublet_1", "loose").encode())})
@@ -55,8 +56,9 @@ def populated(tmp_path):
                 {"test_point": "TP3", "loading": "heavy", "axis": "longitudinal", "parameters": {}, "j_ave": 9.0}]})[0]
             session.commit()
         etag = client.get(f"/api/point-models/{pm.id}").headers["etag"]
-        r = client.post(f"/api/point-models/{pm.id}/review", json={"decision": "accept", "reviewer": "ana"},
-                        headers={"If-Match": etag})
+        ana = bearer(ensure_user_token(app.state.flightid.factory, "ana", "reviewer"))
+        r = client.post(f"/api/point-models/{pm.id}/review", json={"decision": "accept"},
+                        headers={"If-Match": etag, **ana})
         assert r.status_code == 200, r.text
         yield data, client, campaign, job
     app.state.flightid.engine.dispose()
@@ -80,7 +82,8 @@ def test_backup_restore_into_a_fresh_directory_is_identical(populated, tmp_path,
     assert stored(fresh) == stored(data)
     # the restored directory serves: the job's result file moved with it
     app = create_app(Settings(data_dir=fresh, workers=0))
-    with TestClient(app) as c2:
+    assert app.state.flightid.initial_admin_token is None  # the accounts came back with it
+    with TestClient(app, headers=bearer(ensure_user_token(app.state.flightid.factory, "ana", "reviewer"))) as c2:
         assert c2.get(f"/api/campaigns/{campaign['id']}").json()["files"] == campaign["files"]
         assert c2.get(f"/api/jobs/{job['id']}/result").status_code == 200
         assert [r["decision"] for r in c2.get("/api/point-models/1/reviews").json()] == ["accept"]

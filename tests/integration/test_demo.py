@@ -60,7 +60,13 @@ def test_demo_quick_no_serve_runs_then_reuses(quick_campaign, tmp_path):
     import socket
     import time
 
+    import re
+
     import httpx
+    made = subprocess.run([sys.executable, "-m", "flightid", "users", "--data-dir", str(tmp_path / "data"),
+                           "token", "admin"], capture_output=True, text=True)
+    assert made.returncode == 0, made.stderr
+    auth = {"Authorization": "Bearer " + re.search(r"fid_[\w-]+", made.stdout + made.stderr).group(0)}
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
@@ -83,7 +89,7 @@ def test_demo_quick_no_serve_runs_then_reuses(quick_campaign, tmp_path):
         assert health.json()["workers"] == 1
         page = httpx.get(f"http://127.0.0.1:{port}/", timeout=10)
         assert page.status_code == 200 and "<html" in page.text.lower()
-        models = httpx.get(f"http://127.0.0.1:{port}/api/point-models", timeout=10).json()
+        models = httpx.get(f"http://127.0.0.1:{port}/api/point-models", timeout=10, headers=auth).json()
         assert len(models) == n_pm
     finally:
         proc.send_signal(signal.SIGINT)

@@ -136,9 +136,19 @@ def run_pipeline_job(app: Any, campaign_id: int) -> Any:
     from flightid.db import models
     from flightid.db.session import read_session
 
+    from sqlalchemy import select
+
+    from flightid.api.auth.accounts import Principal, principal
+
     state = app.state.flightid
     with state.factory() as session:
-        status, job, _ = create_job(state, session, JobCreate(kind="pipeline", campaign_id=campaign_id))
+        # the demo's pipeline is the first admin's job (the local admin without accounts), so
+        # that a reviewer other than the admin decides on its point models
+        admin = session.scalar(select(models.User).where(models.User.role == "admin")
+                               .order_by(models.User.id))
+        user = principal(admin, "token") if admin is not None else Principal("local", "admin")
+        status, job, _ = create_job(state, session, JobCreate(kind="pipeline", campaign_id=campaign_id),
+                                    user)
     if job.status == "succeeded":
         say(f"pipeline job {job.id} finished before: reusing its result (same inputs and parameters)")
     else:
