@@ -14,7 +14,7 @@ import os
 import platform
 import sys
 from collections.abc import Iterable, Iterator, Sequence
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
 OUT_DIR = Path(__file__).resolve().parent / "out"
@@ -26,7 +26,7 @@ def machine() -> str:
     import numpy as np
 
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    when = datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    when = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
     return (f"{os.cpu_count()} CPUs ({platform.machine()}), load average {load:.1f} at the end, "
             f"Python {platform.python_version()}, numpy {np.__version__}, {when}")
 

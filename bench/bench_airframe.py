@@ -10,7 +10,6 @@ import time
 import numpy as np
 
 from _report import machine, table, write_fragment
-
 from flightid.aircraft import HEAVY, LIGHT
 from flightid.flightsim import Airframe
 

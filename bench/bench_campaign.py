@@ -17,7 +17,6 @@ import time
 from pathlib import Path
 
 from _report import machine, table, write_fragment
-
 from flightid.flightsim.campaign import generate_campaign
 
 TARGET_S = {"quick": 30.0, "full": 60.0}

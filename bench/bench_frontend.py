@@ -25,7 +25,13 @@ sys.path.insert(0, str(ROOT / "tests"))
 import conftest  # noqa: E402  (tests/conftest.py: the cached quick campaign)
 
 sys.path.insert(0, str(ROOT / "tests" / "browser"))
-from liveserver import CHROMIUM_ARGS, cached_quick_pipeline, find_chromium, load_processed_campaign, start_service  # noqa: E402
+from liveserver import (  # noqa: E402
+    CHROMIUM_ARGS,
+    cached_quick_pipeline,
+    find_chromium,
+    load_processed_campaign,
+    start_service,
+)
 
 TARGET_MS = 1500.0
 

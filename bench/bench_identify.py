@@ -63,7 +63,11 @@ import numpy as np
 
 from flightid.identify.derivid import ResponseData, fit_point_model
 from flightid.identify.structures import (
-    TABLE2_LONGITUDINAL, TABLE2_TRIM, longitudinal_structure, parameter_set)
+    TABLE2_LONGITUDINAL,
+    TABLE2_TRIM,
+    longitudinal_structure,
+    parameter_set,
+)
 
 CONFIG = {
     "fixed": {k: TABLE2_LONGITUDINAL[k] for k in ("Xu", "Zu", "Mu", "Xdt", "Zdt", "Mdt")},
@@ -133,8 +137,7 @@ def _fly(seed: int, out_dir: Path) -> tuple[Path, dict, float]:
     the same per-record random streams, as ``generate_campaign(seed=seed, quick=True)``; the full
     campaign's for a point the quick one does not fly), written as a small HDF5 campaign folder;
     returns (manifest, truth, simulation s)."""
-    from flightid.flightsim.campaign import (build_cases, plan_campaign, simulate_batch,
-                                             write_outputs)
+    from flightid.flightsim.campaign import build_cases, plan_campaign, simulate_batch, write_outputs
 
     quick = any(p.condition.id == TP for p in plan_campaign(quick=True))
     cases, plan, truth = build_cases(seed, quick=quick)

@@ -9,7 +9,6 @@ from pathlib import Path
 import numpy as np
 
 from _report import machine, table, write_fragment
-
 from flightid.io.records import Record, read_csv, read_hdf5, write_csv, write_hdf5
 
 

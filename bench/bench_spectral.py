@@ -48,8 +48,13 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from flightid.io.records import read_records  # noqa: E402
 from flightid.spectral import flowpath_spectra, responses_from_spectra  # noqa: E402
 from flightid.spectral.composite import window_lengths  # noqa: E402
-from flightid.spectral.spectra import (SpectralMatrix, log_grid, padded,  # noqa: E402
-                                       welch_equivalent_averages, window_samples)
+from flightid.spectral.spectra import (  # noqa: E402
+    SpectralMatrix,
+    log_grid,
+    padded,
+    welch_equivalent_averages,
+    window_samples,
+)
 
 AXES = {
     "longitudinal": (("de", "df"), ("q", "alpha", "az", "ax", "theta", "udot", "wdot"),

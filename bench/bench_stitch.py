@@ -15,7 +15,6 @@ from pathlib import Path
 import numpy as np
 
 from _report import machine, table, write_fragment
-
 from flightid.aircraft import HEAVY, LIGHT
 from flightid.flightsim import Airframe
 from flightid.stitch.baseline import PointModel
@@ -93,7 +92,6 @@ def stitch_quick_campaign() -> list[tuple[str, str, str]]:
     """``stitch_campaign`` and ``export_all`` on the quick campaign's truth point models."""
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
     from conftest import campaign_dir  # noqa: E402
-
     from flightid.io.campaign import load_campaign
     from flightid.stitch.campaign import export_all, stitch_campaign, truth_point_models
 

@@ -24,8 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from flightid.flightsim.transient import AXIS_SETUP, corrected_records, fly_transients, \
-    identification_setup
+from flightid.flightsim.transient import AXIS_SETUP, corrected_records, fly_transients, identification_setup
 from flightid.identify.output_error import fourier_output_error, output_error, start_from
 
 PRIMARY = {"longitudinal": ("Zw", "Mq", "Zde", "Mde", "Zdf", "Mdf"),

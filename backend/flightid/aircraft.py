@@ -60,7 +60,7 @@ class Loading:
             ]
         )
 
-    def renamed(self, name: str) -> "Loading":
+    def renamed(self, name: str) -> Loading:
         return replace(self, name=name)
 
 

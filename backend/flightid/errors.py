@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 
@@ -52,7 +52,7 @@ class FlightIdError(Exception):
         super().__init__(str(self.problems[0]))
 
     @classmethod
-    def from_problems(cls, problems: list[Problem]) -> "FlightIdError":
+    def from_problems(cls, problems: list[Problem]) -> FlightIdError:
         if not problems:
             raise ValueError("from_problems needs at least one problem")
         err = cls.__new__(cls)

@@ -8,9 +8,18 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+from apihelpers import (
+    EXTRA,
+    MAX_UPLOAD,
+    LiveServer,
+    Service,
+    bearer,
+    engine_fingerprint,
+    wait_job,
+    zip_folder,
+)
 from fastapi.testclient import TestClient
 
-from apihelpers import EXTRA, MAX_UPLOAD, LiveServer, Service, bearer, engine_fingerprint, wait_job, zip_folder
 from flightid.api.app import create_app
 from flightid.api.settings import Settings
 

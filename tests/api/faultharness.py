@@ -24,8 +24,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import httpx
-
 from apihelpers import EXTRA, HERE, campaign_files, campaign_zip, free_port
+
 from flightid.db.check import DB_NAME, check_data_dir
 
 SCENARIOS = ("worker during job", "server during upload", "server during reviews", "server and worker during job",

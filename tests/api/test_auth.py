@@ -6,16 +6,16 @@ JSON bodies only)."""
 from __future__ import annotations
 
 import pytest
-from fastapi.testclient import TestClient
-
 from apihelpers import EXTRA, assert_problem, bearer, upload_campaign
+from fastapi.testclient import TestClient
+from test_point_models import results
+
 from flightid.api.app import create_app
 from flightid.api.auth.accounts import ensure_user_token
 from flightid.api.settings import Settings
 from flightid.cli import main as cli
 from flightid.db.store import store_point_models
 from flightid.errors import FlightIdError
-from test_point_models import results
 
 PASSWORD = "correct horse battery"
 

@@ -4,7 +4,6 @@ stored (no row, no file under DATA_DIR/files, no temporary file)."""
 from __future__ import annotations
 
 import pytest
-
 from apihelpers import MAX_UPLOAD, assert_problem
 
 
@@ -69,9 +68,10 @@ def test_bad_upload_is_a_problem_and_leaves_nothing(service, case):
 
 def test_too_large_without_content_length_is_stopped_while_streaming(service, tmp_path):
     """The size check of the stream itself (not only the Content-Length guard)."""
+    import io
+
     from flightid.api.services.uploads import receive
     from flightid.errors import FlightIdError
-    import io
     with pytest.raises(FlightIdError) as err:
         receive(io.BytesIO(b"x" * 1000), tmp_path / "big.csv", max_bytes=999)
     assert err.value.code == "file_too_large" and not (tmp_path / "big.csv").stat().st_size > 999

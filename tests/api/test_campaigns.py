@@ -6,8 +6,16 @@ import io
 
 import h5py
 import numpy as np
-
-from apihelpers import MANIFEST, assert_problem, bearer, campaign_files, campaign_zip, csv_text, manifest_text, upload_campaign
+from apihelpers import (
+    MANIFEST,
+    assert_problem,
+    bearer,
+    campaign_files,
+    campaign_zip,
+    csv_text,
+    manifest_text,
+    upload_campaign,
+)
 
 
 def test_create_and_list(service):
@@ -129,9 +137,9 @@ def test_same_campaign_twice_is_stored_once(service):
 def test_campaign_size_limits(tmp_path):
     """One file of a campaign may be at most max_upload_bytes, the whole campaign (unpacked) at
     most max_campaign_bytes: 413 problems naming the file, nothing stored."""
+    from apihelpers import Service
     from fastapi.testclient import TestClient
 
-    from apihelpers import Service
     from flightid.api.app import create_app
     from flightid.api.settings import Settings
     settings = Settings(data_dir=tmp_path / "data", workers=0, max_upload_bytes=100_000, max_campaign_bytes=300_000)

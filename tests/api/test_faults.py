@@ -15,11 +15,11 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+import faultharness
 import pytest
+from apihelpers import EXTRA, assert_problem, bearer, campaign_files, campaign_zip
 from fastapi.testclient import TestClient
 
-import faultharness
-from apihelpers import EXTRA, assert_problem, bearer, campaign_files, campaign_zip
 from flightid.api.app import create_app
 from flightid.api.settings import Settings
 

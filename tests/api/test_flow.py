@@ -16,7 +16,6 @@ import zipfile
 import h5py
 import numpy as np
 import pytest
-
 from apihelpers import engine_fingerprint, wait_job
 
 pytestmark = pytest.mark.slow

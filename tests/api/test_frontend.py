@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import hashlib
 
+from apihelpers import assert_problem, bearer
 from fastapi.testclient import TestClient
 
-from apihelpers import assert_problem, bearer
 from flightid.api.app import create_app
 from flightid.api.routes.frontend import plotly_js_path
 from flightid.api.settings import REPO_FRONTEND, Settings

@@ -7,9 +7,9 @@ import threading
 import time
 
 import pytest
+from apihelpers import EXTRA, assert_problem, bearer, campaign_files, upload_campaign
 from fastapi.testclient import TestClient
 
-from apihelpers import EXTRA, assert_problem, bearer, campaign_files, upload_campaign
 from flightid.api.app import create_app
 from flightid.api.settings import Settings
 from flightid.errors import FlightIdError

@@ -4,8 +4,8 @@ trail, versioning; stitched models from accepted point models only; export gate.
 from __future__ import annotations
 
 import pytest
-
 from apihelpers import assert_problem, upload_campaign
+
 from flightid.db.store import store_point_models, store_stitched
 
 

@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
-
 from apihelpers import assert_problem, csv_text, upload_campaign
+
 from flightid.io.records import read_csv
 
 

@@ -15,7 +15,6 @@ from pathlib import Path
 
 import httpx
 import pytest
-
 from apihelpers import EXTRA, HERE, bearer, csv_text
 
 
@@ -68,10 +67,10 @@ def test_kill_9_while_a_job_runs_then_restart(tmp_path):
     token = re.search(r"fid_[\w-]+", log.read_text()).group(0)  # the first admin's, printed once by serve
     api = httpx.Client(base_url=base, headers=bearer(token), timeout=5)
     try:
-        up = api.post(f"/api/records", files={"file": ("r.csv", csv_text(300).encode())})
+        up = api.post("/api/records", files={"file": ("r.csv", csv_text(300).encode())})
         assert up.status_code == 201, up.text
-        slow = api.post(f"/api/jobs", json={"kind": "sleep", "params": {"seconds": 3.0, "steps": 30}}).json()
-        quick = api.post(f"/api/jobs", json={"kind": "count", "params": {"n": 7}}).json()
+        slow = api.post("/api/jobs", json={"kind": "sleep", "params": {"seconds": 3.0, "steps": 30}}).json()
+        quick = api.post("/api/jobs", json={"kind": "count", "params": {"n": 7}}).json()
         running = wait_for(lambda: (j := api.get(f"/api/jobs/{slow['id']}").json())["status"] == "running"
                            and j["progress"] > 0 and j, 30, "the slow job to run")
         print("before the kill:", running["status"], running["progress"], running["stage"])
@@ -91,8 +90,8 @@ def test_kill_9_while_a_job_runs_then_restart(tmp_path):
         q = wait_for(lambda: (j := api.get(f"/api/jobs/{quick['id']}").json())["status"] == "succeeded" and j,
                      30, "the queued job")
         assert q["result"] == {"n": 7} and q["attempts"] == 1
-        assert len(api.get(f"/api/jobs").json()) == 2
-        records = api.get(f"/api/records").json()
+        assert len(api.get("/api/jobs").json()) == 2
+        records = api.get("/api/records").json()
         assert [r["id"] for r in records] == [up.json()["records"][0]["id"]]
         stored = [p for p in (data_dir / "files").rglob("*") if p.is_file()]
         assert len(stored) == 1 and stored[0].name == up.json()["file"]["sha256"][2:]

@@ -22,8 +22,6 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
-from fastapi.testclient import TestClient
-
 from apihelpers import (
     MANIFEST,
     Service,
@@ -34,6 +32,8 @@ from apihelpers import (
     manifest_text,
     upload_campaign,
 )
+from fastapi.testclient import TestClient
+
 from flightid.api.app import create_app
 from flightid.api.settings import Settings
 

@@ -194,8 +194,8 @@ def test_trends(page, live):
     page.open(f"#/campaign/{live.campaign_id}/trends", "trends")
     assert len(tr["derivatives"]) >= 6
     for i, p in enumerate(tr["derivatives"]):
-        info = check_plot(page, f"plot-derivative-{i}", ["stitched model", "stitched anchors", "point models ± CR bound"],
-                          {"Indicated airspeed (kt)", f"{p['name']} ({p['unit']})"})
+        check_plot(page, f"plot-derivative-{i}", ["stitched model", "stitched anchors", "point models ± CR bound"],
+                   {"Indicated airspeed (kt)", f"{p['name']} ({p['unit']})"})
         assert len(p["point_models"]["kias"]) >= 1  # reference-loading point models with error bars
     for axis in ("longitudinal", "lateral"):
         check_plot(page, f"plot-eigen-{axis}", [r["label"] for r in tr["eigenvalues"][axis]],

@@ -10,8 +10,8 @@ from collections.abc import Iterator
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 
 import pytest
-
 from liveserver import PASSWORD, free_port
+
 from flightid.api.auth.accounts import ensure_user_token
 from flightid.db.store import store_point_models
 

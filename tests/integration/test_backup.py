@@ -14,6 +14,7 @@ from fastapi.testclient import TestClient
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "api"))
 from apihelpers import EXTRA, campaign_files, upload_campaign  # noqa: E402
+
 from flightid.api.app import create_app, run_queued  # noqa: E402
 from flightid.api.settings import Settings  # noqa: E402
 from flightid.cli import main  # noqa: E402

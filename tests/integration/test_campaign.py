@@ -11,7 +11,7 @@ overlap, auto- and cross-spectra summed over all sweeps of a point before formin
 
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -20,8 +20,14 @@ import scipy.signal
 
 from flightid.aircraft import F16_GEOMETRY, HEAVY, LIGHT
 from flightid.flightsim.airframe import STATE_NAMES, Airframe
-from flightid.flightsim.campaign import (ALT_FT, LOADINGS, SCHEDULE_KIAS, TEST_POINTS,
-                                         VALIDATION, _schedule, plan_campaign)
+from flightid.flightsim.campaign import (
+    ALT_FT,
+    LOADINGS,
+    TEST_POINTS,
+    VALIDATION,
+    _schedule,
+    plan_campaign,
+)
 from flightid.flightsim.control_laws import FcsConfig, closed_loop
 from flightid.flightsim.sensors import SensorSpec
 from flightid.io.campaign import load_campaign, validate_campaign
@@ -37,12 +43,12 @@ BANDS_RADPS = ((0.3, 0.6), (0.6, 1.0), (1.0, 2.0), (2.0, 3.0), (3.0, 5.0), (5.0,
 PRIMARY_RESPONSE = {"dlon": "q", "dlat": "p", "dped": "r", "df_inj": "az", "dh_inj": "p"}
 
 
-@lru_cache(maxsize=None)
+@cache
 def airframe(loading: str) -> Airframe:
     return Airframe(LOADINGS[loading])
 
 
-@lru_cache(maxsize=None)
+@cache
 def schedule():  # type: ignore[no-untyped-def]
     return _schedule(airframe("heavy"), FcsConfig())
 

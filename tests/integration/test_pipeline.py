@@ -53,7 +53,7 @@ def test_results_schema(quick_pipeline: Path, quick_results: dict) -> None:
         assert pm["modes"] and all({"name", "damping", "frequency_radps", "eigenvalue"} <= set(m)
                                    for m in pm["modes"])
         assert pm["verification"]["jrms"]
-        for rec, hist in pm["verification"]["time_histories"].items():
+        for hist in pm["verification"]["time_histories"].values():
             assert len(hist["time_s"]) <= 1000
             assert set(hist["model"]) <= set(hist["measured"])
         names = {x["name"] for x in pm["responses"]}
@@ -65,11 +65,11 @@ def test_results_schema(quick_pipeline: Path, quick_results: dict) -> None:
             lo, hi = x["band_radps"]
             assert 0 < lo < hi
     assert r["point_models"][0]["axis"] in ("longitudinal", "lateral")
-    for tp, lss in r["lss"].items():
+    for lss in r["lss"].values():
         assert len(lss["points"]) >= 2 and {"w", "de", "theta"} <= set(lss["gradients"])
         assert {c["parameter"] for c in lss["constraints"]} == {"Xu", "Zu", "Mu"}
-    for tp, axes in r["frequency_responses"].items():
-        for axis, fr in axes.items():
+    for axes in r["frequency_responses"].values():
+        for fr in axes.values():
             assert fr["method"] in ("direct", "conditioned", "jio")
             fig = fr["figures"]
             assert len(fig["windows"]) >= 2 and "composite_direct" in fig and "composite" in fig

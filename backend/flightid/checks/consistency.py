@@ -38,7 +38,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
-
 from scipy.interpolate import CubicSpline
 
 from flightid.conventions import DEG, G_FTPS2

@@ -30,11 +30,10 @@ from scipy.optimize import least_squares
 from flightid.aircraft import F16_GEOMETRY, HEAVY, Geometry, Loading
 from flightid.conventions import DEG, G_FTPS2
 from flightid.errors import FlightIdError
-from flightid.flightsim.aero import (AeroCoefficients, AeroParams, aero_coefficients,
-                                     thrust_gain_lbf_per_deg)
+from flightid.flightsim.aero import AeroCoefficients, AeroParams, aero_coefficients, thrust_gain_lbf_per_deg
 from flightid.linear.modes import Mode, name_modes
 from flightid.physics.atmosphere import isa, kias_to_vtas, vtas_to_kias
-from flightid.physics.rigidbody import acceleration_at_point, cross, rigid_body_derivative
+from flightid.physics.rigidbody import acceleration_at_point, rigid_body_derivative
 
 STATE_NAMES: tuple[str, ...] = ("u", "v", "w", "p", "q", "r", "phi", "theta", "psi", "north",
                                 "east", "h", "thrust", "thrust_dot")
@@ -228,7 +227,7 @@ class Airframe:
         self._ref_offset = bool(np.any(self.r_ref_ft != 0.0))
 
     @classmethod
-    def stacked(cls, airframes: "list[Airframe] | tuple[Airframe, ...]") -> "Airframe":
+    def stacked(cls, airframes: list[Airframe] | tuple[Airframe, ...]) -> Airframe:
         """One airframe for a batch of records with different loadings (same geometry and
         aerodynamics): mass, inertia and cg vectors become per-record arrays along the leading
         batch axis, so :meth:`state_derivative`, :meth:`forces_moments` and :meth:`outputs` take

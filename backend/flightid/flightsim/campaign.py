@@ -69,20 +69,27 @@ from __future__ import annotations
 
 import json
 import time
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from flightid.aircraft import F16_GEOMETRY, HEAVY, LIGHT, Loading
-from flightid.conventions import G_FTPS2, KT_TO_FTPS
+from flightid.conventions import G_FTPS2
 from flightid.errors import FlightIdError
 from flightid.flightsim import maneuvers as mv
 from flightid.flightsim.airframe import Airframe, LinearAirframe, Trim
-from flightid.flightsim.control_laws import (SURFACES, ClosedLoop, FcsConfig, FcsGains,
-                                             GainSchedule, closed_loop, design_gains,
-                                             make_schedule)
+from flightid.flightsim.control_laws import (
+    SURFACES,
+    ClosedLoop,
+    FcsConfig,
+    FcsGains,
+    GainSchedule,
+    closed_loop,
+    design_gains,
+    make_schedule,
+)
 from flightid.flightsim.sensors import RECORD_UNITS, SensorSpec
 from flightid.flightsim.simulate import PilotGains, SimCase, SimResult, simulate_batch
 from flightid.jsonutil import jsonable
@@ -142,7 +149,7 @@ class CampaignOptions:
     turbulence: str | None = "light"
 
     @classmethod
-    def for_quick(cls, quick: bool) -> "CampaignOptions":
+    def for_quick(cls, quick: bool) -> CampaignOptions:
         return cls(quick=True, lss_hold_s=8.0) if quick else cls()
 
 

@@ -79,7 +79,7 @@ class SensorSpec:
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
 
-    def quiet(self) -> "SensorSpec":
+    def quiet(self) -> SensorSpec:
         """The same sensors without noise (biases, skews, scale factors kept)."""
         return SensorSpec(self.rate_hz, self.alpha_scale, self.beta_scale, {}, dict(self.bias),
                           dict(self.skew_s), self.accel_location_ft, self.accel2_location_ft)

@@ -35,8 +35,14 @@ from numpy.typing import NDArray
 from flightid.conventions import DEG
 from flightid.errors import FlightIdError
 from flightid.flightsim.airframe import Airframe, Trim
-from flightid.flightsim.control_laws import (SURFACES, FcsConfig, FcsGains, actuator_rates,
-                                             fcs_step, initial_state)
+from flightid.flightsim.control_laws import (
+    SURFACES,
+    FcsConfig,
+    FcsGains,
+    actuator_rates,
+    fcs_step,
+    initial_state,
+)
 from flightid.flightsim.maneuvers import Maneuver
 from flightid.flightsim.sensors import SensorSpec, log_channels, vane_reading
 from flightid.physics.rigidbody import acceleration_at_point, rk4_step

@@ -59,8 +59,14 @@ from numpy.typing import ArrayLike, NDArray
 from flightid.errors import FlightIdError
 from flightid.identify import cost as cifer
 from flightid.identify.band import band_coherence, fit_band
-from flightid.identify.structures import (ModelStructure, ParameterSet, at_bound, fix_at_bounds,
-                                          parameter_set, parameter_unit)
+from flightid.identify.structures import (
+    ModelStructure,
+    ParameterSet,
+    at_bound,
+    fix_at_bounds,
+    parameter_set,
+    parameter_unit,
+)
 from flightid.jsonutil import jsonable
 from flightid.linear.modes import Mode, name_modes
 from flightid.linear.statespace import StateSpaceModel

@@ -13,8 +13,12 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from flightid.errors import FlightIdError
-from flightid.io.records import (FREQUENCY_RESPONSE_MANEUVERS, IDENTIFICATION_METHODS,
-                                 SHORT_FOR_METHOD_S, TRANSIENT_MANEUVERS)
+from flightid.io.records import (
+    FREQUENCY_RESPONSE_MANEUVERS,
+    IDENTIFICATION_METHODS,
+    SHORT_FOR_METHOD_S,
+    TRANSIENT_MANEUVERS,
+)
 
 METHODS: tuple[str, ...] = IDENTIFICATION_METHODS
 SWEEP_KINDS: frozenset[str] = frozenset(FREQUENCY_RESPONSE_MANEUVERS)

@@ -60,13 +60,19 @@ from numpy.typing import NDArray
 
 from flightid.errors import FlightIdError
 from flightid.identify import bounds, diagnostics
-from flightid.identify.derivid import (CORRELATION_MAX, CR_MAX_PERCENT,
-                                       INSENSITIVITY_MAX_PERCENT, GuidelineFlags,
-                                       ParameterEstimate, PointModelResult, ResponseCost, _affine,
-                                       _physical)
+from flightid.identify.derivid import (
+    CORRELATION_MAX,
+    CR_MAX_PERCENT,
+    INSENSITIVITY_MAX_PERCENT,
+    GuidelineFlags,
+    ParameterEstimate,
+    PointModelResult,
+    ResponseCost,
+    _affine,
+    _physical,
+)
 from flightid.identify.fourier import TransientRecord, fourier_transform, frequency_grid
-from flightid.identify.structures import (ModelStructure, ParameterSet, at_bound, fix_at_bounds,
-                                          parameter_set)
+from flightid.identify.structures import ModelStructure, ParameterSet, at_bound, fix_at_bounds, parameter_set
 from flightid.linear.modes import name_modes
 from flightid.linear.statespace import StateSpaceModel
 
@@ -290,7 +296,7 @@ class _TimeProblem(_Problem):
             Ud = np.column_stack([np.interp(t - tau, t, U[:, j]) for j, tau in
                                   enumerate(model.input_delay_s)]) if U.shape[1] else U
             Ad, Bd, C, Dd, G2 = _foh(model, dt)
-            p, n = C.shape[0], Ad.shape[0]
+            p = C.shape[0]
             z0 = -G2 @ Ud[0] if Ud.shape[1] else None
             if self.stabilize:
                 K = self._gain(Ad, Bd, C)
@@ -349,7 +355,7 @@ class _Space:
     scale: NDArray
 
     @classmethod
-    def of(cls, structure: ModelStructure, ps: ParameterSet) -> "_Space":
+    def of(cls, structure: ModelStructure, ps: ParameterSet) -> _Space:
         c, P = _affine(ps)
         theta0 = np.array([ps.values[k] for k in ps.free], dtype=float)
         return cls(structure, ps, c, P, np.where(np.abs(theta0) > 0, np.abs(theta0), 0.01))
@@ -368,13 +374,14 @@ def _minimise(problem: _Problem, space: _Space, theta: NDArray) -> tuple[NDArray
     J_prev, message = math.inf, "no free parameters"
     for _ in range(MAX_RELAX):
         if theta.size:
-            def res(x: NDArray) -> NDArray:
+            n_res = sum(b.size for b in problem.whitened(space.model(theta), W))
+
+            def res(x: NDArray, W: NDArray = W, n_res: int = n_res) -> NDArray:
                 try:
                     return np.concatenate([b.ravel() for b in problem.whitened(
                         space.model(x * space.scale), W)])
                 except (np.linalg.LinAlgError, FlightIdError, ValueError):
                     return np.full(n_res, 1e6)
-            n_res = sum(b.size for b in problem.whitened(space.model(theta), W))
             sol = scipy.optimize.least_squares(res, theta / space.scale, method="lm",
                                                max_nfev=MAX_NFEV * theta.size, xtol=1e-10,
                                                ftol=1e-10)

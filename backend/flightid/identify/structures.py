@@ -188,7 +188,7 @@ class ModelStructure:
         return StateSpaceModel(*mats[:5], self.states, self.inputs, self.outputs,
                                input_delay_s=mats[5].ravel(), output_pade_s=mats[6].ravel())
 
-    def with_outputs(self, outputs: Sequence[str]) -> "ModelStructure":
+    def with_outputs(self, outputs: Sequence[str]) -> ModelStructure:
         """The same structure keeping only ``outputs`` (fixed entries of other outputs dropped)."""
         unknown = [o for o in outputs if o not in self.outputs]
         if unknown:
@@ -416,7 +416,7 @@ class ParameterSet:
         return {k: vals[k] for k in self.names}
 
     def with_status(self, name: str, status: Status, value: float | None = None
-                    ) -> "ParameterSet":
+                    ) -> ParameterSet:
         """A copy with ``name`` set to ``status`` (and ``value``, if given)."""
         if status == "constrained":
             raise ValueError("use parameter_set() with a constraint to constrain a parameter")
@@ -637,10 +637,10 @@ def a_priori_start(axis: str, trim: Any, qbar_psf: float, mass_slug: float,
             out["Z" + key] = -qS * k.get("CL_" + key, 0.0) / mass_slug
             out["M" + key] = qS * chord_ft * k.get("Cm_" + key, 0.0) / iyy
     elif axis == "lateral":
-        f, l, n = qS / (mass_slug * V), qS * span_ft / (ixx * V), qS * span_ft / (izz * V)
-        out.update(Yv=f * k["CY_beta"], Yp=0.0, Yr=0.0, Lv=l * k["Cl_beta"], Nv=n * k["Cn_beta"],
-                   Lp=l * span_ft / 2 * k["Cl_p"], Lr=l * span_ft / 2 * k["Cl_r"],
-                   Np=n * span_ft / 2 * k["Cn_p"], Nr=n * span_ft / 2 * k["Cn_r"])
+        fy, fl, fn = qS / (mass_slug * V), qS * span_ft / (ixx * V), qS * span_ft / (izz * V)
+        out.update(Yv=fy * k["CY_beta"], Yp=0.0, Yr=0.0, Lv=fl * k["Cl_beta"], Nv=fn * k["Cn_beta"],
+                   Lp=fl * span_ft / 2 * k["Cl_p"], Lr=fl * span_ft / 2 * k["Cl_r"],
+                   Np=fn * span_ft / 2 * k["Cn_p"], Nr=fn * span_ft / 2 * k["Cn_r"])
         for i in inputs:
             key = i.lower()
             out["Y" + key] = qS * k.get("CY_" + key, 0.0) / mass_slug

@@ -22,7 +22,7 @@ from scipy.optimize import least_squares
 
 from flightid.errors import FlightIdError
 from flightid.identify.band import fit_band
-from flightid.identify.cost import FitPoints, residuals, sample_response, MIN_COHERENCE
+from flightid.identify.cost import MIN_COHERENCE, FitPoints, residuals, sample_response
 
 N_STARTS: int = 8
 

@@ -44,7 +44,6 @@ import tomli_w
 from flightid import units as U
 from flightid.aircraft import Geometry, Loading
 from flightid.conventions import LBFT2_TO_SLUGFT2
-from flightid.physics.atmosphere import isa, vtas_to_kias
 from flightid.errors import FlightIdError, Problem
 from flightid.io.paths import inside, safe_name
 from flightid.io.records import (
@@ -61,6 +60,7 @@ from flightid.io.records import (
     read_hdf5,
     sniff_format,
 )
+from flightid.physics.atmosphere import isa, vtas_to_kias
 
 ID_AXES = ("longitudinal", "lateral")
 
@@ -164,7 +164,7 @@ class Campaign:
     extra: dict[str, Any] = field(default_factory=dict)
     located: dict[str, Path] = field(default_factory=dict)
 
-    def with_identification(self, specs: Iterable[IdentificationSpec]) -> "Campaign":
+    def with_identification(self, specs: Iterable[IdentificationSpec]) -> Campaign:
         """A copy in which ``specs`` replace the manifest's tables of the same test point and
         axis (the others stay)."""
         new = list(specs)

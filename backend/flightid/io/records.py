@@ -131,7 +131,7 @@ class Record:
     @classmethod
     def create(cls, name: str, time_s: ArrayLike, channels: Mapping[str, ArrayLike],
                units: Mapping[str, str], metadata: Mapping[str, Any] | None = None,
-               time_unit: str = "s") -> "Record":
+               time_unit: str = "s") -> Record:
         """A record from values in any units of the table, converted into engine units."""
         time, _ = U.to_engine(TIME, time_s, time_unit)
         conv = {ch: U.to_engine(ch, v, units.get(ch)) for ch, v in channels.items()}
@@ -161,7 +161,7 @@ class Record:
     def __contains__(self, name: object) -> bool:
         return name in self.channels
 
-    def with_metadata(self, **metadata: Any) -> "Record":
+    def with_metadata(self, **metadata: Any) -> Record:
         """A copy with ``metadata`` merged over the record's own (values as str)."""
         return replace(self, metadata={**self.metadata, **{k: str(v) for k, v in metadata.items()}})
 

@@ -59,7 +59,7 @@ class DrydenSpec:
     L_w_ft: float = 1750.0
     span_ft: float = 30.0
 
-    def scaled(self, factor: float) -> "DrydenSpec":
+    def scaled(self, factor: float) -> DrydenSpec:
         """Same scale lengths, intensities times ``factor`` (0 turns turbulence off)."""
         return DrydenSpec(self.sigma_u_ftps * factor, self.sigma_v_ftps * factor,
                           self.sigma_w_ftps * factor, self.L_u_ft, self.L_v_ft, self.L_w_ft,

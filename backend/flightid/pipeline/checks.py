@@ -16,12 +16,10 @@ from typing import Any
 import numpy as np
 
 from flightid.checks.consistency import CHECKS_BY_AXIS, kinematic_checks
-from flightid.checks.corrections import (CombinedCheck, SensorCorrections, combine_checks,
-                                         corrections_from)
+from flightid.checks.corrections import CombinedCheck, SensorCorrections, combine_checks, corrections_from
 from flightid.checks.correlation import input_correlation
 from flightid.errors import FlightIdError
-from flightid.pipeline.common import (LAT_REFERENCES, LAT_SURFACES, LON_REFERENCES, LON_SURFACES,
-                                      Run, curve)
+from flightid.pipeline.common import LAT_REFERENCES, LAT_SURFACES, LON_REFERENCES, LON_SURFACES, Run, curve
 
 CHECK_INPUTS: tuple[str, ...] = ("dlon", "dlat", "dped")
 """Excited inputs whose sweeps get the kinematic checks (the pilot inputs move every axis the

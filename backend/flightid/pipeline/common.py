@@ -20,7 +20,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from flightid.errors import FlightIdError
-from flightid.jsonutil import jsonable  # noqa: F401 - re-exported for the pipeline modules
 from flightid.io.campaign import Campaign, RecordEntry
 from flightid.io.records import (
     FREQUENCY_RESPONSE_MANEUVERS,
@@ -28,6 +27,7 @@ from flightid.io.records import (
     Record,
     record_warnings,
 )
+from flightid.jsonutil import jsonable  # noqa: F401 - re-exported for the pipeline modules
 
 Progress = Callable[[float, str], None]
 Cancel = Callable[[], bool]

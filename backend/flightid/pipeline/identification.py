@@ -19,18 +19,15 @@ from typing import Any
 
 import numpy as np
 
+from flightid.checks.corrections import SensorCorrections
 from flightid.errors import FlightIdError
 from flightid.identify import cost as cifer
 from flightid.identify.band import band_coherence, band_problem, fit_band
-from flightid.identify.derivid import (ParameterEstimate, PointModelResult, ResponseData,
-                                       determine_structure)
 from flightid.identify.defaults import default_parameters
-from flightid.identify.structures import (Sensor, a_priori_start, lateral_structure,
-                                          longitudinal_structure)
-from flightid.checks.corrections import SensorCorrections
+from flightid.identify.derivid import ParameterEstimate, PointModelResult, ResponseData, determine_structure
+from flightid.identify.structures import Sensor, a_priori_start, lateral_structure, longitudinal_structure
 from flightid.pipeline.common import LAT_OUTPUTS, LON_OUTPUTS, Run, curve
 from flightid.pipeline.responses import AxisResponses
-
 
 
 def sensors_from_campaign(run: Run) -> dict[str, Sensor]:

@@ -25,9 +25,14 @@ import numpy as np
 
 from flightid.conventions import DEG
 from flightid.errors import FlightIdError
-from flightid.identify.lss import (Segment, average_segments, find_stabilized_segments,
-                                   specific_force_signals, speed_derivative_constraints,
-                                   trim_gradients)
+from flightid.identify.lss import (
+    Segment,
+    average_segments,
+    find_stabilized_segments,
+    specific_force_signals,
+    speed_derivative_constraints,
+    trim_gradients,
+)
 from flightid.pipeline.common import Run
 
 LSS_CHANNELS: tuple[str, ...] = ("vtas", "alpha", "theta", "de", "df", "dT")

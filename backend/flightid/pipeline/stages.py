@@ -9,17 +9,17 @@ from pathlib import Path
 from typing import Any
 
 from flightid import __version__
+from flightid.checks.corrections import SensorCorrections
 from flightid.errors import FlightIdError
+from flightid.identify.method import MethodChoice
 from flightid.io.campaign import identification_specs, load_campaign, validate_campaign
 from flightid.physics.atmosphere import isa, kias_to_vtas
-from flightid.checks.corrections import SensorCorrections
-from flightid.identify.method import MethodChoice
 from flightid.pipeline.checks import checks_stage
-from flightid.pipeline.transient import TRANSIENT_PATH, axis_method, fit_transient_axis
 from flightid.pipeline.common import Progress, Run, trim_dict, window_mean
 from flightid.pipeline.identification import fit_axis, point_model_dict
 from flightid.pipeline.lss import lss_for_point
 from flightid.pipeline.responses import AxisResponses, axis_responses, responses_dict
+from flightid.pipeline.transient import TRANSIENT_PATH, axis_method, fit_transient_axis
 from flightid.pipeline.verification import doublets_for, verification_dict
 
 SCHEMA_VERSION = 1
@@ -44,7 +44,7 @@ def start_run(campaign_path: Path, out_dir: Path, progress: Progress | None, can
     results: dict[str, Any] = {
         "schema_version": SCHEMA_VERSION, "software_version": __version__,
         "campaign_file": str(campaign_path),
-        "created_utc": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "created_utc": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
         "cancelled": False, "failures": [], "point_models": [], "stitched": None,
     }
     if progress is not None:

@@ -25,8 +25,7 @@ from flightid.identify.derivid import PointModelResult
 from flightid.identify.fourier import transient_record
 from flightid.identify.method import MethodChoice, choose_method
 from flightid.identify.output_error import output_error, transient_fit
-from flightid.identify.structures import (a_priori_start, lateral_structure,
-                                          longitudinal_structure)
+from flightid.identify.structures import a_priori_start, lateral_structure, longitudinal_structure
 from flightid.io.records import FREQUENCY_RESPONSE_MANEUVERS, TRANSIENT_MANEUVERS
 from flightid.pipeline.checks import axis_channels, surfaces_present
 from flightid.pipeline.common import SWEEP_AXES, Run

@@ -15,9 +15,9 @@ from typing import Any
 
 import numpy as np
 
+from flightid.checks.corrections import SensorCorrections
 from flightid.identify.verify import VerificationResult, verify
 from flightid.linear.statespace import StateSpaceModel
-from flightid.checks.corrections import SensorCorrections
 from flightid.pipeline.common import DOUBLET_AXES, MAX_TIME_POINTS, Run, decimate_index
 
 SETTLE_S: float = 0.5

@@ -98,7 +98,7 @@ def condition(
 ) -> ConditionedSpectra:
     """Condition every output on all ``inputs`` for one window (docs/method.md §3)."""
     ix, iy = spec.index(inputs), spec.index(outputs)
-    n_c, n_y = len(ix), len(iy)
+    n_c = len(ix)
     gxx = spec.G[:, ix][:, :, ix]  # (f, c, c)
     gxy = spec.G[:, ix][:, :, iy]  # (f, c, y)
     gyy = np.real(np.einsum("fyy->fy", spec.G[:, iy][:, :, iy]))  # (f, y)

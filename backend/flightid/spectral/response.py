@@ -42,7 +42,7 @@ class FrequencyResponse:
     coherence_method: str = "ordinary"
     conditioned_on: tuple[str, ...] = ()
     flagged: NDArray[np.bool_] = field(default=None)  # type: ignore[assignment]
-    window_responses: tuple["FrequencyResponse", ...] = ()
+    window_responses: tuple[FrequencyResponse, ...] = ()
 
     def __post_init__(self) -> None:
         w = np.asarray(self.freq_radps, dtype=float)
@@ -73,7 +73,7 @@ class FrequencyResponse:
         """Phase (deg), unwrapped along frequency."""
         return np.degrees(np.unwrap(np.angle(self.response)))
 
-    def at(self, freq_radps: ArrayLike) -> "FrequencyResponse":
+    def at(self, freq_radps: ArrayLike) -> FrequencyResponse:
         """The response interpolated at ``freq_radps`` (rad/s, inside the grid).
 
         Linear in log frequency for dB magnitude, unwrapped phase, coherence and random error.
@@ -118,7 +118,7 @@ class FrequencyResponse:
         return out
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> "FrequencyResponse":
+    def from_dict(cls, data: dict[str, Any]) -> FrequencyResponse:
         d = {k: v for k, v in data.items() if k not in ("mag_db", "phase_deg")}
         r = d.pop("response")
         resp = np.asarray(r["re"], dtype=float) + 1j * np.asarray(r["im"], dtype=float)
@@ -143,7 +143,7 @@ class FrequencyResponse:
         group.attrs["n_window_responses"] = len(self.window_responses)
 
     @classmethod
-    def from_hdf5(cls, group: Any) -> "FrequencyResponse":
+    def from_hdf5(cls, group: Any) -> FrequencyResponse:
         a = group.attrs
 
         def text(v: Any) -> str:

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
 from flightid.errors import FlightIdError
 from flightid.spectral.response import FrequencyResponse
 

@@ -17,14 +17,29 @@ Whole campaign (what the pipeline calls)::
     res.to_dict(); export_all(res, out_dir)
 """
 
-from flightid.stitch.baseline import (AnchorModel, InertiaRatio, PointModel, baseline,
-                                      inertia_ratio_estimate, linear_level_trim,
-                                      move_moment_reference, point_models_from_results,
-                                      rescale_to_loading, to_force_form, from_force_form)
+from flightid.stitch.baseline import (
+                                      AnchorModel,
+                                      InertiaRatio,
+                                      PointModel,
+                                      baseline,
+                                      from_force_form,
+                                      inertia_ratio_estimate,
+                                      linear_level_trim,
+                                      move_moment_reference,
+                                      point_models_from_results,
+                                      rescale_to_loading,
+                                      to_force_form,
+)
 from flightid.stitch.campaign import StitchResult, export_all, stitch_campaign
 from flightid.stitch.export import export_stitched, load_stitched
-from flightid.stitch.model import (SimulationResult, StitchedLinear, StitchedModel, StitchedTrim,
-                                   ValidationResult, validate_record)
+from flightid.stitch.model import (
+                                      SimulationResult,
+                                      StitchedLinear,
+                                      StitchedModel,
+                                      StitchedTrim,
+                                      ValidationResult,
+                                      validate_record,
+)
 from flightid.stitch.tables import StitchTables, TrimFit, build_tables, repurpose_lss
 
 __all__ = [

@@ -96,14 +96,14 @@ class PointModel:
     @classmethod
     def from_linear_airframe(cls, lin: Any, test_point: str, trim: Any = None,
                              alt_ft: float | None = None, kias: float | None = None,
-                             source: Mapping[str, Any] | None = None) -> "PointModel":
+                             source: Mapping[str, Any] | None = None) -> PointModel:
         """From :class:`flightid.flightsim.airframe.LinearAirframe` (its exact linearization).
 
         ``trim`` defaults to ``lin.trim``; ``alt_ft``/``kias`` default to the trim's fields.
         """
-        trim = trim if trim is not None else getattr(lin, "trim")
-        alt = float(alt_ft if alt_ft is not None else getattr(trim, "alt_ft"))
-        kias_v = float(kias if kias is not None else getattr(trim, "kias"))
+        trim = trim if trim is not None else lin.trim
+        alt = float(alt_ft if alt_ft is not None else trim.alt_ft)
+        kias_v = float(kias if kias is not None else trim.kias)
         t = {k: float(getattr(trim, k, 0.0) or 0.0) for k in TRIM_KEYS}
         return cls(test_point=test_point, alt_ft=alt, kias=kias_v,
                    vtas_ftps=float(trim.vtas_ftps), loading=trim.loading, trim=t,

@@ -60,21 +60,27 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from flightid.aircraft import Loading, interpolate_loading
+from flightid.aircraft import Loading
 from flightid.conventions import DEG
 from flightid.errors import FlightIdError
 from flightid.io.campaign import Campaign, RecordEntry
 from flightid.io.records import Record
-from flightid.physics.atmosphere import kias_to_vtas, vtas_to_kias
-from flightid.stitch.baseline import (AXES, LAT_DERIVATIVES, LON_DERIVATIVES, TRIM_KEYS,
-                                      PointModel, baseline, inertia_ratio_estimate,
-                                      point_models_from_results)
+from flightid.jsonutil import jsonable
+from flightid.physics.atmosphere import vtas_to_kias
+from flightid.stitch import trends as T
+from flightid.stitch.baseline import (
+    AXES,
+    LAT_DERIVATIVES,
+    LON_DERIVATIVES,
+    TRIM_KEYS,
+    PointModel,
+    baseline,
+    inertia_ratio_estimate,
+    point_models_from_results,
+)
 from flightid.stitch.export import export_stitched
 from flightid.stitch.model import StitchedModel, validate_record
-from flightid.jsonutil import jsonable
-from flightid.stitch.tables import (TABLE_NAMES, StitchTables, build_tables, coverage_refusal,
-                                    refused, unit_of)
-from flightid.stitch import trends as T
+from flightid.stitch.tables import TABLE_NAMES, StitchTables, build_tables, refused, unit_of
 
 Progress = Callable[[str], None]
 

@@ -40,9 +40,9 @@ import numpy as np
 from flightid import __version__
 from flightid.aircraft import Loading
 from flightid.errors import FlightIdError
+from flightid.jsonutil import jsonable
 from flightid.stitch.baseline import TRIM_KEYS
 from flightid.stitch.model import StitchedModel
-from flightid.jsonutil import jsonable
 from flightid.stitch.tables import TABLE_NAMES, StitchTables, unit_of
 
 FORMAT = "flightid-stitched"
@@ -65,7 +65,7 @@ def _meta(model: StitchedModel, input_hashes: Mapping[str, str] | None) -> dict[
     t = model.tables
     prov = dict(jsonable(t.provenance))
     prov.update(software_version=__version__,
-                created_at=_dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+                created_at=_dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
                 input_hashes=dict(input_hashes or {}))
     return {"format": FORMAT, "version": VERSION,
             "reference_loading": {f: getattr(t.reference, f) for f in _LOADING_FIELDS},

@@ -36,8 +36,14 @@ from flightid.physics.atmosphere import isa, kias_to_vtas, vtas_to_kias
 from flightid.physics.rigidbody import RB_STATE_NAMES
 from flightid.physics.turbulence import DrydenSpec, dryden_gusts
 from flightid.stitch import kernel
-from flightid.stitch.baseline import (CONTROLS, LAT_DERIVATIVES, LON_DERIVATIVES, TRIM_KEYS,
-                                      cg_position_ft, transfer_matrix)
+from flightid.stitch.baseline import (
+    CONTROLS,
+    LAT_DERIVATIVES,
+    LON_DERIVATIVES,
+    TRIM_KEYS,
+    cg_position_ft,
+    transfer_matrix,
+)
 from flightid.stitch.tables import DERIVATIVE_NAMES, StitchTables
 
 STATE_NAMES: tuple[str, ...] = RB_STATE_NAMES + ("vs",)
@@ -117,7 +123,7 @@ class _Run:
 
     __slots__ = ("table", "slope", "mass", "inertia", "inertia_inv", "loading")
 
-    def __init__(self, model: "StitchedModel", loading: Loading) -> None:
+    def __init__(self, model: StitchedModel, loading: Loading) -> None:
         d = cg_position_ft(model.tables.reference) - cg_position_ft(loading)
         n = model._grid.size
         K = model._table[:, :_NK].reshape(n, 6, 13)

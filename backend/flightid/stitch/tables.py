@@ -56,10 +56,21 @@ from flightid.aircraft import Loading
 from flightid.conventions import DEG, G_FTPS2, KT_TO_FTPS
 from flightid.errors import FlightIdError
 from flightid.jsonutil import jsonable
-from flightid.stitch.baseline import (AXES, AXIS_CONTROLS, CONTROLS, ROWS, STATES, TRIM_KEYS,
-                                      AnchorModel, PointModel,
-                                      _density, baseline, cg_position_ft, linear_level_trim,
-                                      transfer_matrix)
+from flightid.stitch.baseline import (
+    AXES,
+    AXIS_CONTROLS,
+    CONTROLS,
+    ROWS,
+    STATES,
+    TRIM_KEYS,
+    AnchorModel,
+    PointModel,
+    _density,
+    baseline,
+    cg_position_ft,
+    linear_level_trim,
+    transfer_matrix,
+)
 
 COLUMNS: tuple[str, ...] = STATES + CONTROLS
 DERIVATIVE_NAMES: tuple[str, ...] = tuple(f"{r}_{c}" for r in ROWS for c in COLUMNS)

@@ -79,7 +79,6 @@ def _kinematic_record(seed: int, U0: float, th0: float, *, q_skew: float, q_scal
     q_meas = q_scale * 2.0 * dph_q * np.cos(ph_q)
     ph2, dph2 = _phase(t, seed + 3)
     ph2_d, _ = _phase(t - alpha_delay, seed + 3)
-    alpha = 1.5 * np.sin(ph2)
     wdot = U0 * DEG * 1.5 * dph2 * np.cos(ph2)
     az = wdot - U0 * DEG * q_true + G_FTPS2 * np.sin(th0) * DEG * theta
     rng = np.random.default_rng(100 + seed)

@@ -7,8 +7,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from flightid.checks.corrections import (CHECK_J_MAX, SensorCorrections, combine_checks,
-                                         corrections_from)
+from flightid.checks.corrections import CHECK_J_MAX, SensorCorrections, combine_checks, corrections_from
 
 
 def check(K=1.0, K_cr=0.01, tau_ms=0.0, tau_cr_ms=2.0, cost=5.0):

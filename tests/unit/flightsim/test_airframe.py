@@ -7,7 +7,7 @@ paper's Table 2/3 numbers the airframe is calibrated to (targets of issue #3).
 from __future__ import annotations
 
 import json
-from functools import lru_cache
+from functools import cache
 
 import numpy as np
 import pytest
@@ -32,17 +32,17 @@ PAPER_TABLE2 = {"Xw": 0.04917, "Zw": -0.6184, "Mq": -0.5354, "Zde": -1.746, "Zdf
                 "Mde": -0.1638, "Mdf": 0.008682}
 
 
-@lru_cache(maxsize=None)
+@cache
 def airframe(loading: str) -> Airframe:
     return Airframe(LOADINGS[loading])
 
 
-@lru_cache(maxsize=None)
+@cache
 def trim_at(loading: str, kias: float, alt_ft: float = ALT_FT) -> Trim:
     return airframe(loading).trim(alt_ft, kias)
 
 
-@lru_cache(maxsize=None)
+@cache
 def linear(loading: str, kias: float, method: str = "complex") -> LinearAirframe:
     return airframe(loading).linearize(trim_at(loading, kias), method=method)
 
@@ -95,7 +95,7 @@ def test_trim_envelope(loading: str) -> None:
             assert 0.0 < tr.throttle_deg < 100.0
     print(f"{loading}: alt, KIAS, alpha, de, throttle, Mach, residual")
     for r in rows:
-        print("  %6.0f %4.0f %6.2f %6.2f %6.1f %5.3f %.1e" % r)
+        print("  {:6.0f} {:4.0f} {:6.2f} {:6.2f} {:6.1f} {:5.3f} {:.1e}".format(*r))
 
 
 def test_fixed_throttle_trims_climb_and_descend() -> None:
@@ -110,7 +110,7 @@ def test_fixed_throttle_trims_climb_and_descend() -> None:
         assert tr.theta_deg == pytest.approx(tr.alpha_deg + tr.gamma_deg, abs=1e-9)
     print("LSS stabilized points (KIAS, gamma, theta, alpha, de):")
     for r in rows:
-        print("  %4.0f %7.3f %7.3f %7.3f %7.3f" % r)
+        print("  {:4.0f} {:7.3f} {:7.3f} {:7.3f} {:7.3f}".format(*r))
     gam = np.array([r[1] for r in rows])
     assert abs(gam[3]) < 1e-8                      # the reference point is level
     assert np.all(np.diff(gam) < 0)                # slower -> climbs, faster -> descends

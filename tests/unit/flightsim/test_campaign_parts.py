@@ -8,7 +8,7 @@ Truth is analytic (the law's equations, the Pade filter) or the simulation's own
 from __future__ import annotations
 
 import dataclasses
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -19,8 +19,7 @@ from flightid.cli import main
 from flightid.errors import FlightIdError
 from flightid.flightsim import maneuvers as mv
 from flightid.flightsim.campaign import CampaignSummary, build_cases
-from flightid.flightsim.control_laws import (FcsConfig, FcsGains, actuator_rates, fcs_step,
-                                             initial_state)
+from flightid.flightsim.control_laws import FcsConfig, FcsGains, actuator_rates, fcs_step, initial_state
 from flightid.flightsim.sensors import SensorSpec
 from flightid.flightsim.simulate import SimCase, simulate_batch
 
@@ -39,7 +38,7 @@ def _truncate(case: SimCase, n: int) -> SimCase:
     return dataclasses.replace(case, maneuver=short)
 
 
-@lru_cache(maxsize=None)
+@cache
 def design(seed: int) -> tuple[list[SimCase], dict]:
     cases, _, truth = build_cases(seed, quick=True)
     return cases, truth

@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-from flightid.io.campaign import IdentificationSpec
+from flightid.conventions import G_FTPS2
 from flightid.identify.defaults import DEFAULT_VANE_LAG_S, default_parameters
 from flightid.identify.structures import TABLE2_TRIM, lateral_structure, longitudinal_structure
-from flightid.conventions import G_FTPS2
+from flightid.io.campaign import IdentificationSpec
 
 TRIM = {"U0": TABLE2_TRIM.U0_ftps}
 LSS = {"constraints": [{"parameter": "Mu", "equation": {"c0": 1e-4, "Mw": 0.5, "Mde": 0.1,

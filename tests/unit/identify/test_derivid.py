@@ -11,10 +11,20 @@ import pytest
 
 from flightid.errors import FlightIdError
 from flightid.identify.derivid import (
-    ResponseData, as_response, determine_structure, fit_point_model, model_responses)
+    ResponseData,
+    as_response,
+    determine_structure,
+    fit_point_model,
+    model_responses,
+)
 from flightid.identify.structures import (
-    TABLE2_LONGITUDINAL, TABLE2_TRIM, Sensor, lateral_structure, longitudinal_structure,
-    parameter_set)
+    TABLE2_LONGITUDINAL,
+    TABLE2_TRIM,
+    Sensor,
+    lateral_structure,
+    longitudinal_structure,
+    parameter_set,
+)
 
 W = np.geomspace(0.1, 20.0, 250)
 BAND = (0.3, 12.0)

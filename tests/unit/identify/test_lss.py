@@ -7,10 +7,18 @@ import pytest
 
 from flightid.conventions import DEG
 from flightid.identify.lss import (
-    find_stabilized_segments, average_segments, speed_derivative_constraints, speed_derivatives,
-    trim_gradients)
+    average_segments,
+    find_stabilized_segments,
+    speed_derivative_constraints,
+    speed_derivatives,
+    trim_gradients,
+)
 from flightid.identify.structures import (
-    TABLE2_LONGITUDINAL, TABLE2_TRIM, longitudinal_structure, parameter_set)
+    TABLE2_LONGITUDINAL,
+    TABLE2_TRIM,
+    longitudinal_structure,
+    parameter_set,
+)
 
 T2 = TABLE2_LONGITUDINAL
 U0, W0, TH0 = TABLE2_TRIM.U0_ftps, TABLE2_TRIM.W0_ftps, TABLE2_TRIM.Theta0_rad

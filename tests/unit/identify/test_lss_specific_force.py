@@ -6,8 +6,7 @@ import numpy as np
 import pytest
 
 from flightid.conventions import DEG, G_FTPS2
-from flightid.identify.lss import (specific_force_signals, speed_derivative_constraints,
-                                   trim_gradients)
+from flightid.identify.lss import specific_force_signals, speed_derivative_constraints, trim_gradients
 from flightid.identify.structures import TABLE2_LONGITUDINAL, TABLE2_TRIM
 from flightid.physics.atmosphere import isa
 

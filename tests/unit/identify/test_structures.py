@@ -8,8 +8,18 @@ import pytest
 from flightid.conventions import DEG, G_FTPS2
 from flightid.errors import FlightIdError
 from flightid.identify.structures import (
-    R2D, TABLE2_LONGITUDINAL, TABLE2_TRIM, Entry, ModelStructure, Sensor, lateral_structure,
-    longitudinal_structure, parameter_set, parameter_unit, structure_from_dict)
+    R2D,
+    TABLE2_LONGITUDINAL,
+    TABLE2_TRIM,
+    Entry,
+    ModelStructure,
+    Sensor,
+    lateral_structure,
+    longitudinal_structure,
+    parameter_set,
+    parameter_unit,
+    structure_from_dict,
+)
 
 W = np.geomspace(0.1, 20.0, 25)
 LAT = {"Yv": -0.15, "Yp": 0.0, "Yr": 0.0, "Lv": -0.06, "Lp": -2.5, "Lr": 0.5, "Nv": 0.01,

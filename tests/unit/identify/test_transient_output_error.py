@@ -22,10 +22,8 @@ import math
 import numpy as np
 import pytest
 
-from flightid.flightsim.transient import (AXIS_SETUP, corrected_records, fly_transients,
-                                          identification_setup)
-from flightid.identify.output_error import (cost_at, fourier_output_error, output_error,
-                                            start_from)
+from flightid.flightsim.transient import AXIS_SETUP, corrected_records, fly_transients, identification_setup
+from flightid.identify.output_error import cost_at, fourier_output_error, output_error, start_from
 from flightid.identify.structures import parameter_set
 
 PRIMARY = {"longitudinal": ("Zw", "Mq", "Zde", "Mde", "Zdf", "Mdf"),

@@ -8,16 +8,19 @@ import numpy as np
 import pytest
 
 from flightid.errors import FlightIdError
+from flightid.flightsim.maneuvers import doublet, multistep
 from flightid.identify import bounds
 from flightid.identify.derivid import fit_point_model, model_responses
-from flightid.identify.fourier import (TransientRecord, fourier_transform, frequency_grid,
-                                       transient_record)
+from flightid.identify.fourier import TransientRecord, fourier_transform, frequency_grid, transient_record
 from flightid.identify.method import choose_method
 from flightid.identify.output_error import fourier_output_error, output_error
-from flightid.identify.structures import (TABLE2_LONGITUDINAL, TABLE2_TRIM,
-                                          longitudinal_structure, parameter_set,
-                                          reduced_structure)
-from flightid.flightsim.maneuvers import doublet, multistep
+from flightid.identify.structures import (
+    TABLE2_LONGITUDINAL,
+    TABLE2_TRIM,
+    longitudinal_structure,
+    parameter_set,
+    reduced_structure,
+)
 
 
 # ------------------------------------------------------------------ T1
@@ -157,6 +160,10 @@ def test_unstable_airframe_t3_and_filter_error_t4() -> None:
     K[0, 1], K[0, 2] = 0.08, 4.0   # de = cmd + 0.08 w + 4 q (deg per ft/s, per rad/s)
     Acl = A + B @ K
     assert np.max(np.linalg.eigvals(Acl).real) < 0
+
+    def f(xx: np.ndarray, uu: np.ndarray) -> np.ndarray:
+        return Acl @ xx + B @ uu
+
     recs = []
     for k in range(2):
         cmd = np.column_stack([multistep(16.0, 1.0, 0.5 + 0.2 * k)[: t.size],
@@ -164,8 +171,8 @@ def test_unstable_airframe_t3_and_filter_error_t4() -> None:
         x = np.zeros((t.size, 4))
         dt = t[1]
         for i in range(t.size - 1):  # RK4 of the closed loop
-            f = lambda xx, uu: Acl @ xx + B @ uu
-            k1 = f(x[i], cmd[i]); k2 = f(x[i] + dt / 2 * k1, 0.5 * (cmd[i] + cmd[i + 1]))
+            k1 = f(x[i], cmd[i])
+            k2 = f(x[i] + dt / 2 * k1, 0.5 * (cmd[i] + cmd[i + 1]))
             k3 = f(x[i] + dt / 2 * k2, 0.5 * (cmd[i] + cmd[i + 1]))
             k4 = f(x[i] + dt * k3, cmd[i + 1])
             x[i + 1] = x[i] + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)

@@ -98,7 +98,7 @@ def test_random_hdf5_structures(under_records: bool, version: object,
                     ds = g.create_dataset(name, data=np.asarray(values))
                     if unit is not None:
                         ds.attrs[key] = unit
-            for name, values, key, unit in root:
+            for name, values, _key, _unit in root:
                 if name not in f:
                     f.create_dataset(name, data=np.asarray(values))
         try:

@@ -48,8 +48,8 @@ def test_names_from_eigenvectors() -> None:
     """Participation factors decide: the synthetic airframe at 420 KIAS (two real short-period
     roots, one unstable, and a split phugoid) and a model whose slower pair is the short
     period (a pitch-dominated slow pair is still the short period, not the phugoid)."""
-    from flightid.flightsim.airframe import Airframe
     from flightid.aircraft import HEAVY
+    from flightid.flightsim.airframe import Airframe
 
     af = Airframe(HEAVY)
     lin = af.linearize(af.trim(20000.0, 420.0))

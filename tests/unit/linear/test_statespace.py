@@ -9,6 +9,7 @@ import scipy.signal
 from flightid.errors import FlightIdError
 from flightid.linear.statespace import StateSpaceModel, select
 
+
 def _model(delays=(0.0, 0.0), pade=(0.0, 0.0, 0.0)) -> StateSpaceModel:
     n, m, p = 4, 2, 3
     rng = np.random.default_rng(7)

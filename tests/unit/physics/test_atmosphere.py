@@ -6,8 +6,7 @@ import numpy as np
 import pytest
 
 from flightid.conventions import KT_TO_FTPS
-from flightid.physics.atmosphere import (H_TROPOPAUSE_FT, isa, kias_to_vtas, mach, qbar_psf,
-                                         vtas_to_kias)
+from flightid.physics.atmosphere import H_TROPOPAUSE_FT, isa, kias_to_vtas, mach, qbar_psf, vtas_to_kias
 
 
 def test_sea_level_values() -> None:

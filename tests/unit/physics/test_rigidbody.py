@@ -7,8 +7,7 @@ import pytest
 
 from flightid.aircraft import HEAVY
 from flightid.conventions import G_FTPS2
-from flightid.physics.rigidbody import (acceleration_at_point, body_to_ned, rigid_body_derivative,
-                                        rk4_step)
+from flightid.physics.rigidbody import acceleration_at_point, body_to_ned, rigid_body_derivative, rk4_step
 
 MASS = HEAVY.mass_slug
 J = HEAVY.inertia_slugft2

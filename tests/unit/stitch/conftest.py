@@ -5,15 +5,13 @@ and its trim shots every 20 KIAS (200-440 KIAS, heavy)."""
 from __future__ import annotations
 
 import pytest
+from stitchtruth import ALT_FT, ANCHOR_KIAS
 
 from flightid.aircraft import HEAVY, LIGHT
 from flightid.flightsim.airframe import Airframe
 from flightid.stitch.baseline import PointModel
 from flightid.stitch.model import StitchedModel
 from flightid.stitch.tables import build_tables
-
-from stitchtruth import ALT_FT, ANCHOR_KIAS
-
 
 
 @pytest.fixture(scope="session")

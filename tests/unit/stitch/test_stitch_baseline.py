@@ -4,18 +4,24 @@ from __future__ import annotations
 
 import dataclasses
 
-import numpy as np
 import pytest
+from stitchtruth import ALT_FT
 
 from flightid.aircraft import HEAVY, LIGHT
 from flightid.errors import FlightIdError
 from flightid.flightsim.airframe import Airframe
-from flightid.stitch.baseline import (LAT_DERIVATIVES, LON_DERIVATIVES, PointModel, baseline,
-                                      cg_position_ft, from_force_form, inertia_ratio_estimate,
-                                      move_moment_reference, point_models_from_results,
-                                      to_force_form)
-
-from stitchtruth import ALT_FT
+from flightid.stitch.baseline import (
+    LAT_DERIVATIVES,
+    LON_DERIVATIVES,
+    PointModel,
+    baseline,
+    cg_position_ft,
+    from_force_form,
+    inertia_ratio_estimate,
+    move_moment_reference,
+    point_models_from_results,
+    to_force_form,
+)
 
 LOADING_FREE = ("Xu", "Zw", "Mq", "Zde", "Mde", "Zdf", "Mdf", "Yv", "Lv", "Nv", "Lp", "Nr", "Lda",
                 "Nda", "Ldr", "Ndr", "Ydr", "Ldh", "Xdt")

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from stitchtruth import ALT_FT
 
 from flightid.aircraft import HEAVY
 from flightid.errors import FlightIdError
@@ -21,10 +22,14 @@ from flightid.stitch.baseline import PointModel, baseline
 from flightid.stitch.campaign import regression_check
 from flightid.stitch.export import export_stitched, load_stitched
 from flightid.stitch.model import StitchedModel
-from flightid.stitch.tables import (AXIS_COLUMNS, TABLE_NAMES, anchor_row, build_tables,
-                                    column_axis, coverage_refusal)
-
-from stitchtruth import ALT_FT
+from flightid.stitch.tables import (
+    AXIS_COLUMNS,
+    TABLE_NAMES,
+    anchor_row,
+    build_tables,
+    column_axis,
+    coverage_refusal,
+)
 
 
 def without(pm: PointModel, axis: str) -> PointModel:

@@ -13,9 +13,9 @@ from flightid.aircraft import HEAVY, LIGHT
 from flightid.conventions import DEG
 from flightid.errors import FlightIdError
 from flightid.io.records import Record
+from flightid.jsonutil import jsonable as json_ready
 from flightid.stitch.baseline import PointModel
 from flightid.stitch.campaign import inertia_ratios, steady_point
-from flightid.jsonutil import jsonable as json_ready
 
 
 def _record(gamma_deg: float, alpha_deg: float, n: int = 641) -> Record:

@@ -47,11 +47,11 @@ def test_round_trip_exact(model: StitchedModel, tmp_path: Path, fmt: str) -> Non
 
 def test_csv_headers_carry_units(model: StitchedModel, tmp_path: Path) -> None:
     path = export_stitched(model, tmp_path / "x", fmt="csv")
-    header = [l for l in (path / "derivatives.csv").read_text().splitlines()
-              if not l.startswith("#")][0]
+    header = [ln for ln in (path / "derivatives.csv").read_text().splitlines()
+              if not ln.startswith("#")][0]
     assert "M_w [ft*lbf/(ft/s)]" in header and "vtas [ft/s]" in header
-    trim_header = [l for l in (path / "trim.csv").read_text().splitlines()
-                   if not l.startswith("#")][0]
+    trim_header = [ln for ln in (path / "trim.csv").read_text().splitlines()
+                   if not ln.startswith("#")][0]
     assert "alpha_deg [deg]" in trim_header and "thrust_lbf [lbf]" in trim_header
 
 

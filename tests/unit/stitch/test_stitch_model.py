@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from stitchtruth import ALT_FT
 
 from flightid.aircraft import HEAVY, LIGHT
 from flightid.conventions import DEG
@@ -14,8 +15,6 @@ from flightid.physics.rigidbody import rk4_step
 from flightid.stitch.baseline import PointModel
 from flightid.stitch.model import StitchedModel, validate_record
 from flightid.stitch.trends import DEFAULT_PAIRS, bode
-
-from stitchtruth import ALT_FT, ANCHOR_KIAS
 
 CHECKED = ("Xu", "Zu", "Mu", "Xw", "Zw", "Mw", "Mq", "Xde", "Zde", "Mde", "Zdf", "Mdf", "Xdt",
            "Yv", "Yp", "Yr", "Lv", "Nv", "Lp", "Lr", "Np", "Nr", "Yda", "Ydh", "Ydr", "Lda", "Ldh",

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from stitchtruth import ALT_FT
 
 from flightid.aircraft import HEAVY
 from flightid.conventions import KT_TO_FTPS
@@ -11,10 +12,7 @@ from flightid.errors import FlightIdError
 from flightid.flightsim.airframe import Airframe
 from flightid.stitch.baseline import TRIM_KEYS, PointModel, baseline
 from flightid.stitch.model import StitchedModel
-from flightid.stitch.tables import (DERIVATIVE_NAMES, StitchTables, build_tables, repurpose_lss,
-                                    unit_of)
-
-from stitchtruth import ALT_FT
+from flightid.stitch.tables import DERIVATIVE_NAMES, StitchTables, build_tables, repurpose_lss, unit_of
 
 
 def test_repurposed_lss_matches_truth_trims(heavy_points: list[PointModel],

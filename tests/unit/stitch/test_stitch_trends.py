@@ -5,17 +5,21 @@ from __future__ import annotations
 import json
 
 import numpy as np
+from stitchtruth import ALT_FT
 
 from flightid.aircraft import HEAVY, loading_for_weight
 from flightid.flightsim.airframe import Airframe
 from flightid.stitch.baseline import PointModel
 from flightid.stitch.model import StitchedModel
-from flightid.stitch.trends import (bode, derivative_tables, eigenvalues_over_airspeed,
-                                    frequency_responses_over_airspeed,
-                                    frequency_responses_over_loading, nondimensional_over_mach,
-                                    state_space)
-
-from stitchtruth import ALT_FT
+from flightid.stitch.trends import (
+    bode,
+    derivative_tables,
+    eigenvalues_over_airspeed,
+    frequency_responses_over_airspeed,
+    frequency_responses_over_loading,
+    nondimensional_over_mach,
+    state_space,
+)
 
 W = np.logspace(np.log10(0.5), 1.0, 30)
 
