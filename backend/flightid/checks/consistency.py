@@ -291,17 +291,17 @@ def kinematic_checks(
         W0_ftps = w0 if W0_ftps is None else W0_ftps
         Theta0_deg = th if Theta0_deg is None else Theta0_deg
     th0 = Theta0_deg * DEG
-    chans = [channels_of(r) for r in records]
-    if not all(isinstance(c, Mapping) for c in chans):
+    chans = [c for c in (channels_of(r) for r in records) if isinstance(c, Mapping)]
+    if len(chans) != len(records):
         raise FlightIdError("bad_record", "consistency checks need records with named channels")
-    derived = [_derived(c, U0_ftps, th0, W0_ftps, dt) for c in chans]  # type: ignore[arg-type]
+    derived = [_derived(c, U0_ftps, th0, W0_ftps, dt) for c in chans]
     have = set.intersection(*(set(d) for d in derived))
     todo = [c for c in CHECKS if set(_PAIRS[c]) <= have] if checks is None else list(checks)
     for c in todo:
         if c not in _PAIRS:
             raise FlightIdError("bad_check", f"unknown check {c!r}; known: {CHECKS}", field="checks")
         if not set(_PAIRS[c]) <= have:
-            missing = next(n for n in _NEEDS[c] if not all(n in ch for ch in chans))  # type: ignore[operator]
+            missing = next(n for n in _NEEDS[c] if not all(n in ch for ch in chans))
             raise FlightIdError("missing_channel", f"check {c!r} needs channels {_NEEDS[c]}",
                                 channel=missing)
     if not todo:
@@ -316,7 +316,7 @@ def kinematic_checks(
     if vane:
         if shifts:
             fixed = [{**c, **{k: advance(np.asarray(c[k], float), dt, v) for k, v in shifts.items()
-                              if k in c}} for c in chans]  # type: ignore[union-attr]
+                              if k in c}} for c in chans]
             derived = [_derived(c, U0_ftps, th0, W0_ftps, dt) for c in fixed]
         out.update({c: _check(c, derived, *args) for c in vane})
     return ConsistencyReport({c: out[c] for c in todo}, float(U0_ftps), float(W0_ftps),

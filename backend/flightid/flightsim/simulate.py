@@ -205,7 +205,7 @@ def simulate_batch(cases: Sequence[SimCase], fcs: FcsConfig = FcsConfig(),
         for j in range(substeps):
             Z = rk4_step(deriv, Z, h, cmd, throttle[k], gusts[:, k * substeps + j])
         if not np.all(np.isfinite(Z)):
-            bad = [cases[i].name for i in np.flatnonzero(~np.all(np.isfinite(Z), axis=1))]
+            bad = [cases[int(i)].name for i in np.flatnonzero(~np.all(np.isfinite(Z), axis=1))]
             raise FlightIdError("sim_diverged", f"simulation diverged at t = {k * dt_frame:.2f} s "
                                 f"in records {bad}", field="records")
     # --- sensors ------------------------------------------------------------------------

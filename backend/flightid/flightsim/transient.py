@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from flightid.aircraft import F16_GEOMETRY
 from flightid.errors import FlightIdError
 from flightid.flightsim import campaign as cp
 from flightid.flightsim import maneuvers as mv
@@ -93,7 +94,7 @@ def fly_transients(test_point: str = "TP3", *, seed: int = 0, duration_s: float 
     gains = cp._schedule(Airframe(cp.LOADINGS["heavy"]), fcs).at(trim.qbar_psf)
     cl = closed_loop(lin.longitudinal, lin.lateral, gains, fcs, sensors.alpha_scale)
     turb = None if turbulence is None else mil8785c_spec(cp.ALT_FT, turbulence,
-                                                         cp.F16_GEOMETRY.span_ft)
+                                                         F16_GEOMETRY.span_ft)
     cases = []
     for k, spec in enumerate(specs):
         _, rng_off = cp._seed_streams(seed, k)
@@ -169,8 +170,8 @@ def identification_setup(flight: TransientFlight, axis: str) -> tuple[Any, Any]:
     start = st.a_priori_start(axis, truth, flight.truth["trim"]["qbar_psf"],
                               loading.weight_lb / G_FTPS2,
                               (loading.ixx_slugft2, loading.iyy_slugft2, loading.izz_slugft2),
-                              cp.F16_GEOMETRY.wing_area_ft2, cp.F16_GEOMETRY.span_ft,
-                              cp.F16_GEOMETRY.chord_ft, spec["inputs"])
+                              F16_GEOMETRY.wing_area_ft2, F16_GEOMETRY.span_ft,
+                              F16_GEOMETRY.chord_ft, spec["inputs"])
     start[spec["tau"]] = 0.03
     ps = st.parameter_set(structure, start, {
         "fixed": {k: truth[k] for k in spec["fixed_at_truth"]},

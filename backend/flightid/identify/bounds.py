@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 
-def information(blocks: Sequence[tuple[NDArray, NDArray]]) -> NDArray[np.float64]:
+def information(blocks: Sequence[tuple[NDArray[np.float64], NDArray[np.float64]]]) -> NDArray[np.float64]:
     """``A = sum S^T S`` over ``blocks`` of (residuals (N, q), sensitivities (N, q, n))."""
     n = blocks[0][1].shape[-1]
     A = np.zeros((n, n))
@@ -35,14 +35,14 @@ def information(blocks: Sequence[tuple[NDArray, NDArray]]) -> NDArray[np.float64
     return A
 
 
-def ordinary_covariance(blocks: Sequence[tuple[NDArray, NDArray]], s0: float = 1.0
+def ordinary_covariance(blocks: Sequence[tuple[NDArray[np.float64], NDArray[np.float64]]], s0: float = 1.0
                         ) -> NDArray[np.float64]:
     """``s0 A^-1`` (pseudo-inverse: a parameter the data do not determine gets a huge bound,
     not an error)."""
     return s0 * np.linalg.pinv(information(blocks), rcond=1e-14)
 
 
-def colored_covariance(blocks: Sequence[tuple[NDArray, NDArray]]) -> NDArray[np.float64]:
+def colored_covariance(blocks: Sequence[tuple[NDArray[np.float64], NDArray[np.float64]]]) -> NDArray[np.float64]:
     """The colored-residual covariance of the module docstring."""
     A_inv = np.linalg.pinv(information(blocks), rcond=1e-14)
     n = A_inv.shape[0]

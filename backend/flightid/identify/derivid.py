@@ -336,7 +336,7 @@ class PointModelResult:
 
 
 # --------------------------------------------------------------------------- fitting
-def _affine(ps: ParameterSet) -> tuple[NDArray, NDArray]:
+def _affine(ps: ParameterSet) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """full = c + P theta_free (expansion is affine: fixed, zeros, linear constraints)."""
     nf = len(ps.free)
     c = np.array(list(ps.expand(np.zeros(nf)).values()))
@@ -366,7 +366,7 @@ def fit_point_model(structure: ModelStructure, responses: Iterable[Any],
     return _fit(fit, ps, n_starts, start_spread, max_nfev)
 
 
-def _physical(structure: ModelStructure, full: NDArray) -> NDArray:
+def _physical(structure: ModelStructure, full: NDArray[np.float64]) -> NDArray[np.float64]:
     """Parameter vector with delays (``tau_*``) as |value|: the unconstrained optimizer works on
     a delay's magnitude, so a step through zero never builds a model with a negative delay."""
     k = [i for i, n in enumerate(structure.parameter_names) if n.startswith("tau_")]
@@ -377,7 +377,7 @@ def _physical(structure: ModelStructure, full: NDArray) -> NDArray:
     return out
 
 
-def _build(structure: ModelStructure, full: NDArray) -> StateSpaceModel:
+def _build(structure: ModelStructure, full: NDArray[np.float64]) -> StateSpaceModel:
     return structure.build_vector(_physical(structure, full))
 
 
@@ -388,7 +388,7 @@ def _fit(fit: _Fit, ps: ParameterSet, n_starts: int, spread: float, max_nfev: in
     # optimizer scaling: |start|, or 0.01 (in the parameter's units) for a zero start
     scale = np.where(np.abs(theta0) > 0, np.abs(theta0), 0.01)
 
-    def res(x: NDArray) -> NDArray:
+    def res(x: NDArray[np.float64]) -> NDArray[np.float64]:
         return fit.residuals(_build(fit.structure, c + P @ (x * scale)))
 
     best = None
@@ -417,7 +417,7 @@ def _fit(fit: _Fit, ps: ParameterSet, n_starts: int, spread: float, max_nfev: in
                    "parameters")
 
 
-def _result(fit: _Fit, ps: ParameterSet, theta: NDArray, c: NDArray, P: NDArray, scale: NDArray,
+def _result(fit: _Fit, ps: ParameterSet, theta: NDArray[np.float64], c: NDArray[np.float64], P: NDArray[np.float64], scale: NDArray[np.float64],
             message: str) -> PointModelResult:
     full = _physical(fit.structure, c + P @ theta)
     model = fit.structure.build_vector(full)
@@ -478,9 +478,9 @@ def _result(fit: _Fit, ps: ParameterSet, theta: NDArray, c: NDArray, P: NDArray,
     flags = GuidelineFlags(
         j_ave <= J_AVE_MAX,
         tuple(f"{c.output}/{c.input}" for c in response_costs if c.cost > J_RESPONSE_MAX),
-        tuple(p.name for p in rows if p.status == "free" and not p.cr_percent <= CR_MAX_PERCENT),
+        tuple(p.name for p in rows if p.status == "free" and exceeds(p.cr_percent, CR_MAX_PERCENT)),
         tuple(p.name for p in rows if p.status == "free"
-              and not p.insensitivity_percent <= INSENSITIVITY_MAX_PERCENT),
+              and exceeds(p.insensitivity_percent, INSENSITIVITY_MAX_PERCENT)),
         pairs)
     ev = model.eigenvalues()
     axis = fit.structure.axis
@@ -490,7 +490,7 @@ def _result(fit: _Fit, ps: ParameterSet, theta: NDArray, c: NDArray, P: NDArray,
                             j_total, j_ave, model, ev, modes, flags, n_res, str(message))
 
 
-def _colored_covariance(fit: _Fit, r: NDArray, S: NDArray, a: NDArray) -> NDArray:
+def _colored_covariance(fit: _Fit, r: NDArray[np.float64], S: NDArray[np.float64], a: NDArray[np.float64]) -> NDArray[np.float64]:
     """Covariance of the free parameters corrected for colored residuals (docs/method.md §8.5):
     ``(S'S)^-1 S' R S (S'S)^-1 N/(N - n_p)`` with R block-diagonal, one block per residual
     sequence (the magnitude terms of one response, its phase terms), each the Toeplitz matrix of
@@ -546,9 +546,9 @@ def determine_structure(structure: ModelStructure, responses: Iterable[Any],
     log: list[StructureStep] = []
     for step in range(1, max_steps + 1):
         cands = [p for p in result.parameters if p.status == "free" and p.name not in keep]
-        by_i = sorted((p for p in cands if not p.insensitivity_percent <= INSENSITIVITY_MAX_PERCENT),
+        by_i = sorted((p for p in cands if exceeds(p.insensitivity_percent, INSENSITIVITY_MAX_PERCENT)),
                       key=lambda p: -_nan_big(p.insensitivity_percent))
-        by_cr = sorted((p for p in cands if not p.cr_percent <= CR_MAX_PERCENT),
+        by_cr = sorted((p for p in cands if exceeds(p.cr_percent, CR_MAX_PERCENT)),
                        key=lambda p: -_nan_big(p.cr_percent))
         if by_i:
             cand, reason = by_i[0], f"I% = {by_i[0].insensitivity_percent:.4g}"
@@ -572,6 +572,11 @@ def determine_structure(structure: ModelStructure, responses: Iterable[Any],
                                      trial.j_ave))
             ps, result = trial_ps, trial
     return replace(result, log=tuple(log))
+
+
+def exceeds(value: float | None, limit: float) -> bool:
+    """True unless ``value`` is a number within ``limit`` (None and NaN exceed it)."""
+    return value is None or not value <= limit
 
 
 def _nan_big(v: float | None) -> float:

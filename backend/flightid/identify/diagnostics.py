@@ -50,7 +50,7 @@ UNSTABLE_GROWTH: float = 2.0
 _BAND_MODES = ("short period", "Dutch roll", "roll")
 
 
-def whiteness(residuals: Sequence[NDArray], max_lags: int = MAX_LAGS) -> list[float]:
+def whiteness(residuals: Sequence[NDArray[np.float64]], max_lags: int = MAX_LAGS) -> list[float]:
     """Per channel: fraction of autocorrelation lags 1..L (L = min(max_lags, N/4)) of each
     block's residual outside +-2/sqrt(N), averaged over the blocks (records)."""
     q = residuals[0].shape[1]
@@ -66,15 +66,15 @@ def whiteness(residuals: Sequence[NDArray], max_lags: int = MAX_LAGS) -> list[fl
     return (out / len(residuals)).tolist()
 
 
-def theil(measured: NDArray, predicted: NDArray) -> float:
+def theil(measured: NDArray[np.float64], predicted: NDArray[np.float64]) -> float:
     """Theil's inequality coefficient ``rms(z - y) / (rms(z) + rms(y))``."""
     num = np.sqrt(np.mean((measured - predicted) ** 2))
     den = np.sqrt(np.mean(measured**2)) + np.sqrt(np.mean(predicted**2))
     return float(num / den) if den > 0 else float("nan")
 
 
-def adequacy(*, free: Sequence[str], covariance: NDArray, ordinary_covariance: NDArray,
-             information: NDArray, residuals: Sequence[NDArray], model: StateSpaceModel,
+def adequacy(*, free: Sequence[str], covariance: NDArray[np.float64], ordinary_covariance: NDArray[np.float64],
+             information: NDArray[np.float64], residuals: Sequence[NDArray[np.float64]], model: StateSpaceModel,
              modes: Sequence[Mode], fit_records: Sequence[TransientRecord] = (),
              validation: Sequence[TransientRecord] = (), method: str = "") -> dict[str, Any]:
     """The diagnostics of the module docstring as a JSON-ready dict."""

@@ -60,7 +60,7 @@ class TransientRecord:
         return _columns(self.name, self.outputs, names, self.time_s.size, "output")
 
 
-def _columns(record: str, table: Mapping[str, NDArray], names: Sequence[str], n: int,
+def _columns(record: str, table: Mapping[str, NDArray[np.float64]], names: Sequence[str], n: int,
              what: str) -> NDArray[np.float64]:
     missing = [k for k in names if k not in table]
     if missing:

@@ -43,7 +43,7 @@ class Segment:
     end_s: float
 
 
-def _sliding_slope(t: NDArray, x: NDArray, n: int) -> NDArray:
+def _sliding_slope(t: NDArray[np.float64], x: NDArray[np.float64], n: int) -> NDArray[np.float64]:
     """Least-squares slope of x over a centred window of n samples (uniform t)."""
     k = np.arange(n) - (n - 1) / 2.0
     dt = t[1] - t[0]

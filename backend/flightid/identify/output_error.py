@@ -70,6 +70,7 @@ from flightid.identify.derivid import (
     ResponseCost,
     _affine,
     _physical,
+    exceeds,
 )
 from flightid.identify.fourier import TransientRecord, fourier_transform, frequency_grid
 from flightid.identify.structures import ModelStructure, ParameterSet, at_bound, fix_at_bounds, parameter_set
@@ -89,7 +90,11 @@ deviation, entering through the input matrix."""
 
 
 # --------------------------------------------------------------------------- the problems
-def _lstsq(A: NDArray, b: NDArray) -> NDArray:
+Weight = NDArray[np.inexact[Any]]
+"""A weight ``L^-1`` or a raw residual: real in the time domain, complex in the frequency domain."""
+
+
+def _lstsq(A: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
     """Least squares by the normal equations of the column-normalized ``A`` (tall, few
     columns: 20-50x faster than an SVD here); nearly dependent columns get a tiny ridge."""
     d = np.sqrt(np.einsum("ij,ij->j", A, A))
@@ -107,25 +112,26 @@ class _Problem:
 
     s0: float = 1.0
     outputs: tuple[str, ...]
+    options: dict[str, Any]
 
-    def whitened(self, model: StateSpaceModel, W: NDArray) -> list[NDArray]:
+    def whitened(self, model: StateSpaceModel, W: Weight) -> list[NDArray[np.float64]]:
         raise NotImplementedError
 
-    def weight(self, model: StateSpaceModel) -> NDArray:
+    def weight(self, model: StateSpaceModel) -> Weight:
         """``L^-1`` with ``L L^H`` the residual covariance (time) or spectral density."""
         v = np.concatenate(self.raw(model))
         C = (v.T @ np.conj(v)) / v.shape[0]
         C = 0.5 * (C + np.conj(C.T)) + 1e-12 * np.trace(C).real / C.shape[0] * np.eye(C.shape[0])
         return np.linalg.inv(np.linalg.cholesky(C))
 
-    def raw(self, model: StateSpaceModel) -> list[NDArray]:
+    def raw(self, model: StateSpaceModel) -> list[Weight]:
         raise NotImplementedError
 
     cost_factor: float = 0.5
     """J = cost_factor * (sum of squared whitened residuals): 1/2 in the time domain (T4),
     1 in the frequency domain (T3, ``e^H S^-1 e``)."""
 
-    def cost(self, blocks: Sequence[NDArray]) -> float:
+    def cost(self, blocks: Sequence[NDArray[np.float64]]) -> float:
         return self.cost_factor * float(sum(np.sum(b * b) for b in blocks))
 
 
@@ -134,10 +140,11 @@ class _FrequencyProblem(_Problem):
     cost_factor = 1.0
 
     def __init__(self, structure: ModelStructure, records: Sequence[TransientRecord],
-                 freq_radps: NDArray, x0: bool, x_end: bool, bias: bool) -> None:
+                 freq_radps: NDArray[np.float64], x0: bool, x_end: bool, bias: bool) -> None:
         self.outputs = structure.outputs
         self.w = freq_radps
-        self.data = []
+        self.data: list[tuple[NDArray[np.complex128], NDArray[np.complex128],
+                              NDArray[np.complex128], NDArray[np.complex128]]] = []
         for r in records:
             Z = fourier_transform(r.output_matrix(structure.outputs), r.dt_s, freq_radps)
             U = fourier_transform(r.input_matrix(structure.inputs), r.dt_s, freq_radps)
@@ -149,7 +156,8 @@ class _FrequencyProblem(_Problem):
         self.options = {"x0": x0, "x_end": x_end, "bias": bias,
                         "freq_radps": [float(w) for w in freq_radps]}
 
-    def _parts(self, model: StateSpaceModel) -> list[tuple[NDArray, NDArray | None]]:
+    def _parts(self, model: StateSpaceModel
+               ) -> list[tuple[NDArray[np.complex128], NDArray[np.complex128] | None]]:
         """Per record: complex residual before projection (K, p) and nuisance columns
         (K, p, n_beta)."""
         w = self.w
@@ -157,13 +165,13 @@ class _FrequencyProblem(_Problem):
         T = model.frequency_response(w)                            # (K, p, m)
         pade = (2.0 - 1j * w[:, None] * model.output_pade_s) / (2.0 + 1j * w[:, None]
                                                                  * model.output_pade_s)
-        Nx = None
+        Nx = np.zeros((w.size, len(self.outputs), 0), dtype=complex)
         x0, x_end, bias = self.flags
         if x0 or x_end:
             X = np.linalg.solve(s * model.M - model.F, np.broadcast_to(model.M + 0j, (
                 w.size, *model.M.shape)))
             Nx = pade[:, :, None] * ((model.H0 + s * model.H1) @ X - model.H1)  # (K, p, n)
-        out = []
+        out: list[tuple[NDArray[np.complex128], NDArray[np.complex128] | None]] = []
         p = len(self.outputs)
         for Z, U, eT, const in self.data:
             e = Z - np.einsum("kpm,km->kp", T, U)
@@ -177,11 +185,12 @@ class _FrequencyProblem(_Problem):
             out.append((e, np.concatenate(cols, axis=2) if cols else None))
         return out
 
-    def raw(self, model: StateSpaceModel) -> list[NDArray]:
+    def raw(self, model: StateSpaceModel) -> list[Weight]:
         return [self._solve(e, phi, np.eye(len(self.outputs)))[1] for e, phi in self._parts(model)]
 
     @staticmethod
-    def _solve(e: NDArray, phi: NDArray | None, W: NDArray) -> tuple[NDArray, NDArray]:
+    def _solve(e: NDArray[np.complex128], phi: NDArray[np.complex128] | None, W: Weight
+               ) -> tuple[NDArray[np.float64], NDArray[np.complex128]]:
         """(whitened real residual (K, 2p), unwhitened complex residual (K, p)) after the
         nuisance terms are fitted in the whitened metric."""
         ew = e @ W.T
@@ -197,11 +206,11 @@ class _FrequencyProblem(_Problem):
             e = e - phi @ beta
         return np.concatenate([rw.real, rw.imag], axis=1), e
 
-    def whitened(self, model: StateSpaceModel, W: NDArray) -> list[NDArray]:
+    def whitened(self, model: StateSpaceModel, W: Weight) -> list[NDArray[np.float64]]:
         return [self._solve(e, phi, W)[0] for e, phi in self._parts(model)]
 
 
-def _foh(model: StateSpaceModel, dt: float) -> tuple[NDArray, ...]:
+def _foh(model: StateSpaceModel, dt: float) -> tuple[NDArray[np.float64], ...]:
     """Discrete (A, B, C, D, G2) of the Pade-augmented model with first-order-hold inputs, in
     the shifted state ``x~ = x - G2 u`` that makes it a standard discrete system:
     ``x+ = Ad x + G1 u_k + G2 (u_k+1 - u_k)`` with ``G1 = int_0^dt e^(As) ds B`` and
@@ -230,8 +239,8 @@ def _foh(model: StateSpaceModel, dt: float) -> tuple[NDArray, ...]:
     return Ad, Ad @ G2 + G1 - G2, C, C @ G2 + D, G2
 
 
-def _lsim(A: NDArray, B: NDArray, C: NDArray, D: NDArray, u: NDArray,
-          z0: NDArray | None = None) -> tuple[NDArray, NDArray]:
+def _lsim(A: NDArray[np.float64], B: NDArray[np.float64], C: NDArray[np.float64], D: NDArray[np.float64], u: NDArray[np.float64],
+          z0: NDArray[np.float64] | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Discrete ``x+ = A x + B u``, ``y = C x + D u`` from ``x_0 = z0`` (default 0) by modal
     first-order recursions (C speed); returns (y (N, p), free-response matrix (N, p, n):
     the output for each unit initial state)."""
@@ -275,11 +284,11 @@ class _TimeProblem(_Problem):
         self.flags = (x0, bias)
         self.options = {"x0": x0, "bias": bias, "stabilize": "always" if stabilize else "never"}
         self.stabilize = stabilize
-        self.R = None  # residual covariance for the filter gain (the weighting's)
+        self.R: NDArray[np.float64] | None = None  # residual covariance for the filter gain (the weighting's)
         std = np.concatenate([d[1] for d in self.data]).std(axis=0)
         self.sigma_u = PROCESS_NOISE_FRACTION * np.where(std > 0, std, 1.0)
 
-    def _gain(self, A: NDArray, B: NDArray, C: NDArray) -> NDArray:
+    def _gain(self, A: NDArray[np.float64], B: NDArray[np.float64], C: NDArray[np.float64]) -> NDArray[np.float64]:
         p = C.shape[0]
         R = self.R if self.R is not None else np.eye(p)
         Q = (B * self.sigma_u**2) @ B.T + 1e-9 * np.eye(A.shape[0])
@@ -289,7 +298,7 @@ class _TimeProblem(_Problem):
             raise FlightIdError("filter_gain", f"no stabilizing filter gain ({err})") from None
         return A @ P @ C.T @ np.linalg.inv(C @ P @ C.T + R)
 
-    def _parts(self, model: StateSpaceModel) -> list[tuple[NDArray, NDArray | None]]:
+    def _parts(self, model: StateSpaceModel) -> list[tuple[NDArray[np.float64], NDArray[np.float64] | None]]:
         x0, bias = self.flags
         out = []
         for t, U, Z, dt in self.data:
@@ -320,8 +329,9 @@ class _TimeProblem(_Problem):
         return out
 
     @staticmethod
-    def _solve(e: NDArray, phi: NDArray | None, W: NDArray) -> tuple[NDArray, NDArray]:
-        ew = e @ W.T
+    def _solve(e: NDArray[np.float64], phi: NDArray[np.float64] | None, W: Weight
+               ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        ew = np.real(e @ W.T)  # W is real here: a no-op that tells the type
         if phi is None:
             return ew, e
         N, p = e.shape
@@ -329,13 +339,13 @@ class _TimeProblem(_Problem):
         beta = _lstsq(pw.reshape(N * p, -1), ew.ravel())
         return ew - pw @ beta, e - phi @ beta
 
-    def raw(self, model: StateSpaceModel) -> list[NDArray]:
+    def raw(self, model: StateSpaceModel) -> list[Weight]:
         return [self._solve(e, phi, np.eye(len(self.outputs)))[1] for e, phi in self._parts(model)]
 
-    def whitened(self, model: StateSpaceModel, W: NDArray) -> list[NDArray]:
+    def whitened(self, model: StateSpaceModel, W: Weight) -> list[NDArray[np.float64]]:
         return [self._solve(e, phi, W)[0] for e, phi in self._parts(model)]
 
-    def weight(self, model: StateSpaceModel) -> NDArray:
+    def weight(self, model: StateSpaceModel) -> Weight:
         W = super().weight(model)
         if self.stabilize:
             L = np.linalg.inv(W)
@@ -350,9 +360,9 @@ class _Space:
 
     structure: ModelStructure
     ps: ParameterSet
-    c: NDArray
-    P: NDArray
-    scale: NDArray
+    c: NDArray[np.float64]
+    P: NDArray[np.float64]
+    scale: NDArray[np.float64]
 
     @classmethod
     def of(cls, structure: ModelStructure, ps: ParameterSet) -> _Space:
@@ -360,15 +370,16 @@ class _Space:
         theta0 = np.array([ps.values[k] for k in ps.free], dtype=float)
         return cls(structure, ps, c, P, np.where(np.abs(theta0) > 0, np.abs(theta0), 0.01))
 
-    def model(self, theta: NDArray) -> StateSpaceModel:
+    def model(self, theta: NDArray[np.float64]) -> StateSpaceModel:
         return self.structure.build_vector(_physical(self.structure, self.c + self.P @ theta))
 
     @property
-    def theta0(self) -> NDArray:
+    def theta0(self) -> NDArray[np.float64]:
         return np.array([self.ps.values[k] for k in self.ps.free], dtype=float)
 
 
-def _minimise(problem: _Problem, space: _Space, theta: NDArray) -> tuple[NDArray, NDArray, str]:
+def _minimise(problem: _Problem, space: _Space, theta: NDArray[np.float64]
+              ) -> tuple[NDArray[np.float64], Weight, str]:
     """Relaxation (weights fixed, LM, update weights); returns (theta, W, message)."""
     W = problem.weight(space.model(theta))
     J_prev, message = math.inf, "no free parameters"
@@ -376,7 +387,7 @@ def _minimise(problem: _Problem, space: _Space, theta: NDArray) -> tuple[NDArray
         if theta.size:
             n_res = sum(b.size for b in problem.whitened(space.model(theta), W))
 
-            def res(x: NDArray, W: NDArray = W, n_res: int = n_res) -> NDArray:
+            def res(x: NDArray[np.float64], W: Weight = W, n_res: int = n_res) -> NDArray[np.float64]:
                 try:
                     return np.concatenate([b.ravel() for b in problem.whitened(
                         space.model(x * space.scale), W)])
@@ -420,7 +431,7 @@ def _fit(problem: _Problem, structure: ModelStructure, ps: ParameterSet, method:
     return _result(problem, space, theta, W, method, msg, validation, band_records)
 
 
-def _result(problem: _Problem, space: _Space, theta: NDArray, W: NDArray, method: str,
+def _result(problem: _Problem, space: _Space, theta: NDArray[np.float64], W: NDArray[np.float64], method: str,
             message: str, validation: Sequence[TransientRecord],
             band_records: Sequence[TransientRecord]) -> PointModelResult:
     structure, ps = space.structure, space.ps
@@ -477,9 +488,9 @@ def _result(problem: _Problem, space: _Space, theta: NDArray, W: NDArray, method
                   for b in range(a + 1, nf) if abs(corr[a, b]) > CORRELATION_MAX)
     flags = GuidelineFlags(
         True, (),
-        tuple(p.name for p in rows if p.status == "free" and not p.cr_percent <= CR_MAX_PERCENT),
+        tuple(p.name for p in rows if p.status == "free" and exceeds(p.cr_percent, CR_MAX_PERCENT)),
         tuple(p.name for p in rows if p.status == "free"
-              and not p.insensitivity_percent <= INSENSITIVITY_MAX_PERCENT), pairs)
+              and exceeds(p.insensitivity_percent, INSENSITIVITY_MAX_PERCENT)), pairs)
     ev = model.eigenvalues()
     axis = structure.axis
     modes = (name_modes(ev, axis, matrix=model.to_abcd()[0], states=model.states)
@@ -494,7 +505,7 @@ def _result(problem: _Problem, space: _Space, theta: NDArray, W: NDArray, method
                             method=method, diagnostics=diag)
 
 
-def _output_costs(problem: _Problem, blocks: Sequence[NDArray],
+def _output_costs(problem: _Problem, blocks: Sequence[NDArray[np.float64]],
                   records: Sequence[TransientRecord]) -> tuple[ResponseCost, ...]:
     """Cost share of each output (whitened residual energy of its channel(s)), as
     ResponseCost rows with ``input = "all"``."""
@@ -529,7 +540,7 @@ def fourier_output_error(structure: ModelStructure, records: Sequence[TransientR
                          parameters: ParameterSet | None = None, *,
                          start: Mapping[str, float] | None = None,
                          config: Mapping[str, Any] | None = None,
-                         freq_radps: NDArray | None = None, x0: bool = False,
+                         freq_radps: NDArray[np.float64] | None = None, x0: bool = False,
                          x_end: bool = True, bias: bool = True, n_starts: int = 1,
                          start_spread: float = 0.3,
                          validation: Sequence[TransientRecord] = ()) -> PointModelResult:

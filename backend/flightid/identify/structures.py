@@ -31,7 +31,7 @@ Parameter names: axis letter + the input name in lower case (``Xde``, ``Zdf``, `
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from functools import cached_property
 from typing import Any, Literal
@@ -41,6 +41,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from flightid.conventions import DEG, G_FTPS2
 from flightid.errors import FlightIdError
+from flightid.linear.modes import Axis
 from flightid.linear.statespace import StateSpaceModel
 
 R2D: float = 1.0 / DEG
@@ -91,7 +92,8 @@ def reference_trim(trim: Any) -> ReferenceTrim:
     ``Theta0`` (ft/s, ft/s, rad), e.g. ``LinearAirframe.longitudinal``."""
     if isinstance(trim, ReferenceTrim):
         return trim
-    get = trim.get if isinstance(trim, Mapping) else (lambda k, d=None: getattr(trim, k, d))
+    get: Callable[[str], Any] = (trim.get if isinstance(trim, Mapping)
+                                 else lambda k: getattr(trim, k, None))
     try:
         return ReferenceTrim(float(get("U0")), float(get("W0")), float(get("Theta0")))
     except (TypeError, ValueError):
@@ -122,7 +124,7 @@ class ModelStructure:
     outputs: tuple[str, ...]
     parameters: Mapping[str, tuple[Entry, ...]]
     fixed: tuple[Entry, ...] = ()
-    axis: str | None = None
+    axis: Axis | None = None
     """"longitudinal" or "lateral" for mode naming, None otherwise."""
 
     def __post_init__(self) -> None:
@@ -150,7 +152,7 @@ class ModelStructure:
         return MATRICES.index(e.matrix), rows[e.matrix].index(r), cols[e.matrix].index(c)
 
     @cached_property
-    def _layout(self) -> tuple[list[tuple[int, int]], list[int], NDArray, NDArray]:
+    def _layout(self) -> tuple[list[tuple[int, int]], list[int], NDArray[np.float64], NDArray[np.float64]]:
         n, m, p = len(self.states), len(self.inputs), len(self.outputs)
         shapes = [(n, n), (n, n), (n, m), (p, n), (p, n), (1, m), (p, 1)]
         offsets = list(np.cumsum([0] + [a * b for a, b in shapes]))
@@ -185,8 +187,9 @@ class ModelStructure:
         shapes, offsets, base, E = self._layout
         v = base + E @ np.asarray(theta, dtype=float)
         mats = [v[offsets[k]:offsets[k + 1]].reshape(shapes[k]) for k in range(len(shapes))]
-        return StateSpaceModel(*mats[:5], self.states, self.inputs, self.outputs,
-                               input_delay_s=mats[5].ravel(), output_pade_s=mats[6].ravel())
+        M, F, G, H0, H1, delay, pade = mats
+        return StateSpaceModel(M, F, G, H0, H1, self.states, self.inputs, self.outputs,
+                               input_delay_s=delay.ravel(), output_pade_s=pade.ravel())
 
     def with_outputs(self, outputs: Sequence[str]) -> ModelStructure:
         """The same structure keeping only ``outputs`` (fixed entries of other outputs dropped)."""
@@ -293,8 +296,8 @@ def longitudinal_structure(trim: Any, inputs: Sequence[str] = ("de", "df", "dT")
     g = G_FTPS2
     params: dict[str, tuple[Entry, ...]] = {}
     for a, row in (("X", "u"), ("Z", "w"), ("M", "q")):
-        for s in ("u", "w", "q"):
-            params[a + s] = (Entry("F", row, s),)
+        for st in ("u", "w", "q"):
+            params[a + st] = (Entry("F", row, st),)
     for a, row in (("X", "u"), ("Z", "w"), ("M", "q")):
         for i in inputs:
             params[derivative_name(a, i)] = (Entry("G", row, i),)
@@ -336,8 +339,8 @@ def lateral_structure(trim: Any, inputs: Sequence[str] = ("da", "dh", "dr"),
     g = G_FTPS2
     params: dict[str, tuple[Entry, ...]] = {}
     for a, row in (("Y", "v"), ("L", "p"), ("N", "r")):
-        for s in ("v", "p", "r"):
-            params[a + s] = (Entry("F", row, s),)
+        for st in ("v", "p", "r"):
+            params[a + st] = (Entry("F", row, st),)
     for a, row in (("Y", "v"), ("L", "p"), ("N", "r")):
         for i in inputs:
             params[derivative_name(a, i)] = (Entry("G", row, i),)
@@ -555,10 +558,11 @@ _AXIS_LETTERS = {"longitudinal": ("X", "Z", "M"), "lateral": ("Y", "L", "N")}
 
 def _absent_input_parameters(structure: ModelStructure) -> set[str]:
     """Derivative and delay names of the axis' inputs that ``structure`` does not have."""
-    if structure.axis not in AXIS_INPUTS:
+    axis = structure.axis
+    if axis is None or axis not in AXIS_INPUTS:
         return set()
-    missing = [i for i in AXIS_INPUTS[structure.axis] if i not in structure.inputs]
-    return ({derivative_name(a, i) for a in _AXIS_LETTERS[structure.axis] for i in missing}
+    missing = [i for i in AXIS_INPUTS[axis] if i not in structure.inputs]
+    return ({derivative_name(a, i) for a in _AXIS_LETTERS[axis] for i in missing}
             | {"tau_" + i.lower() for i in missing})
 
 

@@ -14,7 +14,9 @@ CR_i = sqrt((H^-1)_ii), insensitivity I_i = 1/sqrt(H_ii).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -90,7 +92,8 @@ def factor(poly: ArrayLike) -> tuple[Factor, ...]:
     return tuple(out)
 
 
-def _model(theta: NDArray[np.float64], m: int, n: int, s: NDArray[np.complex128], delay: bool):
+def _model(theta: NDArray[np.float64], m: int, n: int, s: NDArray[np.complexfloating[Any, Any]],
+           delay: bool) -> NDArray[np.complex128]:
     num = theta[0] * np.concatenate([[1.0], theta[1 : 1 + m]])
     den = np.concatenate([[1.0], theta[1 + m : 1 + m + n]])
     tau = theta[-1] if delay else 0.0
@@ -152,7 +155,8 @@ def fit_transfer_function(
         b = _poly_from_roots((spread * jitter)[:m])
         a = _poly_from_roots((spread * jitter)[::-1][:n])
         tau0 = [min(max(0.0 if k == 0 else rng.uniform(0.0, 0.1), tau_bounds_s[0]), tau_bounds_s[1])]
-        theta = np.concatenate([[1.0], b, a] + ([tau0] if delay else []))
+        parts: list[ArrayLike] = [[1.0], b, a, *([tau0] if delay else [])]
+        theta = np.concatenate(parts)
         # gain (and sign) matching the data at the band's middle point
         mid = points.n_omega // 2
         ratio = points.response[mid] / _model(theta, m, n, s[mid : mid + 1], delay)[0]
@@ -188,7 +192,8 @@ def fit_transfer_function(
     )
 
 
-def _jacobian(fun, theta: NDArray[np.float64]) -> NDArray[np.float64]:
+def _jacobian(fun: Callable[[NDArray[np.float64]], NDArray[np.float64]], theta: NDArray[np.float64]
+              ) -> NDArray[np.float64]:
     """Central-difference Jacobian, relative step 1e-6 (docs/method.md §8.5)."""
     cols = []
     for i in range(theta.size):

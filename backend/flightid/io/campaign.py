@@ -493,8 +493,8 @@ def _parse_doc(doc: Mapping[str, Any], path: Path) -> tuple[Campaign | None, lis
             p.add(Code.UNKNOWN_LOADING, f"loading {loading!r} is not defined", f"{where}.loading")
         if tid is not None and tid in test_points:
             p.add(Code.DUPLICATE_ID, f"test point {tid!r} defined twice", f"{where}.id")
-        if None not in (tid, alt, kias, loading):
-            test_points[tid] = TestPoint(tid, alt, kias, loading)  # type: ignore[arg-type]
+        if tid is not None and alt is not None and kias is not None and loading is not None:
+            test_points[tid] = TestPoint(tid, alt, kias, loading)
     records: list[RecordEntry] = []
     seen: dict[tuple[str, str | None], str] = {}
     tables = p.tables(doc, "record")

@@ -297,7 +297,7 @@ def _read_bytes(path: Path, max_bytes: int) -> bytes:
                             file=path.name) from None
 
 
-def atomic_write(path: Path, write: Callable[[Path], None]) -> None:
+def atomic_write(path: Path, write: Callable[[Path], object]) -> None:
     """Write through a temporary file in the target directory, then ``os.replace``."""
     path = Path(path)
     tmp: Path | None = None
@@ -474,10 +474,11 @@ def _header_units(csvt: _CsvText, names_units: list[tuple[str, str | None]],
     for j, cell in enumerate(first):
         cell = cell.strip().strip("[]()").strip()
         col = names_units[j][0]
-        if units[j] is None:
+        unit = units[j]
+        if unit is None:
             units[j] = cell
         elif cell and U.normalize_unit(cell, file=file, row=line, column=col) != U.normalize_unit(
-                units[j], file=file, row=csvt.header_line, column=col):
+                unit, file=file, row=csvt.header_line, column=col):
             raise FlightIdError(Code.UNIT_MISMATCH, f"unit row says {cell!r}, header says "
                                 f"{units[j]!r}", file=file, row=line, column=col)
     return units

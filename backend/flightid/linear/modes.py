@@ -105,7 +105,7 @@ def participation(matrix: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     return lam, P / np.maximum(P.sum(axis=0, keepdims=True), 1e-300)
 
 
-def name_modes(eigenvalues: ArrayLike, axis: Axis, *, matrix: ArrayLike | None = None,
+def name_modes(eigenvalues: ArrayLike | None, axis: Axis, *, matrix: ArrayLike | None = None,
                states: tuple[str, ...] | None = None) -> tuple[Mode, ...]:
     """Name the roots of a longitudinal or lateral model (rules in the module docstring).
 
@@ -115,6 +115,8 @@ def name_modes(eigenvalues: ArrayLike, axis: Axis, *, matrix: ArrayLike | None =
     if axis not in _FAMILIES:
         raise ValueError(f"axis must be 'longitudinal' or 'lateral', got {axis!r}")
     if matrix is None:
+        if eigenvalues is None:
+            raise ValueError("name_modes needs eigenvalues or a matrix")
         return _name_by_magnitude(eigenvalues, axis)
     lam, P = participation(matrix)
     states = tuple(states or _STATES[axis])

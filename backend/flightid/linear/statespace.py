@@ -166,7 +166,7 @@ class StateSpaceModel:
             x[k + 1] = Ad @ x[k] + Bd @ Ud[k]
         return x @ C.T + Ud @ D.T
 
-    def _input_matrix(self, n_t: int, u: ArrayLike | Mapping[str, ArrayLike]) -> NDArray:
+    def _input_matrix(self, n_t: int, u: ArrayLike | Mapping[str, ArrayLike]) -> NDArray[np.float64]:
         if isinstance(u, Mapping):
             missing = [name for name in self.inputs if name not in u]
             if missing:

@@ -16,6 +16,7 @@ clipped to [T_max / 8, T_max], n_w log-spaced.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -65,7 +66,8 @@ def combine(
     eps: NDArray[np.float64],
     valid: NDArray[np.bool_],
     p: float = WEIGHT_EXPONENT,
-) -> tuple[NDArray, NDArray, NDArray, NDArray, NDArray, NDArray]:
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.complex128], NDArray[np.complex128],
+           NDArray[np.float64], NDArray[np.float64]]:
     """Closed-form composite (docs/method.md §4.1) over axis 0 (windows) of arrays (n_w, n_f, ...).
 
     ``valid`` is (n_w, n_f). Returns (G_xx,c, G_yy,c, G_xy,c, H_c, gamma^2_c, eps_c); entries
@@ -96,7 +98,7 @@ def composite_arrays(
     *,
     cond_max: float = COND_MAX,
     p: float = WEIGHT_EXPONENT,
-) -> dict[str, NDArray]:
+) -> dict[str, NDArray[Any]]:
     """Composite of the windows' conditioned spectra as arrays (freq, output, input), on the union
     band only: keys freq_radps, H, coherence, random_error, multiple_coherence (freq, output),
     flagged (freq,), Gii_r and Gyy_r (composite conditioned autospectra, per Hz). The composite
