@@ -16,7 +16,10 @@ $(STAMP): pyproject.toml constraints.txt
 
 install: $(STAMP)
 
+# Lint and types first: they fail in seconds, the suite takes minutes.
 test: $(STAMP)
+	$(VENV)/bin/ruff check backend/flightid bench tests examples
+	$(VENV)/bin/mypy
 	$(PY) -m pytest -q
 
 demo: $(STAMP)

@@ -243,7 +243,8 @@ class Airframe:
         out = cls.__new__(cls)
         out.loading = tuple(a.loading for a in airframes)  # type: ignore[assignment]
         out.geometry, out.aero = first.geometry, first.aero
-        out.mass_slug = np.array([a.mass_slug for a in airframes])  # type: ignore[assignment]  # stacked: one per airframe
+        # stacked: one mass per airframe where a single airframe has a float
+        out.mass_slug = np.array([a.mass_slug for a in airframes])  # type: ignore[assignment]
         out.inertia_slugft2 = np.array([a.inertia_slugft2 for a in airframes])
         out._inertia_inv = np.array([a._inertia_inv for a in airframes])
         out.r_ref_ft = np.array([a.r_ref_ft for a in airframes])

@@ -179,7 +179,8 @@ class ClosedLoop:
     outputs: tuple[str, ...]
     inputs: tuple[str, ...] = REFERENCES
 
-    def eigenvalues(self) -> NDArray[np.complex128]:
+    def eigenvalues(self) -> NDArray[np.inexact[Any]]:
+        """Closed-loop eigenvalues (rad/s): a real array when every root is real."""
         return np.linalg.eigvals(self.A)
 
     def frequency_response(self, freq_radps: NDArray[np.float64], output: str, input: str

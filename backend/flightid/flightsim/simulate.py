@@ -225,12 +225,12 @@ def simulate_batch(cases: Sequence[SimCase], fcs: FcsConfig = FcsConfig(),
         ref_log["dlon"], ref_log["dlat"] = sticks[:n, i, 0], sticks[:n, i, 1]
         ref_log["dthrt"] = throttle[:n, i, 0]
         surfaces = {s: X[:n, i, 14 + j] for j, s in enumerate(SURFACES)}
-        vane = {"alpha": vanes[:n, i, 0], "beta": vanes[:n, i, 1]}
-        channels = log_channels(truth_at_sensor, vane, ref_log, surfaces, a2, sensors,
+        vane_log = {"alpha": vanes[:n, i, 0], "beta": vanes[:n, i, 1]}
+        channels = log_channels(truth_at_sensor, vane_log, ref_log, surfaces, a2, sensors,
                                 np.random.default_rng(streams[i][2]))
         truth = dict(truth)
         a_true, b_true = _air_angles_deg(xs, wind)
         truth.update(alpha_vane_true=a_true, beta_vane_true=b_true,
                      **{f"{g}_gust": wind[:, j] for j, g in enumerate("uvw")})
-        results.append(SimResult(c.name, np.arange(n) * dt_frame, channels, truth))
+        results.append(SimResult(c.name, dt_frame * np.arange(n, dtype=np.float64), channels, truth))
     return results

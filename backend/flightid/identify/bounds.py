@@ -42,7 +42,8 @@ def ordinary_covariance(blocks: Sequence[tuple[NDArray[np.float64], NDArray[np.f
     return s0 * np.linalg.pinv(information(blocks), rcond=1e-14)
 
 
-def colored_covariance(blocks: Sequence[tuple[NDArray[np.float64], NDArray[np.float64]]]) -> NDArray[np.float64]:
+def colored_covariance(blocks: Sequence[tuple[NDArray[np.float64], NDArray[np.float64]]]
+                       ) -> NDArray[np.float64]:
     """The colored-residual covariance of the module docstring."""
     A_inv = np.linalg.pinv(information(blocks), rcond=1e-14)
     n = A_inv.shape[0]

@@ -79,8 +79,8 @@ def merge_config(default: Mapping[str, Any], spec: Any) -> dict[str, Any]:
     """``default`` with a manifest ``[[identification]]`` spec
     (:class:`flightid.io.campaign.IdentificationSpec`) applied on top: a parameter the spec
     names takes the spec's status only."""
-    cfg = {"fixed": dict(default.get("fixed", {})),
-           "constraints": list(default.get("constraints", [])), "eliminated": []}
+    cfg: dict[str, Any] = {"fixed": dict(default.get("fixed", {})),
+                           "constraints": list(default.get("constraints", [])), "eliminated": []}
     if spec is None:
         return cfg
     named = set(spec.fixed) | set(spec.eliminated) | set(spec.free) | \

@@ -417,8 +417,8 @@ def _fit(fit: _Fit, ps: ParameterSet, n_starts: int, spread: float, max_nfev: in
                    "parameters")
 
 
-def _result(fit: _Fit, ps: ParameterSet, theta: NDArray[np.float64], c: NDArray[np.float64], P: NDArray[np.float64], scale: NDArray[np.float64],
-            message: str) -> PointModelResult:
+def _result(fit: _Fit, ps: ParameterSet, theta: NDArray[np.float64], c: NDArray[np.float64],
+            P: NDArray[np.float64], scale: NDArray[np.float64], message: str) -> PointModelResult:
     full = _physical(fit.structure, c + P @ theta)
     model = fit.structure.build_vector(full)
     r = fit.residuals(model)
@@ -490,7 +490,8 @@ def _result(fit: _Fit, ps: ParameterSet, theta: NDArray[np.float64], c: NDArray[
                             j_total, j_ave, model, ev, modes, flags, n_res, str(message))
 
 
-def _colored_covariance(fit: _Fit, r: NDArray[np.float64], S: NDArray[np.float64], a: NDArray[np.float64]) -> NDArray[np.float64]:
+def _colored_covariance(fit: _Fit, r: NDArray[np.float64], S: NDArray[np.float64], a: NDArray[np.float64]
+                        ) -> NDArray[np.float64]:
     """Covariance of the free parameters corrected for colored residuals (docs/method.md §8.5):
     ``(S'S)^-1 S' R S (S'S)^-1 N/(N - n_p)`` with R block-diagonal, one block per residual
     sequence (the magnitude terms of one response, its phase terms), each the Toeplitz matrix of

@@ -73,8 +73,9 @@ def theil(measured: NDArray[np.float64], predicted: NDArray[np.float64]) -> floa
     return float(num / den) if den > 0 else float("nan")
 
 
-def adequacy(*, free: Sequence[str], covariance: NDArray[np.float64], ordinary_covariance: NDArray[np.float64],
-             information: NDArray[np.float64], residuals: Sequence[NDArray[np.float64]], model: StateSpaceModel,
+def adequacy(*, free: Sequence[str], covariance: NDArray[np.float64],
+             ordinary_covariance: NDArray[np.float64], information: NDArray[np.float64],
+             residuals: Sequence[NDArray[np.float64]], model: StateSpaceModel,
              modes: Sequence[Mode], fit_records: Sequence[TransientRecord] = (),
              validation: Sequence[TransientRecord] = (), method: str = "") -> dict[str, Any]:
     """The diagnostics of the module docstring as a JSON-ready dict."""

@@ -239,8 +239,9 @@ def _foh(model: StateSpaceModel, dt: float) -> tuple[NDArray[np.float64], ...]:
     return Ad, Ad @ G2 + G1 - G2, C, C @ G2 + D, G2
 
 
-def _lsim(A: NDArray[np.float64], B: NDArray[np.float64], C: NDArray[np.float64], D: NDArray[np.float64], u: NDArray[np.float64],
-          z0: NDArray[np.float64] | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+def _lsim(A: NDArray[np.float64], B: NDArray[np.float64], C: NDArray[np.float64], D: NDArray[np.float64],
+          u: NDArray[np.float64], z0: NDArray[np.float64] | None = None
+          ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Discrete ``x+ = A x + B u``, ``y = C x + D u`` from ``x_0 = z0`` (default 0) by modal
     first-order recursions (C speed); returns (y (N, p), free-response matrix (N, p, n):
     the output for each unit initial state)."""
@@ -288,7 +289,8 @@ class _TimeProblem(_Problem):
         std = np.concatenate([d[1] for d in self.data]).std(axis=0)
         self.sigma_u = PROCESS_NOISE_FRACTION * np.where(std > 0, std, 1.0)
 
-    def _gain(self, A: NDArray[np.float64], B: NDArray[np.float64], C: NDArray[np.float64]) -> NDArray[np.float64]:
+    def _gain(self, A: NDArray[np.float64], B: NDArray[np.float64], C: NDArray[np.float64]
+              ) -> NDArray[np.float64]:
         p = C.shape[0]
         R = self.R if self.R is not None else np.eye(p)
         Q = (B * self.sigma_u**2) @ B.T + 1e-9 * np.eye(A.shape[0])
@@ -431,7 +433,7 @@ def _fit(problem: _Problem, structure: ModelStructure, ps: ParameterSet, method:
     return _result(problem, space, theta, W, method, msg, validation, band_records)
 
 
-def _result(problem: _Problem, space: _Space, theta: NDArray[np.float64], W: NDArray[np.float64], method: str,
+def _result(problem: _Problem, space: _Space, theta: NDArray[np.float64], W: Weight, method: str,
             message: str, validation: Sequence[TransientRecord],
             band_records: Sequence[TransientRecord]) -> PointModelResult:
     structure, ps = space.structure, space.ps

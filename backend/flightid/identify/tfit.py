@@ -214,7 +214,7 @@ def fit_response(
     *,
     band_radps: tuple[float, float] | None = None,
     min_coherence: float = MIN_COHERENCE,
-    **kwargs,
+    **kwargs: Any,
 ) -> TransferFunctionFit:
     """Fit a measured response over ``band_radps`` (default: the band of
     :func:`flightid.identify.band.fit_band`), sampled at the 20 CIFER fit points."""

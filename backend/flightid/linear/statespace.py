@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import cast
 
 import numpy as np
 import scipy.linalg
@@ -92,8 +93,9 @@ class StateSpaceModel:
     # ----------------------------------------------------------------- matrices
     def to_abcd(self) -> tuple[NDArray[np.float64], ...]:
         """(A, B, C, D) with A = M^-1 F, B = M^-1 G, C = H0 + H1 A, D = H1 B (delays left out)."""
-        A = np.linalg.solve(self.M, self.F)
-        B = np.linalg.solve(self.M, self.G)
+        # numpy's stubs widen solve() of float64 to floating[Any]
+        A = cast(NDArray[np.float64], np.linalg.solve(self.M, self.F))
+        B = cast(NDArray[np.float64], np.linalg.solve(self.M, self.G))
         return A, B, self.H0 + self.H1 @ A, self.H1 @ B
 
     def augmented_abcd(self) -> tuple[NDArray[np.float64], ...]:

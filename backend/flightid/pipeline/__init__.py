@@ -97,7 +97,8 @@ from pathlib import Path
 from typing import Any
 
 from flightid.io.records import atomic_write
-from flightid.pipeline.common import Cancel, Cancelled, Progress, Run, jsonable
+from flightid.jsonutil import jsonable
+from flightid.pipeline.common import Cancel, Cancelled, Progress, Run
 
 SCHEMA_VERSION: int = 1
 

@@ -56,7 +56,7 @@ def run_checks(records: Sequence[Any], dt_s: float | None, trim: Mapping[str, fl
     rep = kinematic_checks(list(records), dt_s, U0_ftps=trim["U0"],
                            Theta0_deg=trim["theta_deg"], W0_ftps=trim["W0"],
                            checks=None if checks is None else list(checks))
-    return dict(getattr(rep, "checks", rep))
+    return dict(rep.checks)
 
 
 def references_present(records: Sequence[Any], candidates: Sequence[str]) -> list[str]:
@@ -85,9 +85,11 @@ def axis_channels(axis: str) -> tuple[tuple[str, ...], tuple[str, ...]]:
 
 def correlation(records: Sequence[Any], dt_s: float, surfaces: Sequence[str],
                 references: Sequence[str], n_freq: int | None = None) -> Any:
-    kw = {} if n_freq is None else {"n_freq": n_freq}
+    if n_freq is None:
+        return input_correlation(list(records), dt_s, list(surfaces),
+                                 references=list(references) or None)
     return input_correlation(list(records), dt_s, list(surfaces),
-                             references=list(references) or None, **kw)
+                             references=list(references) or None, n_freq=n_freq)
 
 
 def correlation_dict(rep: Any) -> dict[str, Any]:
@@ -149,8 +151,8 @@ def checks_stage(run: Run, test_points: Sequence[str], trims: Mapping[str, Mappi
                 except FlightIdError as err:
                     entry["consistency_error"] = str(err)
             axis = "longitudinal" if e.axis in ("pitch", "flaperon", "throttle") else "lateral"
-            surf, refs = axis_channels(axis)
-            surf = surfaces_present([r], surf)
+            surf_all, refs = axis_channels(axis)
+            surf = surfaces_present([r], surf_all)
             if len(surf) >= 2 and not repeat:
                 try:
                     entry["correlation"] = correlation_dict(correlation(

@@ -22,6 +22,7 @@ from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from flightid.conventions import DEG
 from flightid.errors import FlightIdError
@@ -61,7 +62,7 @@ def lss_for_point(run: Run, test_point: str, trim: Mapping[str, float], mass_slu
     sig = {c: rec[c] for c in LSS_CHANNELS if c in rec.channels}
     means = average_segments(t, sig, segs)
     alpha = means["alpha"] / alpha_scale
-    controls = {c: means[c] for c in ("de", "df", "dT") if c in means}
+    controls: dict[str, NDArray[np.float64]] = {c: means[c] for c in ("de", "df", "dT") if c in means}
     form = "stabilized (theta gradient)"
     if all(c in rec.channels for c in ("ax", "az", "q", "h")):
         # equation error over every sample of the record (segments and the moves between

@@ -40,7 +40,8 @@ def start_run(campaign_path: Path, out_dir: Path, progress: Progress | None, can
     point and axis for this run (checked as the manifest's are; recorded in
     ``results["identification_overrides"]``). ``read_options``: ``{"mapping": ..., "units": ...}``
     for every record, under the manifest's own (:func:`flightid.io.campaign.load_campaign`)."""
-    opts = {k: dict(v) for k, v in (read_options or {}).items() if k in ("mapping", "units")}
+    opts: dict[str, Any] = {k: dict(v) for k, v in (read_options or {}).items()
+                            if k in ("mapping", "units")}
     results: dict[str, Any] = {
         "schema_version": SCHEMA_VERSION, "software_version": __version__,
         "campaign_file": str(campaign_path),
@@ -213,8 +214,8 @@ def run_until(run: Run, results: dict[str, Any], last: str, params: Mapping[str,
                     try:
                         ar = axis_responses(run, tp, axis, outs)
                     except FlightIdError as err:
-                        loading = run.campaign.test_points[tp].loading
-                        _failure(results, run, f"{tp}/{loading}/{axis}", tp, loading, axis,
+                        loading_name = run.campaign.test_points[tp].loading
+                        _failure(results, run, f"{tp}/{loading_name}/{axis}", tp, loading_name, axis,
                                  "frequency_responses", err)
                         continue
                     if ar is None:
@@ -231,23 +232,23 @@ def run_until(run: Run, results: dict[str, Any], last: str, params: Mapping[str,
             n = max(1, len(st.responses))
             for k, ((tp, axis), ar) in enumerate(st.responses.items()):
                 run.check_cancel()
-                if choices.get((tp, axis)) is not None and \
-                        choices[(tp, axis)].method in TRANSIENT_PATH:
+                choice = choices.get((tp, axis))
+                if choice is not None and choice.method in TRANSIENT_PATH:
                     continue
                 run.report(FRACTION["identify"] + (FRACTION["verify"] - FRACTION["identify"])
                            * k / n, f"identify {tp} {axis}")
-                loading = run.campaign.test_points[tp].loading
-                pm_id = f"{tp}/{loading}/{axis}"
+                loading_name = run.campaign.test_points[tp].loading
+                pm_id = f"{tp}/{loading_name}/{axis}"
                 try:
                     result, data, dropped, cfg = fit_axis(
-                        run, ar, loading, st.trims[tp], st.corrections.get(tp, SensorCorrections()),
+                        run, ar, loading_name, st.trims[tp], st.corrections.get(tp, SensorCorrections()),
                         st.lss.get(tp) if axis == "longitudinal" else None)
                 except Exception as err:  # noqa: BLE001 - one model's failure must not stop the others
-                    _failure(results, run, pm_id, tp, loading, axis, "identify", err)
+                    _failure(results, run, pm_id, tp, loading_name, axis, "identify", err)
                     continue
                 st.models[pm_id] = result
                 results["point_models"].append(point_model_dict(
-                    run, ar, loading, st.trims[tp], result, data, dropped, cfg,
+                    run, ar, loading_name, st.trims[tp], result, data, dropped, cfg,
                     st.corrections.get(tp, SensorCorrections())))
                 if axis == "longitudinal" and tp in st.lss:
                     # Eq. 11 evaluated with the identified derivatives (the constrained values)
@@ -259,18 +260,18 @@ def run_until(run: Run, results: dict[str, Any], last: str, params: Mapping[str,
                     continue
                 run.check_cancel()
                 run.report(FRACTION["identify"], f"identify {tp} {axis} ({choice.method})")
-                loading = run.campaign.test_points[tp].loading
-                pm_id = f"{tp}/{loading}/{axis}"
+                loading_name = run.campaign.test_points[tp].loading
+                pm_id = f"{tp}/{loading_name}/{axis}"
                 if tp not in st.trims:
-                    _failure(results, run, pm_id, tp, loading, axis, "identify", FlightIdError(
+                    _failure(results, run, pm_id, tp, loading_name, axis, "identify", FlightIdError(
                         "no_trim", f"{tp}: no record gives this point's trim", field=tp))
                     continue
                 try:
                     result, pm = fit_transient_axis(
-                        run, tp, axis, loading, st.trims[tp],
+                        run, tp, axis, loading_name, st.trims[tp],
                         st.lss.get(tp) if axis == "longitudinal" else None, choice)
                 except Exception as err:  # noqa: BLE001 - one model's failure must not stop the others
-                    _failure(results, run, pm_id, tp, loading, axis, "identify", err)
+                    _failure(results, run, pm_id, tp, loading_name, axis, "identify", err)
                     continue
                 st.models[pm_id] = result
                 results["point_models"].append(pm)
@@ -278,12 +279,12 @@ def run_until(run: Run, results: dict[str, Any], last: str, params: Mapping[str,
         with run.stage("verify", FRACTION["verify"]):
             for pm in results["point_models"]:
                 run.check_cancel()
-                result = st.models.get(pm["id"])
-                if result is None:
+                fitted = st.models.get(pm["id"])
+                if fitted is None:
                     continue
                 try:
                     names = doublets_for(run, pm["test_point"], pm["loading"], pm["axis"])
-                    pm["verification"] = verification_dict(result.model, run, names,
+                    pm["verification"] = verification_dict(fitted.model, run, names,
                                                            st.corrections.get(pm["test_point"]))
                 except Exception as err:  # noqa: BLE001
                     _failure(results, run, pm["id"], pm["test_point"], pm["loading"], pm["axis"],

@@ -69,8 +69,8 @@ def records_dt_s(records: Records, dt_s: float | None = None) -> float:
     which must agree within ``DT_REL_TOL``."""
     if dt_s is not None:
         return float(dt_s)
-    dts = [getattr(r, "dt_s", None) for r in records]
-    if not dts or any(d is None for d in dts):
+    dts = [d for d in (getattr(r, "dt_s", None) for r in records) if d is not None]
+    if not dts or len(dts) != len(records):
         raise FlightIdError("missing_dt", "give dt_s: the records do not carry a sample time",
                             field="dt_s")
     d0 = float(dts[0])

@@ -16,7 +16,7 @@ clipped to [T_max / 8, T_max], n_w log-spaced.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -124,7 +124,7 @@ def composite_arrays(
     e_m = np.where(v, EPS_FLOOR + random_error(mult[:, band], n_d), np.inf)
     W = np.where(v, (e_m.min(axis=0) / e_m) ** p, 0.0)
     mult_c = (W * mult[:, band]).sum(axis=0) / W.sum(axis=0)
-    flagged = (np.stack([c.ill_conditioned for c in cs]) & valid).any(axis=0)
+    flagged = cast(NDArray[np.bool_], (np.stack([c.ill_conditioned for c in cs]) & valid).any(axis=0))
     return {
         "freq_radps": spectra[0].freq_radps[band], "H": h[band], "coherence": g2[band],
         "random_error": eps[band], "multiple_coherence": mult_c, "flagged": flagged[band],

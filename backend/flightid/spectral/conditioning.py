@@ -29,6 +29,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -105,7 +106,7 @@ def condition(
     dx = np.sqrt(np.real(np.einsum("fcc->fc", gxx)))  # input rms densities
     cn = gxx / (dx[:, :, None] * dx[:, None, :])  # input coherence matrix, unit diagonal
     cond = np.linalg.cond(cn)
-    H = np.linalg.solve(gxx, gxy).transpose(0, 2, 1)  # (f, y, c)
+    H = cast(NDArray[np.complex128], np.linalg.solve(gxx, gxy)).transpose(0, 2, 1)  # (f, y, c)
     # residual of y after all inputs: G_yy.x = G_yy - G_xy^H G_xx^-1 G_xy >= 0
     gyy_x = np.maximum(gyy - np.real(np.einsum("fcy,fyc->fy", np.conj(gxy), H)), 0.0)
     mult = 1.0 - gyy_x / gyy

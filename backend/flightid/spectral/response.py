@@ -41,7 +41,8 @@ class FrequencyResponse:
     output_unit: str = ""
     coherence_method: str = "ordinary"
     conditioned_on: tuple[str, ...] = ()
-    flagged: NDArray[np.bool_] = field(default=None)  # type: ignore[assignment]
+    # None until __post_init__ fills it (all False): callers may omit it
+    flagged: NDArray[np.bool_] = field(default=None)  # type: ignore[arg-type]
     window_responses: tuple[FrequencyResponse, ...] = ()
 
     def __post_init__(self) -> None:

@@ -54,7 +54,7 @@ def log_grid(band_radps: tuple[float, float], n_freq: int = N_FREQ) -> NDArray[n
     return np.geomspace(lo, hi, int(n_freq))
 
 
-def window_samples(window: str | tuple, n: int) -> NDArray[np.float64]:
+def window_samples(window: str | tuple[str | float, ...], n: int) -> NDArray[np.float64]:
     """Window of ``n`` samples by scipy.signal.get_window name, SYMMETRIC form (docs/method.md §2.1:
     Hann w[m] = 0.5 (1 - cos(2 pi m/(L-1)))).
 
@@ -138,7 +138,7 @@ def record_name(record: object, index: int) -> str:
 
 
 def _as_matrix(
-    record: Mapping[str, ArrayLike] | ArrayLike, channels: Sequence[str] | None,
+    record: object, channels: Sequence[str] | None,
     name: str | None = None,
 ) -> NDArray[np.float64]:
     record = channels_of(record)
@@ -166,7 +166,7 @@ def _as_matrix(
 
 
 def spectral_matrices(
-    records: Sequence[Mapping[str, ArrayLike] | ArrayLike],
+    records: Sequence[object],
     dt_s: float,
     windows_s: Sequence[float],
     *,
@@ -174,7 +174,7 @@ def spectral_matrices(
     band_radps: tuple[float, float] = (0.3, 20.0),
     n_freq: int = N_FREQ,
     freq_radps: ArrayLike | None = None,
-    window: str | tuple = WINDOW,
+    window: str | tuple[str | float, ...] = WINDOW,
     overlap: float = OVERLAP,
     compute_invalid: bool = False,
     pad_ends: bool = False,

@@ -282,7 +282,7 @@ def anchor_check(model: StitchedModel, point_models: Sequence[PointModel],
                 small[n] = abs(got[n] - want[n])
             else:
                 rel[n] = abs(got[n] / want[n] - 1.0)
-        worst = max(rel, key=rel.get) if rel else None
+        worst = max(rel, key=rel.__getitem__) if rel else None
         out.append({"test_point": pm.test_point, "identified_loading": pm.loading.name,
                     "axes": axes, "kias": float(vtas_to_kias(v, ref_alt_ft)),
                     "max_rel_error": rel[worst] if worst else 0.0, "worst": worst,

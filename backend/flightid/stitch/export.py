@@ -179,7 +179,8 @@ def _build(meta: Mapping[str, Any], names: list[str], v_a: Any, D: Any, v_t: Any
         if meta.get("format") != FORMAT or int(meta.get("version", -1)) != VERSION:
             raise _corrupt(path, f"not a {FORMAT} version {VERSION} export")
         lo = dict(meta["reference_loading"])
-        reference = Loading(**{f: lo.get(f) for f in _LOADING_FIELDS})
+        fields: dict[str, Any] = {f: lo.get(f) for f in _LOADING_FIELDS}
+        reference = Loading(**fields)
         tables = StitchTables(reference=reference, ref_alt_ft=float(meta["ref_alt_ft"]),
                               anchor_names=tuple(names),
                               anchor_vtas_ftps=np.asarray(v_a, dtype=float),

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -133,7 +133,7 @@ class _Run:
         self.slope[:-1] = np.diff(self.table, axis=0) / np.diff(model._grid)[:, None]
         self.mass = loading.mass_slug
         self.inertia = loading.inertia_slugft2
-        self.inertia_inv = np.linalg.inv(self.inertia)
+        self.inertia_inv = cast(NDArray[np.float64], np.linalg.inv(self.inertia))  # stubs: floating[Any]
         self.loading = loading
 
 

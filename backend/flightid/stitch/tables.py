@@ -49,7 +49,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import BSpline
 
 from flightid.aircraft import Loading
@@ -145,7 +145,7 @@ def _basis(knots: NDArray[np.float64], k: int, v: NDArray[np.float64],
                             for i in range(n)])
 
 
-def fit_trim(points: Sequence[Mapping[str, float]], anchor_vtas_ftps: Sequence[float],
+def fit_trim(points: Sequence[Mapping[str, float]], anchor_vtas_ftps: ArrayLike,
              degree: int = 3, through: Sequence[Mapping[str, float]] = (),
              slopes: Sequence[Mapping[str, float]] = (),
              variable: str = "inverse_square") -> dict[str, TrimFit]:
@@ -169,8 +169,11 @@ def fit_trim(points: Sequence[Mapping[str, float]], anchor_vtas_ftps: Sequence[f
     """
     allp = [*points, *through]
     v_all = np.array([float(p["vtas_ftps"]) for p in allp])
-    v_scale = float(np.mean(anchor_vtas_ftps))
-    to_x = lambda vv: trim_abscissa(vv, variable, v_scale)  # noqa: E731
+    v_scale = float(np.mean(np.asarray(anchor_vtas_ftps, dtype=float)))
+
+    def to_x(vv: ArrayLike) -> NDArray[np.float64]:
+        return trim_abscissa(vv, variable, v_scale)
+
     v = to_x(v_all)
     vs = np.sort(v)
     n_speeds = np.unique(np.round(vs, 6)).size
@@ -248,7 +251,7 @@ def repurpose_lss(anchor: AnchorModel,
     return out
 
 
-def _interp_rows(x: NDArray[np.float64], xp: NDArray[np.float64],
+def _interp_rows(x: ArrayLike, xp: NDArray[np.float64],
                  fp: NDArray[np.float64]) -> NDArray[np.float64]:
     """Linear interpolation of every column of ``fp`` (rows at ``xp``), end values held."""
     x = np.atleast_1d(np.asarray(x, dtype=float))
@@ -277,7 +280,7 @@ class StitchTables:
     derivatives: NDArray[np.float64]
     trim_vtas_ftps: NDArray[np.float64]
     trim: NDArray[np.float64]
-    provenance: Mapping[str, Any] = field(default_factory=dict)
+    provenance: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         na, nt = self.anchor_vtas_ftps.size, self.trim_vtas_ftps.size
@@ -485,7 +488,7 @@ def build_tables(point_models: Sequence[PointModel], reference: Loading,
                           "longitudinal derivatives") from None
     # the breakpoint of a condition is its longitudinal anchor (whose trim the table holds)
     def rep_of(c: Mapping[str, PointModel]) -> PointModel:
-        return c.get("longitudinal", c.get("lateral"))
+        return c["longitudinal"] if "longitudinal" in c else c["lateral"]
 
     pieces = sorted(chosen.values(), key=lambda c: rep_of(c).vtas_ftps)
     reps = [based[id(rep_of(c))] for c in pieces]
