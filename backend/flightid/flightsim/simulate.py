@@ -35,8 +35,14 @@ from numpy.typing import NDArray
 from flightid.conventions import DEG
 from flightid.errors import FlightIdError
 from flightid.flightsim.airframe import Airframe, Trim
-from flightid.flightsim.control_laws import (SURFACES, FcsConfig, FcsGains, actuator_rates,
-                                             fcs_step, initial_state)
+from flightid.flightsim.control_laws import (
+    SURFACES,
+    FcsConfig,
+    FcsGains,
+    actuator_rates,
+    fcs_step,
+    initial_state,
+)
 from flightid.flightsim.maneuvers import Maneuver
 from flightid.flightsim.sensors import SensorSpec, log_channels, vane_reading
 from flightid.physics.rigidbody import acceleration_at_point, rk4_step
@@ -199,7 +205,7 @@ def simulate_batch(cases: Sequence[SimCase], fcs: FcsConfig = FcsConfig(),
         for j in range(substeps):
             Z = rk4_step(deriv, Z, h, cmd, throttle[k], gusts[:, k * substeps + j])
         if not np.all(np.isfinite(Z)):
-            bad = [cases[i].name for i in np.flatnonzero(~np.all(np.isfinite(Z), axis=1))]
+            bad = [cases[int(i)].name for i in np.flatnonzero(~np.all(np.isfinite(Z), axis=1))]
             raise FlightIdError("sim_diverged", f"simulation diverged at t = {k * dt_frame:.2f} s "
                                 f"in records {bad}", field="records")
     # --- sensors ------------------------------------------------------------------------
@@ -219,12 +225,12 @@ def simulate_batch(cases: Sequence[SimCase], fcs: FcsConfig = FcsConfig(),
         ref_log["dlon"], ref_log["dlat"] = sticks[:n, i, 0], sticks[:n, i, 1]
         ref_log["dthrt"] = throttle[:n, i, 0]
         surfaces = {s: X[:n, i, 14 + j] for j, s in enumerate(SURFACES)}
-        vane = {"alpha": vanes[:n, i, 0], "beta": vanes[:n, i, 1]}
-        channels = log_channels(truth_at_sensor, vane, ref_log, surfaces, a2, sensors,
+        vane_log = {"alpha": vanes[:n, i, 0], "beta": vanes[:n, i, 1]}
+        channels = log_channels(truth_at_sensor, vane_log, ref_log, surfaces, a2, sensors,
                                 np.random.default_rng(streams[i][2]))
         truth = dict(truth)
         a_true, b_true = _air_angles_deg(xs, wind)
         truth.update(alpha_vane_true=a_true, beta_vane_true=b_true,
                      **{f"{g}_gust": wind[:, j] for j, g in enumerate("uvw")})
-        results.append(SimResult(c.name, np.arange(n) * dt_frame, channels, truth))
+        results.append(SimResult(c.name, dt_frame * np.arange(n, dtype=np.float64), channels, truth))
     return results

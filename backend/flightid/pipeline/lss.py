@@ -22,12 +22,18 @@ from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from flightid.conventions import DEG
 from flightid.errors import FlightIdError
-from flightid.identify.lss import (Segment, average_segments, find_stabilized_segments,
-                                   specific_force_signals, speed_derivative_constraints,
-                                   trim_gradients)
+from flightid.identify.lss import (
+    Segment,
+    average_segments,
+    find_stabilized_segments,
+    specific_force_signals,
+    speed_derivative_constraints,
+    trim_gradients,
+)
 from flightid.pipeline.common import Run
 
 LSS_CHANNELS: tuple[str, ...] = ("vtas", "alpha", "theta", "de", "df", "dT")
@@ -56,7 +62,7 @@ def lss_for_point(run: Run, test_point: str, trim: Mapping[str, float], mass_slu
     sig = {c: rec[c] for c in LSS_CHANNELS if c in rec.channels}
     means = average_segments(t, sig, segs)
     alpha = means["alpha"] / alpha_scale
-    controls = {c: means[c] for c in ("de", "df", "dT") if c in means}
+    controls: dict[str, NDArray[np.float64]] = {c: means[c] for c in ("de", "df", "dT") if c in means}
     form = "stabilized (theta gradient)"
     if all(c in rec.channels for c in ("ax", "az", "q", "h")):
         # equation error over every sample of the record (segments and the moves between

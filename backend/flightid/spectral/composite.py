@@ -16,6 +16,7 @@ clipped to [T_max / 8, T_max], n_w log-spaced.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -65,7 +66,8 @@ def combine(
     eps: NDArray[np.float64],
     valid: NDArray[np.bool_],
     p: float = WEIGHT_EXPONENT,
-) -> tuple[NDArray, NDArray, NDArray, NDArray, NDArray, NDArray]:
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.complex128], NDArray[np.complex128],
+           NDArray[np.float64], NDArray[np.float64]]:
     """Closed-form composite (docs/method.md §4.1) over axis 0 (windows) of arrays (n_w, n_f, ...).
 
     ``valid`` is (n_w, n_f). Returns (G_xx,c, G_yy,c, G_xy,c, H_c, gamma^2_c, eps_c); entries
@@ -96,7 +98,7 @@ def composite_arrays(
     *,
     cond_max: float = COND_MAX,
     p: float = WEIGHT_EXPONENT,
-) -> dict[str, NDArray]:
+) -> dict[str, NDArray[Any]]:
     """Composite of the windows' conditioned spectra as arrays (freq, output, input), on the union
     band only: keys freq_radps, H, coherence, random_error, multiple_coherence (freq, output),
     flagged (freq,), Gii_r and Gyy_r (composite conditioned autospectra, per Hz). The composite
@@ -122,7 +124,7 @@ def composite_arrays(
     e_m = np.where(v, EPS_FLOOR + random_error(mult[:, band], n_d), np.inf)
     W = np.where(v, (e_m.min(axis=0) / e_m) ** p, 0.0)
     mult_c = (W * mult[:, band]).sum(axis=0) / W.sum(axis=0)
-    flagged = (np.stack([c.ill_conditioned for c in cs]) & valid).any(axis=0)
+    flagged = cast(NDArray[np.bool_], (np.stack([c.ill_conditioned for c in cs]) & valid).any(axis=0))
     return {
         "freq_radps": spectra[0].freq_radps[band], "H": h[band], "coherence": g2[band],
         "random_error": eps[band], "multiple_coherence": mult_c, "flagged": flagged[band],

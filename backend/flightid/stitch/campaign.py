@@ -60,21 +60,27 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from flightid.aircraft import Loading, interpolate_loading
+from flightid.aircraft import Loading
 from flightid.conventions import DEG
 from flightid.errors import FlightIdError
 from flightid.io.campaign import Campaign, RecordEntry
 from flightid.io.records import Record
-from flightid.physics.atmosphere import kias_to_vtas, vtas_to_kias
-from flightid.stitch.baseline import (AXES, LAT_DERIVATIVES, LON_DERIVATIVES, TRIM_KEYS,
-                                      PointModel, baseline, inertia_ratio_estimate,
-                                      point_models_from_results)
+from flightid.jsonutil import jsonable
+from flightid.physics.atmosphere import vtas_to_kias
+from flightid.stitch import trends as T
+from flightid.stitch.baseline import (
+    AXES,
+    LAT_DERIVATIVES,
+    LON_DERIVATIVES,
+    TRIM_KEYS,
+    PointModel,
+    baseline,
+    inertia_ratio_estimate,
+    point_models_from_results,
+)
 from flightid.stitch.export import export_stitched
 from flightid.stitch.model import StitchedModel, validate_record
-from flightid.jsonutil import jsonable
-from flightid.stitch.tables import (TABLE_NAMES, StitchTables, build_tables, coverage_refusal,
-                                    refused, unit_of)
-from flightid.stitch import trends as T
+from flightid.stitch.tables import TABLE_NAMES, StitchTables, build_tables, refused, unit_of
 
 Progress = Callable[[str], None]
 
@@ -276,7 +282,7 @@ def anchor_check(model: StitchedModel, point_models: Sequence[PointModel],
                 small[n] = abs(got[n] - want[n])
             else:
                 rel[n] = abs(got[n] / want[n] - 1.0)
-        worst = max(rel, key=rel.get) if rel else None
+        worst = max(rel, key=rel.__getitem__) if rel else None
         out.append({"test_point": pm.test_point, "identified_loading": pm.loading.name,
                     "axes": axes, "kias": float(vtas_to_kias(v, ref_alt_ft)),
                     "max_rel_error": rel[worst] if worst else 0.0, "worst": worst,

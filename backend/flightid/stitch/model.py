@@ -24,7 +24,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -36,8 +36,14 @@ from flightid.physics.atmosphere import isa, kias_to_vtas, vtas_to_kias
 from flightid.physics.rigidbody import RB_STATE_NAMES
 from flightid.physics.turbulence import DrydenSpec, dryden_gusts
 from flightid.stitch import kernel
-from flightid.stitch.baseline import (CONTROLS, LAT_DERIVATIVES, LON_DERIVATIVES, TRIM_KEYS,
-                                      cg_position_ft, transfer_matrix)
+from flightid.stitch.baseline import (
+    CONTROLS,
+    LAT_DERIVATIVES,
+    LON_DERIVATIVES,
+    TRIM_KEYS,
+    cg_position_ft,
+    transfer_matrix,
+)
 from flightid.stitch.tables import DERIVATIVE_NAMES, StitchTables
 
 STATE_NAMES: tuple[str, ...] = RB_STATE_NAMES + ("vs",)
@@ -117,7 +123,7 @@ class _Run:
 
     __slots__ = ("table", "slope", "mass", "inertia", "inertia_inv", "loading")
 
-    def __init__(self, model: "StitchedModel", loading: Loading) -> None:
+    def __init__(self, model: StitchedModel, loading: Loading) -> None:
         d = cg_position_ft(model.tables.reference) - cg_position_ft(loading)
         n = model._grid.size
         K = model._table[:, :_NK].reshape(n, 6, 13)
@@ -127,7 +133,7 @@ class _Run:
         self.slope[:-1] = np.diff(self.table, axis=0) / np.diff(model._grid)[:, None]
         self.mass = loading.mass_slug
         self.inertia = loading.inertia_slugft2
-        self.inertia_inv = np.linalg.inv(self.inertia)
+        self.inertia_inv = cast(NDArray[np.float64], np.linalg.inv(self.inertia))  # stubs: floating[Any]
         self.loading = loading
 
 
