@@ -6,13 +6,13 @@ from __future__ import annotations
 from pathlib import Path
 
 from pydantic import Field
+from pydantic_settings import BaseSettings, SettingsConfigDict
 
 import flightid
 from flightid.io.records import Hdf5Limits
 
 REPO_FRONTEND = Path(flightid.__file__).resolve().parents[2] / "frontend"
 """The dashboard folder of a source checkout (``frontend/`` next to ``backend/``)."""
-from pydantic_settings import BaseSettings, SettingsConfigDict
 
 
 class Settings(BaseSettings):

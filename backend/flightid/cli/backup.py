@@ -17,7 +17,7 @@ import json
 import shutil
 import sqlite3
 import uuid
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
 from flightid.cli import command
@@ -53,7 +53,7 @@ def _data_dir_and_db(data_dir: str | None) -> tuple[Path, Path]:
     from flightid.api.settings import Settings
     from flightid.db.check import DB_NAME
 
-    settings = Settings(**({"data_dir": data_dir} if data_dir else {}))
+    settings = Settings(data_dir=Path(data_dir)) if data_dir else Settings()
     url = make_url(settings.db_url)
     if url.get_backend_name() != "sqlite":
         raise FlightIdError("not_available", f"backup and restore support SQLite only; the database is "
@@ -170,7 +170,7 @@ def cmd_backup(args: argparse.Namespace) -> int:
         n_files, n_bytes = _copy_files(data_dir, tmp, tmp / DB_NAME)
         rows = _counts(tmp / DB_NAME)
         doc = {"format": FORMAT, "format_version": 1, "software_version": __version__,
-               "created_at": datetime.now(timezone.utc).isoformat(), "data_dir": str(data_dir),
+               "created_at": datetime.now(UTC).isoformat(), "data_dir": str(data_dir),
                "database": DB_NAME, "files": n_files, "bytes": n_bytes, "rows": rows}
         (tmp / MANIFEST).write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
         _put_in_place(tmp, dest, replace=False)

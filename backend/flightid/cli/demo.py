@@ -115,7 +115,7 @@ class ProgressPrinter:
             with read_session(self.factory) as session:
                 job = session.get(models.Job, self.job_id)
                 now = (job.stage, round(job.progress * 100)) if job else None
-            if now and now != last and job.status == "running":
+            if now and now != last and job is not None and job.status == "running":
                 print(f"  [{now[1]:3d} %] {now[0]}", flush=True)
                 last = now
 
@@ -130,15 +130,14 @@ class ProgressPrinter:
 
 def run_pipeline_job(app: Any, campaign_id: int) -> Any:
     """Create (or reuse) the campaign's pipeline job and run it here; returns the final job row."""
+    from sqlalchemy import select
+
     from flightid.api.app import run_queued
+    from flightid.api.auth.accounts import Principal, principal
     from flightid.api.schemas import JobCreate
     from flightid.api.services.jobs import create_job
     from flightid.db import models
     from flightid.db.session import read_session
-
-    from sqlalchemy import select
-
-    from flightid.api.auth.accounts import Principal, principal
 
     state = app.state.flightid
     with state.factory() as session:

@@ -33,7 +33,7 @@ def cmd_inspect(args: argparse.Namespace) -> int:
     for file in args.files:
         try:
             fmt = sniff_format(file)
-            records = read_records(file, **opts)
+            records = read_records(file, mapping=opts["mapping"], units=opts["units"])
         except FlightIdError as err:
             failed += 1
             for problem in err.problems:
@@ -83,13 +83,13 @@ def cmd_validate(args: argparse.Namespace) -> int:
     from flightid.io.records import record_warnings
 
     opts = read_options(args)
-    problems = validate_campaign(args.campaign, **opts)
+    problems = validate_campaign(args.campaign, mapping=opts["mapping"], units=opts["units"])
     if problems:
         for problem in problems:
             print(f"flightid validate: {problem}", file=sys.stderr)
         print(f"flightid validate: {args.campaign}: {len(problems)} problem(s)", file=sys.stderr)
         return 2
-    c = load_campaign(args.campaign, **opts)
+    c = load_campaign(args.campaign, mapping=opts["mapping"], units=opts["units"])
     for entry in c.records:
         for warning in record_warnings(c.load_record(entry)):
             print(f"flightid validate: warning: {warning}", file=sys.stderr)

@@ -38,7 +38,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
           f"workers {settings.workers}", file=sys.stderr, flush=True)
     print(banner(settings.no_auth, app.state.flightid.initial_admin_token), file=sys.stderr, flush=True)
     uvicorn.run(app, host=settings.host, port=settings.port, log_level="warning",
-                timeout_keep_alive=settings.keep_alive_s)
+                timeout_keep_alive=max(1, round(settings.keep_alive_s)))
     return 0
 
 

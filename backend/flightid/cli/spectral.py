@@ -67,7 +67,7 @@ def cmd_frequency_response(args: argparse.Namespace) -> int:
     opts = read_options(args)
     records, names = [], []
     for file in args.files:
-        for rec in read_records(file, **opts):
+        for rec in read_records(file, mapping=opts["mapping"], units=opts["units"]):
             records.append(rec)
             names.append((file, rec.name))
     needed = list(dict.fromkeys(args.input + args.output + args.reference))

@@ -189,7 +189,7 @@ def _all_anchor_baseline(session: Session, pms: list[models.PointModel]) -> dict
     job_ids = sorted({pm.job_id for pm in pms if pm.job_id is not None}, reverse=True)
     for job in (session.get(models.Job, j) for j in job_ids):
         jrms = (job.result or {}).get("stitched_jrms") if job is not None else None
-        if jrms:
+        if jrms and job is not None:
             return {"jrms": jrms, "source": f"pipeline job {job.id}, stitched from all of its point models"}
     return None
 
@@ -223,6 +223,8 @@ def run_stitch(ctx: JobContext) -> dict[str, Any]:
 
 
 def persist_stitch(session: Session, job: models.Job, result: dict[str, Any]) -> dict[str, Any]:
+    if job.campaign_id is None:  # the kind needs a campaign: the service refuses one without
+        raise FlightIdError("missing_campaign", "a stitch job belongs to a campaign", field="campaign_id")
     row = store_stitched(session, job.campaign_id, job.id, result["stitched"], result["point_model_ids"])
     return {"stitched_model_id": row.id, "point_model_ids": result["point_model_ids"],
             "exports": result.get("exports") or {}}

@@ -11,7 +11,7 @@ from __future__ import annotations
 import hashlib
 import json
 from collections.abc import Callable
-from datetime import datetime, timedelta, timezone
+from datetime import UTC, datetime, timedelta
 from typing import Any
 
 from sqlalchemy import select, update
@@ -26,7 +26,7 @@ Persist = Callable[[Session, Job, dict[str, Any]], dict[str, Any] | None]
 
 
 def _now() -> datetime:
-    return datetime.now(timezone.utc)
+    return datetime.now(UTC)
 
 
 def cache_key(kind: str, params: dict[str, Any], input_hashes: dict[str, str], campaign_id: int | None = None,

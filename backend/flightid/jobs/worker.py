@@ -151,7 +151,7 @@ def execute(factory: sessionmaker[Session], store: BlobStore, registry: dict[str
             return finish(lambda text: queue.mark_cancelled(factory, job_id, attempt, log=text), "cancelled",
                           "cancelled while running\n")
         if not isinstance(err, FlightIdError):  # a bug, not bad input: keep the traceback
-            error = {"code": "internal_error", "detail": f"{type(err).__name__}: {err}"}
+            error: dict[str, Any] = {"code": "internal_error", "detail": f"{type(err).__name__}: {err}"}
             tail = traceback.format_exc()
         else:
             error = {"code": err.code, "detail": str(err), "problems": [p.as_dict() for p in err.problems]}
@@ -290,7 +290,8 @@ class WorkerPool:
                 self._due[i] = now + delay_s
                 log_.warning("worker %s exited (code %s) after %.1f s; jobs recovered: %s; replaced in %.0f s",
                              name, p.exitcode, lived_s, jobs or "none", delay_s)
-            if now >= self._due[i]:
+            due = self._due[i]
+            if due is not None and now >= due:
                 self.processes[i] = self._spawn(i)
                 self._started[i], self._due[i] = now, None
                 self.replaced += 1

@@ -68,17 +68,16 @@ Reviewer = Annotated[Principal, Depends(require("reviewer"))]
 Admin = Annotated[Principal, Depends(require("admin"))]
 
 
-def check_settings(settings: "Settings") -> None:
+def check_settings(settings: Settings) -> None:
     """``no_auth`` only on a loopback host (exit 2 / refusal to start otherwise)."""
     if settings.no_auth and not is_loopback(settings.host):
         raise FlightIdError("no_auth_not_loopback", f"--no-auth serves without accounts and is allowed on a "
                             f"loopback host only, not {settings.host!r}", field="host")
 
 
-def install(app: "FastAPI", state: "AppState") -> None:
+def install(app: FastAPI, state: AppState) -> None:
     """The guard middleware and the account routes."""
     from flightid.api.auth import routes
-
     from flightid.api.problems import COMMON_RESPONSES, responses
 
     app.include_router(routes.router, responses={**COMMON_RESPONSES, **RESPONSES})

@@ -71,7 +71,7 @@ class Guard:
     """Pure ASGI middleware running the checks above; the principal goes to
     ``request.state.user`` (None on the open paths when nobody is signed in)."""
 
-    def __init__(self, app: ASGIApp, state: "AppState") -> None:
+    def __init__(self, app: ASGIApp, state: AppState) -> None:
         self.app, self.state = app, state
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:

@@ -10,8 +10,9 @@ from __future__ import annotations
 import dataclasses
 import zipfile
 from collections import Counter
+from collections.abc import Sequence
 from pathlib import Path, PurePosixPath
-from typing import Any, BinaryIO
+from typing import IO, Any
 
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session, defer
@@ -66,7 +67,7 @@ def create_campaign(session: Session, name: str) -> CampaignOut:
 
 def _summary(campaign: Campaign) -> dict[str, Any]:
     def plain(x: Any) -> Any:
-        return dataclasses.asdict(x) if dataclasses.is_dataclass(x) else x
+        return dataclasses.asdict(x) if dataclasses.is_dataclass(x) and not isinstance(x, type) else x
     return {"aircraft": {"name": campaign.aircraft.name, "geometry": plain(campaign.aircraft.geometry)},
             "loadings": [plain(v) | {"name": k} if isinstance(plain(v), dict) else {"name": k}
                          for k, v in campaign.loadings.items()],
@@ -135,7 +136,7 @@ def _stored(session: Session, files: dict[str, str]) -> CampaignUploadOut | None
     return CampaignUploadOut(**campaign_out(same, n or 0).model_dump(), created=False)
 
 
-def upload_campaign(state: AppState, session: Session, parts: list[tuple[str | None, BinaryIO]],
+def upload_campaign(state: AppState, session: Session, parts: Sequence[tuple[str | None, IO[bytes]]],
                     name: str | None) -> tuple[int, CampaignUploadOut]:
     """Validate a whole campaign (manifest and every record it names) and store it at once:
     (201, the new campaign), or (200, the stored one) when the same files were uploaded before."""

@@ -444,6 +444,7 @@ def stitched_view(session: Session, campaign_id: int) -> dict[str, Any]:
     accepted = accepted_point_models(session, campaign_id)
     refusal = _stitch_refusal(session, campaign_id, accepted, source.get("job_id") if source["kind"] == "approved" else None)
     stale = sorted(set(source["point_model_ids"]) - {p.id for p in accepted})
+    export: dict[str, Any]
     if source["kind"] == "approved" and stale:
         export = {"enabled": False, "stitched_model_id": None,
                   "reason": f"stitched model {source['stitched_model_id']} was built from point models that are no longer "

@@ -50,7 +50,7 @@ def create_job(state: AppState, session: Session, body: JobCreate, user: Princip
     unknown = sorted(set(body.params) - executor.params) if executor.params is not None else []
     if unknown:
         raise ApiError(422, "unknown_param", f"a {body.kind} job takes no parameter {unknown[0]!r} "
-                       f"(it takes {sorted(executor.params) or 'none'})", field=f"params.{unknown[0]}")
+                       f"(it takes {sorted(executor.params or ()) or 'none'})", field=f"params.{unknown[0]}")
     if executor.check_params is not None:
         executor.check_params(body.params)  # FlightIdError -> 422 naming the field
     inputs: dict[str, str] = {}

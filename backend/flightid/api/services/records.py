@@ -22,7 +22,7 @@ from flightid.api.schemas import (
     RecordOut,
     RecordUploadOut,
 )
-from flightid.api.services.uploads import receive, upload_name, scratch
+from flightid.api.services.uploads import receive, scratch, upload_name
 from flightid.db import models
 from flightid.db.store import BlobStore, ensure_file_row, sha256_file
 from flightid.errors import FlightIdError

@@ -120,7 +120,7 @@ def export(state: AppState, session: Session, sm_id: int, fmt: str) -> tuple[byt
     row = get_stitched(session, sm_id, with_data=False)  # the file is all it needs
     job = session.get(models.Job, row.job_id) if row.job_id else None
     rel = ((job.result or {}).get("exports") or {}).get(fmt) if job else None
-    path = state.store.job_dir(job.id) / rel if rel else None
+    path = state.store.job_dir(job.id) / rel if rel and job is not None else None
     if path is None or not path.exists():
         raise ApiError(404, "no_export", f"stitched model {sm_id} has no {fmt} export (not built by a stitch job, "
                        "or its files were removed)")

@@ -16,7 +16,7 @@ import stat
 import uuid
 import zipfile
 import zlib
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path, PurePosixPath
 from typing import IO
@@ -84,7 +84,7 @@ def receive(stream: IO[bytes], dest: Path, max_bytes: int, *, name: str | None =
     return dest
 
 
-def receive_parts(parts: list[tuple[str | None, IO[bytes]]], dest: Path, max_bytes: int) -> list[Path]:
+def receive_parts(parts: Sequence[tuple[str | None, IO[bytes]]], dest: Path, max_bytes: int) -> list[Path]:
     """The multipart files of a campaign upload under ``dest`` by their client names (folders
     kept, unnamed parts ``part<i>``); every name is checked before any file is written."""
     names = [fname if fname else f"part{i}" for i, (fname, _) in enumerate(parts)]
