@@ -110,7 +110,9 @@ def test_tokens_are_shown_once_stored_hashed_and_revocable(service):
     assert admin.delete("/api/users/ci bot").status_code == 204
     assert_problem(TestClient(service.app, headers=bearer(second)).get("/api/jobs"), 401, "invalid_token")
     assert_problem(admin.post("/api/users", json={"name": "ci bot", "role": "viewer"}), 409, "user_exists")
-    assert_problem(admin.post("/api/users", json={"name": "../x", "role": "viewer"}), 422, "invalid_user_name")
+    # the name rule is in the schema (so the OpenAPI says it): a 422 naming the field
+    bad = assert_problem(admin.post("/api/users", json={"name": "../x", "role": "viewer"}), 422, "invalid_request")
+    assert bad["field"] == "body.name"
     assert_problem(admin.post("/api/users", json={"name": "short", "role": "viewer", "password": "1234"}),
                    422, "invalid_request")
 

@@ -15,9 +15,10 @@ from pathlib import Path
 import pytest
 from apihelpers import EXTRA, MAX_UPLOAD, LiveServer, assert_problem, bearer, upload_campaign
 from fastapi.testclient import TestClient
+from hostile.corpus import Case, cases, setup_keys
+
 from flightid.api.app import create_app
 from flightid.api.settings import Settings
-from hostile.corpus import Case, cases, setup_keys
 
 CASE_SECONDS = 5.0
 CASES = cases()
@@ -92,6 +93,17 @@ def test_rate_limit_answers_429_with_retry_after(tmp_path):
         body = assert_problem(answers[-1], 429, "rate_limited")
         assert int(answers[-1].headers["retry-after"]) == 2, body  # half a token back at 0.5 / s
         assert client.get("/api/health").status_code == 200  # monitors are never limited
+
+
+def test_rate_limit_is_per_signed_in_user(tmp_path):
+    """The credentials are checked before the rate limit: one user's burst does not block another
+    user at the same address."""
+    from flightid.api.auth.accounts import ensure_user_token
+
+    with service(tmp_path, rate_limit_per_s=0.5, rate_limit_burst=3) as client:
+        other = bearer(ensure_user_token(client.app.state.flightid.factory, "o.ther", "viewer"))
+        assert [client.get("/api/campaigns").status_code for _ in range(4)] == [200, 200, 200, 429]
+        assert client.get("/api/campaigns", headers=other).status_code == 200
 
 
 def test_active_jobs_per_client_are_limited(tmp_path):
@@ -169,7 +181,7 @@ def test_lying_content_length_times_out_without_holding_the_server(live_short):
 
 
 def test_huge_content_length_is_refused_before_reading(live_short):
-    answer, seconds = _raw(live_short.port, b"POST /api/records HTTP/1.1\r\nHost: x\r\nContent-Type: "
+    answer, seconds = _raw(live_short.port, b"POST /api/records HTTP/1.1\r\nHost: x\r\n" + live_short.auth_line + b"Content-Type: "
                            b"multipart/form-data; boundary=b\r\nContent-Length: 1000000000000\r\n\r\n", 5)
     assert answer.startswith(b"HTTP/1.1 413") and b'"code":"file_too_large"' in answer and seconds < 1.0, answer
 

@@ -14,9 +14,10 @@ from pathlib import Path
 import pytest
 import schemathesis
 from apihelpers import EXTRA, bearer, upload_campaign
+from hypothesis import HealthCheck, seed, settings
+
 from flightid.api.app import create_app
 from flightid.api.settings import Settings
-from hypothesis import HealthCheck, seed, settings
 
 SEED = 17
 EXAMPLES = 12

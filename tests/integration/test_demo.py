@@ -56,11 +56,10 @@ def test_demo_quick_no_serve_runs_then_reuses(quick_campaign, tmp_path):
         assert conn.execute("SELECT count(*) FROM campaign").fetchone()[0] == 1
 
     # a third run serves: the dashboard and the API on the data the first run made
+    import re
     import signal
     import socket
     import time
-
-    import re
 
     import httpx
     made = subprocess.run([sys.executable, "-m", "flightid", "users", "--data-dir", str(tmp_path / "data"),

@@ -80,9 +80,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     for module in (campaigns, records, jobs, point_models, stitched, dashboard):
         app.include_router(module.router, dependencies=[Depends(auth.require("viewer"))],
                            responses={**problems.COMMON_RESPONSES, **auth.RESPONSES})
-    # the guard is the innermost middleware: the body limits and the rate limit (by client
-    # address) run before any credential is looked at, and every answer gets the headers
-    auth.install(app, state)
+    auth.install(app)
 
     @app.get("/api/health", tags=["service"])
     def health() -> dict[str, object]:
@@ -92,10 +90,13 @@ def create_app(settings: Settings | None = None) -> FastAPI:
                 "workers": alive, "workers_configured": settings.workers, "job_kinds": sorted(state.registry)}
 
     frontend.install(app, settings.frontend_dir)  # last: "/" must not shadow the API
-    # the last added runs first: headers on every answer, then the rate limit, then the body limits
+    # the last added runs first: headers on every answer, then the credentials (401 before any
+    # body is read), then the rate limit of the signed-in user (else of the address), then the
+    # body limits
     app.add_middleware(BodyGuard, max_json_bytes=settings.max_json_bytes, max_upload_bytes=settings.max_upload_bytes,
                        max_campaign_bytes=settings.max_campaign_bytes, receive_timeout_s=settings.receive_timeout_s)
     app.add_middleware(RateLimit, per_s=settings.rate_limit_per_s, burst=settings.rate_limit_burst)
+    app.add_middleware(auth.Guard, state=state)
     app.add_middleware(SecurityHeaders)
     return app
 

@@ -23,11 +23,10 @@ from flightid.errors import FlightIdError
 if TYPE_CHECKING:
     from fastapi import FastAPI
 
-    from flightid.api.deps import AppState
     from flightid.api.settings import Settings
 
-__all__ = ["ROLES", "Admin", "CurrentUser", "Principal", "Reviewer", "bootstrap", "check_settings", "install",
-           "require"]
+__all__ = ["ROLES", "Admin", "CurrentUser", "Guard", "Principal", "Reviewer", "bootstrap", "check_settings",
+           "install", "require"]
 
 # Declared for the OpenAPI document only (the guard has checked the credentials already).
 _bearer = HTTPBearer(auto_error=False, description="an API token (flightid users token NAME)")
@@ -75,12 +74,12 @@ def check_settings(settings: Settings) -> None:
                             f"loopback host only, not {settings.host!r}", field="host")
 
 
-def install(app: FastAPI, state: AppState) -> None:
-    """The guard middleware and the account routes."""
+def install(app: FastAPI) -> None:
+    """The account routes. The :class:`Guard` middleware is added by the app, where it belongs
+    in the middleware order."""
     from flightid.api.auth import routes
     from flightid.api.problems import COMMON_RESPONSES, responses
 
     app.include_router(routes.router, responses={**COMMON_RESPONSES, **RESPONSES})
     # users: an unknown name is 404, a name taken or revoked 409
     app.include_router(routes.users, responses={**COMMON_RESPONSES, **RESPONSES, **responses(409)})
-    app.add_middleware(Guard, state=state)
