@@ -33,7 +33,8 @@ def point_models(ctx: JobContext) -> dict[str, Any]:
                                        "j_ave": 1.0 + i} for i, a in enumerate(axes)]}
 
 
-EXECUTORS = {"sleep": Executor(sleep, needs_campaign=False, params=frozenset({"seconds", "steps"})),
+# nonce: a value that only makes two otherwise equal jobs distinct (no reuse of the first)
+EXECUTORS = {"sleep": Executor(sleep, needs_campaign=False, params=frozenset({"seconds", "steps", "nonce"})),
              "count": Executor(count, needs_campaign=False, params=frozenset({"n"})),
              "point_models": Executor(point_models, persist_pipeline,
-                                      params=frozenset({"seconds", "steps", "axes"}))}
+                                      params=frozenset({"seconds", "steps", "axes", "nonce"}))}
