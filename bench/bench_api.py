@@ -10,6 +10,12 @@ against a live ``flightid serve`` (uvicorn, 127.0.0.1, temporary data directory,
 4. queue overhead: ``--jobs`` ``validate`` jobs of a two-record campaign, 1 and 2 workers (jobs/s).
 
 Usage: python bench/bench_api.py [--clients 20] [--requests 20] [--pipeline-jobs 2] [--jobs 40]
+
+``--dashboard-only`` measures just the dashboard endpoints (step 3) on the browser tests' live
+service (``tests/browser/liveserver.py``: the quick campaign with its cached pipeline output, every
+point model accepted, the stitched model built), cold (first request after the job) and under
+the clients. Run it with ``PYTHONPATH`` on another checkout's ``backend`` to measure that code
+("before") with this script; the fragment records which.
 """
 
 from __future__ import annotations
@@ -176,13 +182,64 @@ def queue_throughput(workers: int, n_jobs: int) -> float:
     return n_jobs / elapsed
 
 
+DASHBOARD_VIEWS = ("overview", "trends", "stitched", "checks", "frequency-responses")
+
+
+def dashboard_only(clients: int, requests: int, label: str) -> None:
+    """Step 3 for the dashboard endpoints on the live test service (cached pipeline output)."""
+    sys.path.insert(0, str(ROOT / "tests" / "browser"))
+    import flightid
+    from liveserver import cached_quick_pipeline, load_processed_campaign, start_service
+
+    with tempfile.TemporaryDirectory() as tmp:
+        live = start_service(Path(tmp) / "data", cached_quick_pipeline())
+        try:
+            load_processed_campaign(live, campaign_dir() / "campaign.toml")
+            cid = live.campaign_id
+            with live.client() as c:
+                for i in c.get("/api/point-models", params={"campaign_id": cid, "latest": True}).json():
+                    etag = c.get(f"/api/point-models/{i['id']}").headers["etag"]
+                    c.post(f"/api/point-models/{i['id']}/review", json={"decision": "accept", "reviewer": "bench"},
+                           headers={"If-Match": etag}).raise_for_status()
+                job = live.wait_job(c.post("/api/stitched-models", json={"campaign_id": cid}).json()["id"])
+                print(f"stitch job: {job['status']}")
+                cold = {}
+                for view in DASHBOARD_VIEWS:
+                    t0 = time.perf_counter()
+                    c.get(f"/api/dashboard/campaigns/{cid}/{view}").raise_for_status()
+                    cold[view] = (time.perf_counter() - t0) * 1000
+            code = Path(flightid.__file__).resolve().parents[1]
+            print(f"\ndashboard endpoints [{label}] (flightid from {code.parent.name}/{code.name}), "
+                  f"{clients} concurrent clients x {requests} requests, in-process uvicorn:")
+            print(f"{'endpoint':<34}{'first ms':>9}{'p50 ms':>9}{'p95 ms':>9}{'req/s':>8}{'errors':>8}{'kB':>9}")
+            for view in DASHBOARD_VIEWS:
+                lat, wall, errors, size = hammer(live.base_url, [f"/api/dashboard/campaigns/{cid}/{view}"], clients, requests)
+                print(f"{'dashboard ' + view:<34}{cold[view]:>9.1f}{pct(lat, 50):>9.1f}{pct(lat, 95):>9.1f}"
+                      f"{len(lat) / wall:>8.0f}{errors:>8}{size / 1000:>9.1f}")
+        finally:
+            live.stop()
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--clients", type=int, default=20)
     ap.add_argument("--requests", type=int, default=20, help="per client and endpoint")
     ap.add_argument("--pipeline-jobs", type=int, default=2)
     ap.add_argument("--jobs", type=int, default=40, help="validate jobs for the queue figure")
+    ap.add_argument("--dashboard-only", action="store_true", help="only the dashboard endpoints, on the test service")
+    ap.add_argument("--label", default="after", help="names the code measured (--dashboard-only)")
+    ap.add_argument("--before", type=Path, help="with --dashboard-only: first measure the flightid package of "
+                    "this backend folder (another checkout) in a child process, labelled 'before'")
     args = ap.parse_args()
+    if args.dashboard_only:
+        if args.before:
+            env = {**os.environ, "PYTHONPATH": str(args.before.resolve())}
+            child = subprocess.run([sys.executable, __file__, "--dashboard-only", "--label", "before",
+                                    "--clients", str(args.clients), "--requests", str(args.requests)],
+                                   env=env, capture_output=True, text=True, check=True)
+            print(child.stdout.split("dashboard endpoints", 1)[-1].join(["dashboard endpoints", ""]).rstrip())
+        dashboard_only(args.clients, args.requests, args.label)
+        return
     campaign_root = campaign_dir()
     print(f"flightid API bench: quick campaign {campaign_root.name}, {os.cpu_count()} CPUs")
     with tempfile.TemporaryDirectory() as tmp:
@@ -215,6 +272,13 @@ def main() -> None:
 if __name__ == "__main__":
     from _report import printed_fragment
 
+    if "--dashboard-only" in sys.argv:
+        with printed_fragment("bench_api_dashboard", "Dashboard endpoints before and after the per-job view cache",
+                              "The overview, trends, stitched, checks and frequency-responses endpoints on the "
+                              "quick campaign (all point models accepted, stitched model built): the first "
+                              "request after the jobs, then p50 / p95 under concurrent clients."):
+            main()
+        sys.exit(0)
     with printed_fragment("bench_api", "REST service: read latency and job throughput",
                           "A live `flightid serve` (2 workers) on the quick campaign's real results: "
                           "pipeline and stitch jobs, read endpoints under concurrent clients "

@@ -3,6 +3,7 @@
 
 export const COLORS = {
   data: '#1b1f24',      // flight data: black, solid
+  input: '#6b5b95',     // measured input (surface) under the outputs: purple, solid
   model: '#d62728',     // identified point model: red, dashed
   stitched: '#1f77b4',  // stitched model: blue, dash-dot
   truth: '#7f7f7f',
@@ -10,8 +11,10 @@ export const COLORS = {
   accepted: '#2a8c3c', provisional: '#b27b00', rejected: '#c0392b', none: '#7d8590',
 };
 export const PALETTE = ['#1b1f24', '#1f77b4', '#ff7f0e', '#2ca02c', '#9467bd', '#8c564b', '#e377c2', '#17becf', '#bcbd22'];
-export const DASH = { data: 'solid', model: 'dash', stitched: 'dashdot', direct: 'dot', truth: 'dot' };
+export const DASH = { data: 'solid', model: 'dash', stitched: 'dashdot', direct: 'dot', truth: 'dot', input: 'solid', light: 'solid', light_model: 'dash' };
 COLORS.direct = '#ff7f0e';
+COLORS.light = '#ff7f0e';        // the other (light) loading's flight data and model: orange
+COLORS.light_model = '#e8590c';
 
 export function line(kind) {
   return { color: COLORS[kind] || COLORS.data, dash: DASH[kind] || 'solid', width: kind === 'data' ? 1.6 : 2 };
@@ -47,14 +50,20 @@ function axisDefaults(layout) {
   return layout;
 }
 
-// Plotly.js (4.8 MB) loads async (index.html) while the view fetches its data; plots wait for it.
+// Plotly.js (the cartesian bundle, 1.5 MB, frontend/vendor/) is fetched early by the preload in
+// index.html but compiled only when a view first draws: views without plots (jobs, upload) never
+// pay for it, and tables and the "loading plot…" placeholders show first.
+export const PLOTLY_URL = '/vendor/plotly/plotly-cartesian-4.1.1.min.js';
 let ready = null;
 export function plotlyReady() {
   if (window.Plotly) return Promise.resolve(window.Plotly);
   ready = ready || new Promise((resolve, reject) => {
-    const tag = document.getElementById('plotly-js');
+    const tag = document.createElement('script');
+    tag.src = PLOTLY_URL;
+    tag.id = 'plotly-js';
     tag.addEventListener('load', () => resolve(window.Plotly));
-    tag.addEventListener('error', () => reject(new Error('Plotly.js could not be loaded from /vendor/plotly.min.js')));
+    tag.addEventListener('error', () => { ready = null; reject(new Error(`Plotly.js could not be loaded from ${PLOTLY_URL}`)); });
+    document.head.append(tag);
   });
   return ready;
 }
@@ -86,28 +95,106 @@ export function yref(k) { return k === 0 ? 'y' : `y${k + 1}`; }
 // Shaded frequency band (fit range) behind the panels of a stacked plot.
 export function bandShape(band) {
   if (!band || band.length !== 2) return [];
-  return [{ type: 'rect', xref: 'x', yref: 'paper', x0: band[0], x1: band[1], y0: 0, y1: 1, fillcolor: COLORS.band, line: { width: 0 }, layer: 'below' }];
+  return [{ type: 'rect', xref: 'x', yref: 'paper', x0: band[0], x1: band[1], y0: 0, y1: 1, fillcolor: COLORS.band, line: { width: 0 }, layer: 'below', name: 'fit band' }];
+}
+
+// CIFER conventions (docs/method.md): every frequency axis spans the same decades with the same
+// ticks, so plots side by side read alike; coherence carries its 0.6 guideline.
+export const FREQ_RANGE_RADPS = [0.1, 100];
+export const COHERENCE_MIN = 0.6;
+
+export function freqAxis(range = FREQ_RANGE_RADPS) {
+  const lo = Math.floor(Math.log10(range[0])), hi = Math.ceil(Math.log10(range[1]));
+  const tickvals = [];
+  for (let e = lo; e <= hi; e++) tickvals.push(Number((10 ** e).toPrecision(1)));
+  return { title: 'Frequency (rad/s)', type: 'log', range: [Math.log10(range[0]), Math.log10(range[1])], autorange: false,
+    tickmode: 'array', tickvals, ticktext: tickvals.map(String), minor: { ticks: 'inside', ticklen: 3, showgrid: true, gridcolor: '#f1f3f5' } };
+}
+
+export function coherenceGuide(yref) {
+  return { type: 'line', xref: 'paper', x0: 0, x1: 1, yref, y0: COHERENCE_MIN, y1: COHERENCE_MIN, name: 'coherence guideline',
+    line: { color: '#c0392b', width: 1.2, dash: 'dash' }, layer: 'above' };
+}
+
+// Phase unwrapped along each curve, then every curve moved by whole turns onto the branch of the
+// first one at their first common frequency, so overlaid curves never sit 360 deg apart.
+export function unwrapDeg(phase) {
+  if (!phase) return phase;
+  const out = [];
+  let shift = 0, prev = null;
+  for (const v of phase) {
+    if (v === null || v === undefined) { out.push(v); continue; }
+    if (prev !== null) shift -= 360 * Math.round((v + shift - prev) / 360);
+    out.push(v + shift);
+    prev = v + shift;
+  }
+  return out;
+}
+
+function phaseAt(freq, phase, f0) {
+  let best = null, dist = Infinity;
+  freq.forEach((f, i) => { if (phase[i] != null && Math.abs(Math.log(f / f0)) < dist) { dist = Math.abs(Math.log(f / f0)); best = phase[i]; } });
+  return best;
+}
+
+export function alignPhases(curves) {
+  const withPhase = curves.filter(c => c.phase_deg && c.phase_deg.length && c.freq_radps && c.freq_radps.length);
+  if (!withPhase.length) return curves;
+  const f0 = Math.max(...withPhase.map(c => Math.min(...c.freq_radps)));
+  const unwrapped = new Map(withPhase.map(c => [c, unwrapDeg(c.phase_deg)]));
+  const ref = phaseAt(withPhase[0].freq_radps, unwrapped.get(withPhase[0]), f0);
+  return curves.map(c => {
+    if (!unwrapped.has(c)) return c;
+    const ph = unwrapped.get(c);
+    const here = phaseAt(c.freq_radps, ph, f0);
+    const turns = ref === null || here === null ? 0 : Math.round((ref - here) / 360);
+    return { ...c, phase_deg: ph.map(v => (v == null ? v : v + 360 * turns)) };
+  });
 }
 
 // Frequency response (magnitude dB, phase deg, coherence) stacked on a log frequency axis.
 // curves: [{name, kind, freq_radps, mag_db, phase_deg, coherence?}]; kinds data/model/stitched/
-// direct have fixed styles, others (windows) take the palette.
-export function bodeFigure(curves, { band, title, coherence = true, height } = {}) {
-  const panels = [{ title: 'Magnitude (dB)' }, { title: 'Phase (deg)' }];
-  if (coherence) panels.push({ title: 'Coherence (-)', range: [0, 1.05] });
-  const layout = stackedLayout(panels, { title: 'Frequency (rad/s)', type: 'log', dtick: 'D2' }, { height: height || (coherence ? 470 : 360) });
-  layout.shapes = bandShape(band);
+// direct have fixed styles, others (windows) take the palette. unit: the response's unit
+// ('(deg/s)/deg'), shown in the magnitude title.
+export function bodeFigure(curves, { band, title, coherence = true, height, unit, range } = {}) {
+  const hasCoherence = coherence && curves.some(c => c.coherence);
+  const panels = [{ title: unit ? `Magnitude (dB, ${unit})` : 'Magnitude (dB)' }, { title: 'Phase (deg)' }];
+  if (hasCoherence) panels.push({ title: 'Coherence (-)', range: [0, 1.05] });
+  const layout = stackedLayout(panels, freqAxis(range), { height: height || (hasCoherence ? 470 : 360) });
+  layout.shapes = [...bandShape(band), ...(hasCoherence ? [coherenceGuide('y3')] : [])];
   if (title) layout.title = { text: title, font: { size: 13 }, x: 0.01, y: 0.995 };
   layout.legend = { orientation: 'h', x: 0, y: -0.14, yanchor: 'top' };
   layout.margin = { l: 64, r: 12, t: title ? 34 : 14, b: 80 };
   const data = [];
   let other = 1;
-  curves.forEach(c => {
+  alignPhases(curves).forEach(c => {
     const ln = c.line || (c.kind in DASH ? line(c.kind) : { color: PALETTE[other++ % PALETTE.length], width: 1.2 });
     const common = { x: c.freq_radps, mode: 'lines', name: c.name, legendgroup: c.name, line: ln, type: 'scatter' };
     data.push({ ...common, y: c.mag_db, yaxis: 'y', hovertemplate: '%{x:.3g} rad/s<br>%{y:.2f} dB' });
     data.push({ ...common, y: c.phase_deg, yaxis: 'y2', showlegend: false, hovertemplate: '%{x:.3g} rad/s<br>%{y:.1f} deg' });
-    if (coherence && c.coherence) data.push({ ...common, y: c.coherence, yaxis: 'y3', showlegend: false, hovertemplate: '%{x:.3g} rad/s<br>%{y:.3f}' });
+    if (hasCoherence && c.coherence) data.push({ ...common, y: c.coherence, yaxis: 'y3', showlegend: false, hovertemplate: '%{x:.3g} rad/s<br>%{y:.3f}' });
   });
+  return { data, layout };
+}
+
+// Time histories stacked on one time axis: outputs on top, the inputs that drove them below
+// (paper Figs. 17, 25). series: [{label, unit, traces: [{name, kind, y}]}]; one legend entry per name.
+export function timeFigure(time_s, outputs, inputs, { title, height } = {}) {
+  const panels = [...outputs, ...inputs];
+  const layout = stackedLayout(panels.map(p => ({ title: `${p.label} (${p.unit})` })), { title: 'Time (s)' },
+    { gap: 0.03, height: height || 95 * panels.length + 120 });
+  if (title) layout.title = { text: title, font: { size: 13 }, x: 0.01 };
+  layout.margin = { l: 80, r: 12, t: 60, b: 48 };
+  layout.legend = { orientation: 'h', x: 0.5, y: 1.0, yanchor: 'bottom' };
+  const seen = new Set();
+  const data = panels.flatMap((p, k) => p.traces.map(t => {
+    const first = !seen.has(t.name);
+    seen.add(t.name);
+    return { type: 'scatter', mode: 'lines', name: t.name, legendgroup: t.name, showlegend: first, x: time_s, y: t.y, yaxis: yref(k), line: line(t.kind) };
+  }));
+  if (inputs.length && outputs.length) {  // a thin rule between the output and the input panels
+    const y = layout[`yaxis${outputs.length + 1}`].domain[1] + 0.012;
+    layout.shapes = [{ type: 'line', xref: 'paper', x0: 0, x1: 1, yref: 'paper', y0: y, y1: y, line: { color: '#9aa4ae', width: 1, dash: 'dot' } }];
+  }
   return { data, layout };
 }

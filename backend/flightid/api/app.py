@@ -80,7 +80,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             pool.stop(state.factory)
             state.engine.dispose()
 
-    app = FastAPI(title="flightid", version=__version__, lifespan=lifespan,
+    app = FastAPI(title="flightid", version=__version__, lifespan=lifespan, docs_url=None, redoc_url=None,
                   description="Closed-loop flight-test identification as a service: records, campaigns, "
                   "jobs, point models with review, stitched models. Errors are RFC 9457 problem documents.")
     app.state.flightid = state

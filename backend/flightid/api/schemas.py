@@ -66,6 +66,8 @@ class JobCreate(BaseModel):
     kind: str = Field(min_length=1, max_length=50)
     campaign_id: int | None = None
     params: dict[str, Any] = Field(default_factory=dict)
+    force: bool = Field(False, description="Compute again even when a job with the same kind, parameters and "
+                        "inputs already succeeded (a queued or running one is still joined)")
 
 
 class JobOut(Out):

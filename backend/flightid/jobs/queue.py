@@ -40,15 +40,18 @@ def cache_key(kind: str, params: dict[str, Any], input_hashes: dict[str, str], c
 
 
 def enqueue(session: Session, *, kind: str, params: dict[str, Any], campaign_id: int | None,
-            input_hashes: dict[str, str], idempotency_key: str | None = None) -> tuple[Job, bool]:
+            input_hashes: dict[str, str], idempotency_key: str | None = None,
+            force: bool = False) -> tuple[Job, bool]:
     """Queue a job, or return the job that already has (or is computing) the same result.
 
     Returns ``(job, reused)``; ``reused`` is True when a succeeded, queued or running job with the
-    same :func:`cache_key` exists (the newest one is returned).
+    same :func:`cache_key` exists (the newest one is returned). ``force`` reuses only a queued or
+    running one: the result is computed again (a user who doubts the stored one).
     """
     key = cache_key(kind, params, input_hashes, campaign_id)
+    statuses = ("queued", "running") if force else ("succeeded", "queued", "running")
     existing = session.scalar(
-        select(Job).where(Job.cache_key == key, Job.status.in_(("succeeded", "queued", "running")))
+        select(Job).where(Job.cache_key == key, Job.status.in_(statuses))
         .order_by(Job.id.desc()).limit(1)
     )
     if existing is not None:

@@ -3,7 +3,7 @@
 // (Figs. 9-11: coherence between surfaces, their autospectra, direct vs JIO).
 import { get } from '../api.js';
 import { fmt, h, table } from '../dom.js';
-import { PALETTE, bodeFigure, plot, stackedLayout, bandShape } from '../plots.js';
+import { PALETTE, bodeFigure, freqAxis, plot, stackedLayout, bandShape } from '../plots.js';
 
 const NUMBERS = [
   { label: 'K (-)', cell: c => fmt(c.numbers.K, 4), num: true },
@@ -29,28 +29,30 @@ export async function render(root, { campaignId, tp }) {
     h('h3', {}, 'Measured vs reconstructed (first sweep of each excited input)'),
     h('div', { class: 'grid2' }, ck.consistency.map((c, i) => h('div', { class: 'panel' }, h('div', { id: `plot-consistency-${i}`, class: 'plot' })))),
     h('h2', {}, 'Input cross-correlation'),
-    Object.keys(ck.methods).length ? h('ul', { id: 'method-choice' }, Object.entries(ck.methods).map(([a, m]) =>
-      h('li', {}, h('strong', {}, `${a}: ${m.method}`), ` — ${m.reason || ''}`))) : null,
+    // one statement per axis: the method the pipeline used and why (single sweeps below are evidence only)
+    Object.keys(ck.methods).length ? h('ul', { id: 'method-choice', class: 'statements' }, Object.entries(ck.methods).map(([a, m]) =>
+      h('li', { id: `method-${a}`, dataset: { method: m.method } }, m.statement))) : null,
   );
   const rBoxes = ck.correlation.map((c, i) => {
     const avg = Object.entries(c.average_coherence);
     return h('div', { class: 'panel' },
       h('h3', {}, `${c.record} (${c.axis}, excited ${c.excited_input || '—'}): surfaces ${c.surfaces.join(', ')}`),
-      h('p', { class: c.recommendation === 'direct' ? 'success' : 'notice', id: `recommendation-${i}` },
-        h('strong', {}, `Recommendation: ${c.recommendation}`), ` — ${c.reason || ''}`,
-        c.reliable === false ? ' (not reliable)' : '',
-        avg.length ? ` · average coherence ${avg.map(([k, v]) => `${k} ${fmt(v, 3)}`).join(', ')}` : ''),
+      h('p', { class: 'muted', id: `sweep-coherence-${i}` },
+        `This sweep alone: max average input coherence ${fmt(c.max_average_coherence, 2)}`,
+        avg.length ? ` (${avg.map(([k, v]) => `${k} ${fmt(v, 3)}`).join(', ')})` : '',
+        c.reliable === false ? ', not reliable' : '',
+        `. Evidence only: the method is chosen per axis on the pooled sweeps (above).`),
       c.coherence.length ? h('div', { id: `plot-correlation-${i}`, class: 'plot' }) : null);
   });
   root.append(rBoxes.length ? h('div', { class: 'grid2' }, rBoxes) : h('p', {}, 'No correlation report.'));
 
   for (const [i, c] of ck.consistency.entries()) {
-    const fig = bodeFigure(c.curves, { band: c.band_radps, title: `${c.name} (${c.record}): K = ${fmt(c.numbers.K, 4)}, τ = ${fmt(c.numbers.tau_ms, 3)} ms` });
+    const fig = bodeFigure(c.curves, { band: c.band_radps, unit: c.unit, title: `${c.name} (${c.record}): K = ${fmt(c.numbers.K, 4)}, τ = ${fmt(c.numbers.tau_ms, 3)} ms` });
     await plot(document.getElementById(`plot-consistency-${i}`), fig.data, fig.layout, `consistency-${c.record}-${c.name}`);
   }
   for (const [i, c] of ck.correlation.entries()) {
     if (!c.coherence.length) continue;
-    const layout = stackedLayout([{ title: 'Coherence γ² (-)', range: [0, 1.05] }, { title: 'Autospectrum (dB)' }], { title: 'Frequency (rad/s)', type: 'log', dtick: 'D2' }, { height: 420 });
+    const layout = stackedLayout([{ title: 'Coherence γ² (-)', range: [0, 1.05] }, { title: 'Autospectrum (dB)' }], freqAxis(), { height: 420 });
     layout.shapes = bandShape(c.band_radps);
     layout.legend = { orientation: 'h', x: 0, y: -0.16, yanchor: 'top' };
     layout.margin = { l: 72, r: 12, t: 16, b: 80 };

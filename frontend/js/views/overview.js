@@ -1,5 +1,6 @@
-// View 1, campaign overview: envelope map (altitude vs Mach) with test points coloured by review
-// status (paper Fig. 5); records, point models and jobs per test point.
+// View 1, campaign overview: envelope map (altitude vs Mach, paper Fig. 5) with the test points
+// coloured by review status, the trim shots and validation doublets, and the airspeed range the
+// data covers; records, point models and jobs per test point.
 import { get, post } from '../api.js';
 import { badge, fmt, h, problemBox, table } from '../dom.js';
 import { COLORS, plot } from '../plots.js';
@@ -12,13 +13,7 @@ export async function render(root, { campaignId }, { navigate }) {
   const c = ov.campaign;
   const run = h('button', { id: 'run-pipeline', class: ov.has_results ? 'secondary' : null }, ov.has_results ? 'Run the pipeline again' : 'Run the pipeline');
   const msg = h('div');
-  run.addEventListener('click', async () => {
-    run.disabled = true;
-    try {
-      const job = await post('/api/jobs', { kind: 'pipeline', campaign_id: campaignId });
-      navigate(`#/campaign/${campaignId}/jobs/${job.id}`);
-    } catch (err) { msg.replaceChildren(problemBox(err, 'Could not queue the pipeline')); run.disabled = false; }
-  });
+  run.addEventListener('click', () => runPipeline(campaignId, run, msg, navigate, false));
   const counts = ov.review_counts;
   root.append(
     h('h1', { id: 'title-overview' }, `${c.name}`),
@@ -58,15 +53,53 @@ export async function render(root, { campaignId }, { navigate }) {
     marker: { size: 14, color: COLORS[t.status], symbol: t.test_points.map(id => SYMBOLS[loadings.indexOf(byId[id].loading) % SYMBOLS.length]), line: { width: 1, color: '#333' } },
     hovertemplate: '%{text}<br>Mach %{x:.3f}<br>%{y:.0f} ft<br>%{customdata[0]} KIAS, %{customdata[1]} loading<extra>' + LABEL[t.status] + '</extra>',
   }));
-  const machs = ov.test_points.map(p => p.mach).filter(Number.isFinite);
-  const alts = ov.test_points.map(p => p.alt_ft).filter(Number.isFinite);
+  data.push(...conditionTraces(ov));
+  const machs = [...ov.test_points.map(p => p.mach), ...ov.conditions.flatMap(c => c.mach)].filter(Number.isFinite);
+  const alts = [...ov.test_points.map(p => p.alt_ft), ...ov.conditions.flatMap(c => c.alt_ft)].filter(Number.isFinite);
   const span = (v, pad, step) => [Math.floor((Math.min(...v) - pad) / step) * step, Math.ceil((Math.max(...v) + pad) / step) * step];
   await plot(document.getElementById('plot-envelope'), data, {
     height: 380,
-    xaxis: { title: 'Mach number (-)', range: machs.length ? span(machs, 0.05, 0.05) : undefined },
-    yaxis: { title: 'Pressure altitude (ft)', range: alts.length ? span(alts, 4000, 5000) : undefined },
+    xaxis: { title: 'Mach number (-)', range: machs.length ? [0, span(machs, 0.1, 0.1)[1]] : undefined },
+    yaxis: { title: 'Pressure altitude (ft)', range: alts.length ? [0, span(alts, 10000, 5000)[1]] : undefined },
     annotations: [{ xref: 'paper', yref: 'paper', x: 1, y: -0.16, showarrow: false, xanchor: 'right', font: { size: 11, color: '#5a6470' },
       text: 'marker shape = loading: ' + loadings.map((l, i) => `${l} ${['●', '■', '◆', '▲'][i % 4]}`).join(', ') }],
-    legend: { orientation: 'h', x: 0, y: 1.02, yanchor: 'bottom' },
+    legend: { orientation: 'v', x: 1.02, y: 1, xanchor: 'left' },
+    margin: { l: 72, r: 230, t: 20, b: 60 },
   }, `envelope-campaign-${campaignId}`);
+}
+
+// Trim shots and validation doublets at their condition, and the constant-KIAS lines of the
+// slowest and fastest condition flown (the range the stitched tables cover; the manifest gives no
+// aircraft envelope).
+const CONDITION_STYLE = { 'trim shot': { symbol: 'triangle-down', color: '#17becf' }, 'validation doublet': { symbol: 'star', color: '#9467bd' } };
+export function conditionTraces(ov) {
+  const out = ov.conditions.map(c => ({ type: 'scatter', mode: 'markers', name: `${c.kind}s`, x: c.mach, y: c.alt_ft, text: c.records,
+    hovertemplate: '%{text}<br>Mach %{x:.3f}<br>%{y:.0f} ft<extra>' + c.kind + '</extra>',
+    marker: { size: 11, color: (CONDITION_STYLE[c.kind] || {}).color, symbol: (CONDITION_STYLE[c.kind] || {}).symbol, line: { width: 1, color: '#333' } } }));
+  const b = ov.boundary;
+  if (b) {
+    out.unshift({ type: 'scatter', mode: 'lines', name: `airspeed range covered (${fmt(b.kias[0], 3)}-${fmt(b.kias[1], 3)} KIAS)`,
+      x: [...b.mach_low, ...[...b.mach_high].reverse(), b.mach_low[0]], y: [...b.alt_ft, ...[...b.alt_ft].reverse(), b.alt_ft[0]],
+      fill: 'toself', fillcolor: 'rgba(31, 119, 180, 0.06)', line: { color: '#1f77b4', width: 1.2, dash: 'dash' }, hoverinfo: 'skip' });
+  }
+  return out;
+}
+
+// "Run the pipeline again": the service answers an unchanged campaign with the job that already
+// has its results (reused); say so, link it, and offer to compute again anyway (force).
+async function runPipeline(campaignId, run, msg, navigate, force) {
+  run.disabled = true;
+  try {
+    const job = await post('/api/jobs', { kind: 'pipeline', campaign_id: campaignId, force });
+    if (job.reused && job.status === 'succeeded') {
+      const again = h('button', { id: 'force-pipeline', class: 'secondary' }, 'Run it again anyway');
+      again.addEventListener('click', () => runPipeline(campaignId, again, msg, navigate, true));
+      msg.replaceChildren(h('div', { class: 'notice', role: 'status', id: 'pipeline-reused' },
+        `Nothing changed since job #${job.id} (finished ${new Date(job.finished_at).toLocaleString()}): its results were reused, nothing was computed. `,
+        h('a', { href: `#/campaign/${campaignId}/jobs/${job.id}` }, `Open job #${job.id}`), ' ', again));
+      run.disabled = false;
+      return;
+    }
+    navigate(`#/campaign/${campaignId}/jobs/${job.id}`);
+  } catch (err) { msg.replaceChildren(problemBox(err, 'Could not queue the pipeline')); run.disabled = false; }
 }

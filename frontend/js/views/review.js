@@ -4,7 +4,7 @@
 // (guarded by the model's ETag), version history and audit trail.
 import { ApiError, get, request } from '../api.js';
 import { badge, fmt, h, problemBox, table } from '../dom.js';
-import { bodeFigure, line, plot, stackedLayout, yref } from '../plots.js';
+import { bodeFigure, plot, timeFigure } from '../plots.js';
 
 export async function render(root, { campaignId, pointModelId }, { navigate }) {
   const latest = await get(`/api/point-models?campaign_id=${campaignId}&latest=true`);
@@ -115,18 +115,21 @@ export async function render(root, { campaignId, pointModelId }, { navigate }) {
         h('h2', {}, 'History'), history, audit)));
 
   // --- plots -----------------------------------------------------------------------------------
+  await drawPlots(pm, plots);
+}
+
+// Fig. 16 (fits, with the response's unit and the fit band) and Fig. 17 (verification: the
+// outputs, flight vs model, with the measured inputs under them).
+async function drawPlots(pm, plots) {
   for (const [i, f] of plots.fits.entries()) {
-    const fig = bodeFigure(f.curves, { band: f.band_radps, title: f.label });
+    const fig = bodeFigure(f.curves, { band: f.band_radps, title: f.label, unit: f.unit });
     await plot(document.getElementById(`plot-fit-${i}`), fig.data, fig.layout, `fit-${pm.test_point}-${f.label}`);
   }
   for (const [i, v] of plots.verification.filter(x => x.outputs.length).entries()) {
-    const layout = stackedLayout(v.outputs.map(o => ({ title: `${o.channel} (${o.unit})` })), { title: 'Time (s)' }, { height: 110 * v.outputs.length + 110 });
-    layout.title = { text: `${v.record}: J_rms = ${fmt(v.jrms, 3)}`, font: { size: 13 }, x: 0.01 };
-    layout.margin = { l: 80, r: 16, t: 60, b: 48 };
-    const data = v.outputs.flatMap((o, k) => [
-      { type: 'scatter', mode: 'lines', name: 'flight data', legendgroup: 'data', showlegend: k === 0, x: v.time_s, y: o.measured, yaxis: yref(k), line: line('data') },
-      { type: 'scatter', mode: 'lines', name: 'identified model', legendgroup: 'model', showlegend: k === 0, x: v.time_s, y: o.model, yaxis: yref(k), line: line('model') },
-    ]);
-    await plot(document.getElementById(`plot-verification-${i}`), data, layout, `verification-${v.record}`);
+    const outputs = v.outputs.map(o => ({ label: o.channel, unit: o.unit, traces: [
+      { name: 'flight data', kind: 'data', y: o.measured }, { name: 'identified model', kind: 'model', y: o.model }] }));
+    const inputs = (v.inputs || []).map(u => ({ label: u.channel, unit: u.unit, traces: [{ name: 'measured input', kind: 'input', y: u.values }] }));
+    const fig = timeFigure(v.time_s, outputs, inputs, { title: `${v.record}: J_rms = ${fmt(v.jrms, 3)}` });
+    await plot(document.getElementById(`plot-verification-${i}`), fig.data, fig.layout, `verification-${v.record}`);
   }
 }

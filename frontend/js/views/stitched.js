@@ -1,9 +1,11 @@
-// View 8, stitched model: trim tables over airspeed with the trim data (Fig. 24), loading
-// extrapolation (Figs. 32-33), validation doublets (Fig. 25), and the export buttons, disabled
-// with the reason until a stitched model has been built from approved point models.
+// View 8, stitched model: trim tables over airspeed with the trim data, the LSS data and the
+// repurposed LSS grid (Figs. 19, 24), the level-speed sweeps (Figs. 14-15), the loading table
+// (Table 4), heavy vs light and the scaled stitched model (Figs. 20-21), loading extrapolation with
+// the point models (Figs. 32-33), validation doublets with their inputs (Fig. 25), and the export
+// buttons, disabled with the reason until a stitched model has been built from approved point models.
 import { ApiError, get, request } from '../api.js';
 import { fmt, h, problemBox, table } from '../dom.js';
-import { COLORS, bodeFigure, line, plot, stackedLayout, yref } from '../plots.js';
+import { COLORS, bodeFigure, line, plot, stackedLayout, timeFigure, yref } from '../plots.js';
 import { ramp } from './trends.js';
 
 let timer = null;
@@ -55,6 +57,8 @@ export async function render(root, { campaignId }, { navigate }) {
       msg),
     h('p', { class: 'muted' }, `Reference loading ${sv.reference_loading}, ${fmt(sv.ref_alt_ft)} ft. ${sv.interpolation || ''}`),
     h('h2', {}, 'Trim tables over airspeed'), h('div', { class: 'panel' }, h('div', { id: 'plot-trim', class: 'plot' })),
+    lssSection(sv),
+    loadingSection(sv),
     h('h2', {}, `Loading extrapolation (${sv.loading.light} to ${sv.loading.heavy} at ${fmt(sv.loading.kias)} KIAS)`),
     h('div', { class: 'grid2' }, sv.loading.pairs.map((p, i) => h('div', { class: 'panel' }, h('div', { id: `plot-loading-${i}`, class: 'plot' })))),
     h('h2', {}, 'Validation doublets'),
@@ -66,6 +70,7 @@ export async function render(root, { campaignId }, { navigate }) {
     h('div', { class: 'grid2' }, sv.validation.map((v, i) => h('div', { class: 'panel' }, h('div', { id: `plot-validation-${i}`, class: 'plot' })))),
   );
 
+  const hasLss = sv.trim.some(p => p.lss.kias.length);
   if (sv.trim.length) {
     const layout = stackedLayout(sv.trim.map(p => ({ title: TRIM_TITLES[p.name] || `${p.name} (${p.unit})` })), { title: 'Indicated airspeed (kt)' }, { gap: 0.03, height: 150 * sv.trim.length + 100 });
     layout.legend = { orientation: 'h', x: 0, y: 1.0, yanchor: 'bottom' };
@@ -74,23 +79,95 @@ export async function render(root, { campaignId }, { navigate }) {
       { type: 'scatter', mode: 'lines', name: 'stitched trim table', legendgroup: 'table', showlegend: k === 0, x: p.curve.kias, y: p.curve.values, yaxis: yref(k), line: line('stitched') },
       { type: 'scatter', mode: 'markers', name: 'trim data (flight)', legendgroup: 'points', showlegend: k === 0, x: p.points.kias, y: p.points.values, text: p.points.labels, yaxis: yref(k), marker: { color: COLORS.data, size: 8 } },
       { type: 'scatter', mode: 'markers', name: 'repurposed LSS grid', legendgroup: 'lss', showlegend: k === 0, x: p.level_reference.kias, y: p.level_reference.values, yaxis: yref(k), marker: { color: COLORS.model, size: 7, symbol: 'diamond-open' } },
+      ...(hasLss ? [{ type: 'scatter', mode: 'markers', name: 'LSS data (flight)', legendgroup: 'lssdata', showlegend: k === 0, x: p.lss.kias, y: p.lss.values, text: p.lss.labels, yaxis: yref(k), marker: { color: COLORS.light, size: 7, symbol: 'triangle-up-open' } }] : []),
     ]);
     await plot(document.getElementById('plot-trim'), data, layout, 'trim-tables');
   }
+  await drawLss(sv);
+  await drawBaselining(sv);
   for (const [i, p] of sv.loading.pairs.entries()) {
-    const curves = p.curves.map((cv, k) => ({ ...cv, line: { color: ramp(k, p.curves.length), width: 1.6 } }));
-    const fig = bodeFigure(curves, { title: `${p.pair} over weight (stitched model)`, coherence: false });
+    const weights = p.curves.filter(cv => cv.kind === 'trend').length;
+    const curves = p.curves.map((cv, k) => (cv.kind === 'trend' ? { ...cv, line: { color: ramp(k, weights), width: 1.6 } } : cv));
+    const fig = bodeFigure(curves, { title: `${p.pair} over weight (stitched model) and the identified point models`, coherence: false, unit: p.unit });
     await plot(document.getElementById(`plot-loading-${i}`), fig.data, fig.layout, `loading-${p.pair}`);
   }
   for (const [i, v] of sv.validation.entries()) {
-    const layout = stackedLayout(v.outputs.map(o => ({ title: `${o.channel} (${o.unit})` })), { title: 'Time (s)' }, { gap: 0.03, height: 95 * v.outputs.length + 110 });
-    layout.title = { text: `${v.record}: J_rms = ${fmt(v.jrms, 3)}`, font: { size: 13 }, x: 0.01 };
-    layout.margin = { l: 72, r: 12, t: 56, b: 48 };
+    const outputs = v.outputs.map(o => ({ label: o.channel, unit: o.unit, traces: [
+      { name: 'flight data', kind: 'data', y: o.measured }, { name: 'stitched model', kind: 'stitched', y: o.model }] }));
+    const inputs = (v.inputs || []).map(u => ({ label: u.channel, unit: u.unit, traces: [{ name: 'measured input', kind: 'input', y: u.values }] }));
+    const fig = timeFigure(v.time_s, outputs, inputs, { title: `${v.record}: J_rms = ${fmt(v.jrms, 3)}` });
+    await plot(document.getElementById(`plot-validation-${i}`), fig.data, fig.layout, `validation-${v.record}`);
+  }
+}
+
+// --- level-speed sweeps (Figs. 14-15) -------------------------------------------------------------
+const LSS_TH = { vtas: 'V (ft/s)', theta: 'θ (deg)', alpha: 'α (deg)', de: 'δe (deg)', dT: 'thrust (lbf)', h: 'altitude (ft)' };
+const GRADIENT_OF = { theta: ['theta_deg', 'θ (deg)'], w: ['w_ftps', 'w (ft/s)'], de: ['de_deg', 'δe (deg)'], df: ['df_deg', 'δf (deg)'], dT: ['dT_lbf', 'thrust (lbf)'] };
+
+function lssSection(sv) {
+  if (!sv.lss.length) return null;
+  return [h('h2', {}, 'Level-speed sweeps: stabilised windows and trim gradients'),
+    h('div', { class: 'grid2' }, sv.lss.map((l, i) => [
+      h('div', { class: 'panel' }, h('div', { id: `plot-lss-time-${i}`, class: 'plot' })),
+      h('div', { class: 'panel' }, h('div', { id: `plot-lss-gradients-${i}`, class: 'plot' }))]))];
+}
+
+async function drawLss(sv) {
+  for (const [i, l] of sv.lss.entries()) {
+    if (l.record_id != null && l.channels.length) {
+      const th = await get(`/api/records/${l.record_id}/channels?max_points=800&names=${encodeURIComponent(l.channels.join(','))}`);
+      const chans = l.channels.filter(c => th.channels[c]);
+      const layout = stackedLayout(chans.map(c => ({ title: LSS_TH[c] || `${c} (${th.channels[c].unit})` })), { title: 'Time (s)' }, { gap: 0.03, height: 80 * chans.length + 120 });
+      layout.title = { text: `${l.test_point} LSS ${l.record}: stabilised windows shaded`, font: { size: 13 }, x: 0.01 };
+      layout.margin = { l: 80, r: 12, t: 56, b: 48 };
+      layout.legend = { orientation: 'h', x: 0.5, y: 1.0, yanchor: 'bottom' };
+      layout.shapes = l.segments_s.map(([t0, t1]) => ({ type: 'rect', xref: 'x', yref: 'paper', x0: t0, x1: t1, y0: 0, y1: 1, fillcolor: 'rgba(214, 39, 40, 0.14)', line: { width: 0 }, layer: 'below', name: 'stabilised window' }));
+      const data = chans.map((c, k) => ({ type: 'scatter', mode: 'lines', name: 'flight data', legendgroup: 'data', showlegend: k === 0, x: th.channels[c].time_s, y: th.channels[c].values, yaxis: yref(k), line: line('data') }));
+      await plot(document.getElementById(`plot-lss-time-${i}`), data, layout, `lss-time-${l.test_point}`);
+    }
+    const grads = Object.entries(l.gradients).filter(([g]) => GRADIENT_OF[g]);
+    const u = l.points.map(p => p.u_ftps);
+    const span = [Math.min(...u), Math.max(...u)];
+    const layout = stackedLayout(grads.map(([g]) => ({ title: GRADIENT_OF[g][1] })), { title: 'u (ft/s)' }, { gap: 0.03, height: 80 * grads.length + 120 });
+    layout.title = { text: `${l.test_point} trim gradients (${l.loading}, ${fmt(l.alt_ft)} ft)`, font: { size: 13 }, x: 0.01 };
+    layout.margin = { l: 80, r: 12, t: 56, b: 48 };
     layout.legend = { orientation: 'h', x: 0.5, y: 1.0, yanchor: 'bottom' };
-    const data = v.outputs.flatMap((o, k) => [
-      { type: 'scatter', mode: 'lines', name: 'flight data', legendgroup: 'data', showlegend: k === 0, x: v.time_s, y: o.measured, yaxis: yref(k), line: line('data') },
-      { type: 'scatter', mode: 'lines', name: 'stitched model', legendgroup: 'stitched', showlegend: k === 0, x: v.time_s, y: o.model, yaxis: yref(k), line: line('stitched') },
+    layout.annotations = grads.map(([g, gr], k) => ({ xref: 'paper', yref: `${yref(k)} domain`, x: 0.99, y: 0.95, xanchor: 'right', yanchor: 'top', showarrow: false,
+      font: { size: 10, color: '#5a6470' }, text: `d${g}/du = ${fmt(gr.slope, 4)} ± ${fmt(gr.slope_stderr, 2)} ${gr.units}` }));
+    const data = grads.flatMap(([g, gr], k) => [
+      { type: 'scatter', mode: 'markers', name: 'window averages', legendgroup: 'pts', showlegend: k === 0, x: u, y: l.points.map(p => p[GRADIENT_OF[g][0]]), yaxis: yref(k), marker: { color: COLORS.data, size: 8 } },
+      { type: 'scatter', mode: 'lines', name: 'trim gradient (fit)', legendgroup: 'fit', showlegend: k === 0, x: span, y: span.map(x => gr.intercept + gr.slope * x), yaxis: yref(k), line: line('model') },
     ]);
-    await plot(document.getElementById(`plot-validation-${i}`), data, layout, `validation-${v.record}`);
+    await plot(document.getElementById(`plot-lss-gradients-${i}`), data, layout, `lss-gradients-${l.test_point}`);
+  }
+}
+
+// --- loadings and baselining (Table 4, Figs. 20-21) ------------------------------------------------
+function loadingSection(sv) {
+  const rows = sv.loadings.rows;
+  const ir = sv.baselining;
+  const ratio = (sv.loadings.inertia_ratio || [])[0];
+  return [h('h2', {}, 'Loadings and baselining'),
+    table([
+      { label: 'Loading', cell: r => r.name }, { label: 'Fuel (lb)', key: 'fuel_lb', num: true }, { label: 'Weight (lb)', key: 'weight_lb', num: true },
+      { label: 'Xcg (in)', key: 'xcg_in', num: true }, { label: 'Zcg (in)', key: 'zcg_in', num: true },
+      { label: 'Ixx (slug ft²)', key: 'ixx_slugft2', num: true }, { label: 'Iyy (slug ft²)', key: 'iyy_slugft2', num: true },
+      { label: 'Izz (slug ft²)', key: 'izz_slugft2', num: true }, { label: 'Ixz (slug ft²)', key: 'ixz_slugft2', num: true },
+    ], rows, { id: 'loading-table', caption: 'Loadings flown' }),
+    ratio ? h('p', { class: 'muted', id: 'inertia-ratio' }, `Inertia ratio check at ${ratio.heavy}/${ratio.light} (${fmt(ratio.kias)} KIAS): Lda ${ratio.light_loading} / ${ratio.heavy_loading} = ${fmt(ratio.derivative_ratio, 4)} against Ixx ${ratio.heavy_loading} / ${ratio.light_loading} = ${fmt(ratio.inertia_ratio, 4)} (${fmt(ratio.error_percent, 2)} % apart).`) : null,
+    ir.heavy_vs_light.length || ir.scaled_vs_light.length ? h('div', { class: 'grid2' },
+      ir.heavy_vs_light.map((_, i) => h('div', { class: 'panel' }, h('div', { id: `plot-heavy-light-${i}`, class: 'plot' }))),
+      ir.scaled_vs_light.map((_, i) => h('div', { class: 'panel' }, h('div', { id: `plot-scaled-${i}`, class: 'plot' })))) : null];
+}
+
+async function drawBaselining(sv) {
+  const b = sv.baselining;
+  for (const [i, r] of b.heavy_vs_light.entries()) {
+    const fig = bodeFigure(r.curves, { title: `${r.pair}: ${b.heavy} (${b.heavy_loading}) vs ${b.light} (${b.light_loading}), flight data`, coherence: false, unit: r.unit });
+    await plot(document.getElementById(`plot-heavy-light-${i}`), fig.data, fig.layout, `heavy-light-${r.pair}`);
+  }
+  for (const [i, r] of b.scaled_vs_light.entries()) {
+    const fig = bodeFigure(r.curves, { title: `${r.pair}: stitched model scaled to ${b.light_loading} vs ${b.light} identified model and flight`, coherence: false, unit: r.unit });
+    await plot(document.getElementById(`plot-scaled-${i}`), fig.data, fig.layout, `scaled-${r.pair}`);
   }
 }

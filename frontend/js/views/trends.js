@@ -12,6 +12,43 @@ export function ramp(i, n) {
   return `rgb(${c0.map((a, k) => Math.round(a + t * (c1[k] - a))).join(',')})`;
 }
 
+// How a point model's value is drawn (the service sends the groups, in legend order): identified
+// with its Cramér-Rao bound, fixed/constrained (no bound of its own), other loading (not
+// baselined), rejected in review (crossed out, never read as data).
+const POINT_STYLE = {
+  identified: { marker: { color: COLORS.model, size: 8, symbol: 'circle' }, bars: true },
+  fixed: { marker: { color: COLORS.model, size: 9, symbol: 'diamond-open', line: { width: 2 } }, bars: false },
+  other_loading: { marker: { color: COLORS.light, size: 8, symbol: 'triangle-up' }, bars: true },
+  rejected: { marker: { color: COLORS.rejected, size: 11, symbol: 'x-thin-open', line: { width: 2, color: COLORS.rejected } }, bars: false },
+};
+
+function pointTrace(g) {
+  const st = POINT_STYLE[g.key] || POINT_STYLE.identified;
+  return { type: 'scatter', mode: 'markers', name: g.name, x: g.kias, y: g.values,
+    text: g.test_points.map((t, k) => `${t} (${g.loading[k]}, ${g.status[k]})`), hovertemplate: '%{text}<br>%{x:.0f} KIAS<br>%{y:.4g}',
+    error_y: st.bars ? { type: 'data', array: g.cr, visible: true, color: st.marker.color } : undefined, marker: st.marker };
+}
+
+// Figs. 29-30: one colour per mode, each root labelled with its airspeed (KIAS), the mode named
+// in the legend and next to its fastest root.
+const MODE_COLORS = ['#1f77b4', '#d62728', '#2ca02c', '#9467bd', '#ff7f0e', '#8c564b'];
+export function eigenFigure(modes, axis) {
+  const data = modes.map((m, k) => ({ type: 'scatter', mode: 'markers+text', name: m.mode, x: m.re, y: m.im, text: m.text,
+    textposition: 'top right', textfont: { size: 9, color: MODE_COLORS[k % MODE_COLORS.length] },
+    customdata: m.kias, hovertemplate: `${m.mode}<br>%{customdata:.0f} KIAS<br>%{x:.4g} ± %{y:.4g}j<extra></extra>`,
+    marker: { color: MODE_COLORS[k % MODE_COLORS.length], size: 8, symbol: 'x' } }));
+  const annotations = modes.map((m, k) => {
+    let j = 0;
+    m.kias.forEach((v, i) => { if (v > m.kias[j] || (v === m.kias[j] && m.im[i] > m.im[j])) j = i; });
+    return { x: m.re[j], y: m.im[j], text: `<b>${m.mode}</b>`, showarrow: true, arrowhead: 0, ax: -30, ay: -22,
+      font: { size: 11, color: MODE_COLORS[k % MODE_COLORS.length] }, name: `mode-${m.mode}` };
+  });
+  return { data, layout: {
+    height: 400, title: { text: `${axis} eigenvalues over airspeed (stitched model; labels: KIAS)`, font: { size: 13 }, x: 0.01 },
+    xaxis: { title: 'Real part (1/s)', zeroline: true }, yaxis: { title: 'Imaginary part (rad/s)', zeroline: true },
+    legend: { orientation: 'v', x: 1.02, y: 1, xanchor: 'left' }, margin: { l: 72, r: 130, t: 34, b: 48 }, annotations } };
+}
+
 export async function render(root, { campaignId, d }) {
   const tr = await get(`/api/dashboard/campaigns/${campaignId}/trends${d ? `?derivatives=${encodeURIComponent(d)}` : ''}`);
   const shown = tr.derivatives.map(p => p.name);
@@ -40,28 +77,21 @@ export async function render(root, { campaignId, d }) {
     const data = [
       { type: 'scatter', mode: 'lines', name: 'stitched model', x: p.curve.kias, y: p.curve.values, line: line('stitched') },
       { type: 'scatter', mode: 'markers', name: 'stitched anchors', x: p.anchors.kias, y: p.anchors.values, text: p.anchors.names, marker: { color: COLORS.stitched, size: 9, symbol: 'square-open' } },
-      { type: 'scatter', mode: 'markers', name: 'point models ± CR bound', x: p.point_models.kias, y: p.point_models.values, text: p.point_models.test_points,
-        error_y: { type: 'data', array: p.point_models.cr, visible: true, color: COLORS.model }, marker: { color: COLORS.model, size: 8 } },
+      ...p.point_models.map(g => pointTrace(g)),
     ];
     await plot(document.getElementById(`plot-derivative-${i}`), data, {
-      height: 300, title: { text: p.name, font: { size: 13 }, x: 0.01 },
+      height: 320, title: { text: p.name, font: { size: 13 }, x: 0.01 },
       xaxis: { title: 'Indicated airspeed (kt)' }, yaxis: { title: `${p.name} (${p.unit})` },
-      margin: { l: 80, r: 12, t: 34, b: 80 }, legend: { orientation: 'h', x: 0, y: -0.28 },
+      margin: { l: 80, r: 12, t: 34, b: 96 }, legend: { orientation: 'h', x: 0, y: -0.3, yanchor: 'top' },
     }, `trend-${p.name}`);
   }
   for (const axis of ['longitudinal', 'lateral']) {
-    const rows = tr.eigenvalues[axis];
-    const data = rows.map((r, i) => ({ type: 'scatter', mode: 'markers', name: r.label, x: r.re, y: r.im,
-      marker: { color: ramp(i, rows.length), size: 8, symbol: 'x' } }));
-    await plot(document.getElementById(`plot-eigen-${axis}`), data, {
-      height: 380, title: { text: `${axis} eigenvalues (stitched model)`, font: { size: 13 }, x: 0.01 },
-      xaxis: { title: 'Real part (1/s)', zeroline: true }, yaxis: { title: 'Imaginary part (rad/s)', zeroline: true },
-      legend: { orientation: 'v', x: 1.01, y: 1 }, margin: { l: 72, r: 110, t: 34, b: 48 },
-    }, `eigenvalues-${axis}`);
+    const fig = eigenFigure(tr.eigenvalues[axis], axis);
+    await plot(document.getElementById(`plot-eigen-${axis}`), fig.data, fig.layout, `eigenvalues-${axis}`);
   }
   for (const [i, r] of tr.responses_over_airspeed.entries()) {
     const curves = r.curves.map((c, k) => ({ ...c, line: { color: ramp(k, r.curves.length), width: 1.6 } }));
-    const fig = bodeFigure(curves, { title: `${r.pair} over airspeed (stitched model)`, coherence: false });
+    const fig = bodeFigure(curves, { title: `${r.pair} over airspeed (stitched model)`, coherence: false, unit: r.unit });
     await plot(document.getElementById(`plot-airspeed-response-${i}`), fig.data, fig.layout, `airspeed-${r.pair}`);
   }
   const nd = tr.nondimensional;

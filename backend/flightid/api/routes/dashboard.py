@@ -5,10 +5,11 @@ from __future__ import annotations
 
 from typing import Annotated, Any
 
-from fastapi import APIRouter, File, Form, UploadFile
+from fastapi import APIRouter, File, Form, Request, Response, UploadFile
 
 from flightid.api.deps import ReadDb, State, json_form_field
 from flightid.api.services import dashboard as svc
+from flightid.api.services.viewcache import cached_view
 
 router = APIRouter(prefix="/api/dashboard", tags=["dashboard"])
 
@@ -35,38 +36,43 @@ def preview(state: State, file: Annotated[UploadFile, File()],
 
 
 @router.get("/campaigns/{campaign_id}/overview")
-def overview(campaign_id: int, db: ReadDb) -> dict[str, Any]:
-    """Envelope map (altitude vs Mach by review status) and per test point records, models, jobs."""
-    return svc.overview(db, campaign_id)
+def overview(campaign_id: int, request: Request, db: ReadDb) -> Response:
+    """Envelope map (altitude vs Mach by review status, trim shots, validation doublets, the
+    airspeed range covered) and per test point records, models, jobs."""
+    return cached_view(request, db, campaign_id, "overview", (), lambda: svc.overview(db, campaign_id))
 
 
 @router.get("/point-models/{pm_id}/plots")
-def point_model_plots(pm_id: int, db: ReadDb) -> dict[str, Any]:
+def point_model_plots(pm_id: int, request: Request, db: ReadDb) -> Response:
     """Parameter, cost and mode rows with the guidelines; fitted responses; verification."""
-    return svc.point_model_plots(db, pm_id)
+    return cached_view(request, db, None, "point-model-plots", (pm_id,), lambda: svc.point_model_plots(db, pm_id))
 
 
 @router.get("/campaigns/{campaign_id}/checks")
-def checks(campaign_id: int, db: ReadDb, test_point: str | None = None) -> dict[str, Any]:
-    """Kinematic consistency and input cross-correlation of one test point (default: the first)."""
-    return svc.checks(db, campaign_id, test_point)
+def checks(campaign_id: int, request: Request, db: ReadDb, test_point: str | None = None) -> Response:
+    """Kinematic consistency and input cross-correlation of one test point (default: the first),
+    with one statement per axis of the method its frequency responses were estimated with."""
+    return cached_view(request, db, campaign_id, "checks", (test_point,), lambda: svc.checks(db, campaign_id, test_point))
 
 
 @router.get("/campaigns/{campaign_id}/frequency-responses")
-def frequency_responses(campaign_id: int, db: ReadDb, test_point: str | None = None,
-                        axis: str | None = None) -> dict[str, Any]:
+def frequency_responses(campaign_id: int, request: Request, db: ReadDb, test_point: str | None = None,
+                        axis: str | None = None) -> Response:
     """Windows vs composite, direct vs JIO, and data vs model fits of one test point and axis."""
-    return svc.frequency_responses(db, campaign_id, test_point, axis)
+    return cached_view(request, db, campaign_id, "frequency-responses", (test_point, axis),
+                       lambda: svc.frequency_responses(db, campaign_id, test_point, axis))
 
 
 @router.get("/campaigns/{campaign_id}/trends")
-def trends(campaign_id: int, db: ReadDb, derivatives: str | None = None) -> dict[str, Any]:
-    """Derivatives, eigenvalues and responses over airspeed; Cm_alpha and Cm_u over Mach."""
+def trends(campaign_id: int, request: Request, db: ReadDb, derivatives: str | None = None) -> Response:
+    """Derivatives (point models by category: identified, fixed, other loading, rejected),
+    eigenvalues by mode and responses over airspeed; Cm_alpha and Cm_u over Mach."""
     names = [d.strip() for d in derivatives.split(",") if d.strip()] if derivatives else None
-    return svc.trends(db, campaign_id, names)
+    return cached_view(request, db, campaign_id, "trends", (tuple(names or ()),), lambda: svc.trends(db, campaign_id, names))
 
 
 @router.get("/campaigns/{campaign_id}/stitched")
-def stitched(campaign_id: int, db: ReadDb) -> dict[str, Any]:
-    """Trim tables, loading extrapolation, validation doublets and the export state."""
-    return svc.stitched_view(db, campaign_id)
+def stitched(campaign_id: int, request: Request, state: State, db: ReadDb) -> Response:
+    """Trim tables with the LSS data, LSS windows and gradients, the loading table, heavy vs light,
+    the scaled stitched model, loading extrapolation, validation doublets and the export state."""
+    return cached_view(request, db, campaign_id, "stitched", (), lambda: svc.stitched_view(state, db, campaign_id))

@@ -1,6 +1,8 @@
-"""The dashboard's static files: ``frontend/`` at ``/`` (``index.html`` for ``/``), Plotly.js from
-the installed ``plotly`` package at ``/vendor/plotly.min.js`` (never a CDN: the dashboard works
-offline), and a favicon (Chromium logs a console error for a missing one).
+"""The dashboard's static files: ``frontend/`` at ``/`` (``index.html`` for ``/``), including the
+third-party bundles vendored under ``frontend/vendor/`` (Plotly.js, Swagger UI; listed with their
+published npm integrity in ``frontend/vendor/manifest.json``: never a CDN, the dashboard and
+``/docs`` work offline), the OpenAPI page at ``/docs`` and a favicon (Chromium logs a console error
+for a missing one).
 
 Mounted after the API routers, so ``/api/...`` and ``/docs`` always win over a file of the same
 name. Without a ``frontend/`` folder, ``/`` answers with a page that says where it was looked for.
@@ -18,17 +20,23 @@ from fastapi.responses import FileResponse, HTMLResponse, Response
 from fastapi.staticfiles import StaticFiles
 from starlette.types import Receive, Scope, Send
 
-from flightid.api.problems import ApiError, problem
+from flightid.api.problems import problem
 
 CACHE_STATIC = "public, max-age=86400"
 FAVICON_NAMES = ("favicon.ico", "favicon.svg", "favicon.png")
 
 
-def plotly_js_path() -> Path:
-    """``plotly/package_data/plotly.min.js`` of the installed plotly package."""
-    import plotly
-
-    return Path(plotly.__file__).parent / "package_data" / "plotly.min.js"
+DOCS_PAGE = """<!doctype html>
+<html lang="en"><head><meta charset="utf-8"><title>flightid API</title>
+<link rel="icon" href="/favicon.ico">
+<link rel="stylesheet" href="/vendor/swagger-ui/swagger-ui.css">
+</head><body><div id="swagger-ui"></div>
+<script src="/vendor/swagger-ui/swagger-ui-bundle.js"></script>
+<script src="/js/docs.js"></script>
+</body></html>"""
+"""Swagger UI from the vendored bundle; its start-up call lives in ``frontend/js/docs.js`` because
+a Content-Security-Policy without ``'unsafe-inline'`` refuses inline scripts (FastAPI's own
+``get_swagger_ui_html`` writes one, and loads the bundle from a CDN)."""
 
 
 @lru_cache(maxsize=1)
@@ -62,15 +70,13 @@ def _missing_page(frontend_dir: Path) -> str:
 
 
 def install(app: FastAPI, frontend_dir: Path) -> None:
-    """Add ``/vendor/plotly.min.js``, ``/favicon.ico`` and the ``/`` mount to ``app`` (call last)."""
+    """Add ``/docs``, ``/favicon.ico`` and the ``/`` mount to ``app`` (call last; the app is
+    created with ``docs_url=None``)."""
     frontend_dir = frontend_dir.resolve()
 
-    @app.get("/vendor/plotly.min.js", include_in_schema=False)
-    def plotly_js() -> FileResponse:
-        path = plotly_js_path()
-        if not path.is_file():
-            raise ApiError(404, "not_found", f"plotly.min.js is not in the installed plotly package ({path})")
-        return FileResponse(path, media_type="text/javascript", headers={"Cache-Control": CACHE_STATIC})
+    @app.get("/docs", include_in_schema=False)
+    def docs() -> HTMLResponse:
+        return HTMLResponse(DOCS_PAGE)
 
     @app.get("/favicon.ico", include_in_schema=False)
     def favicon() -> Response:

@@ -22,13 +22,15 @@ from flightid import units as U
 from flightid.api.deps import AppState
 from flightid.api.problems import ApiError
 from flightid.api.services.campaigns import get_campaign
+from flightid.api.services.records import load_stored
 from flightid.api.services.stitched import accepted_point_models
 from flightid.api.services.uploads import receive, safe_relpath, scratch
 from flightid.db import models
 from flightid.errors import FlightIdError
 from flightid.identify.derivid import CR_MAX_PERCENT, INSENSITIVITY_MAX_PERCENT, J_AVE_MAX, J_RESPONSE_MAX
 from flightid.io.records import file_columns, read_records, sniff_format
-from flightid.physics.atmosphere import kias_to_vtas, mach
+from flightid.physics.atmosphere import kias_to_vtas, mach, vtas_to_kias
+from flightid.stitch.campaign import VALIDATION_INPUTS
 
 STATUS_ORDER = ("accepted", "provisional", "rejected", "none")
 """Review status of a test point, for the envelope map: all axes accepted, some still
@@ -101,8 +103,6 @@ def overview(session: Session, campaign_id: int) -> dict[str, Any]:
                           .where(models.PointModel.campaign_id == campaign_id)
                           .order_by(models.PointModel.version)).all()
     newest = {(p.test_point, p.loading, p.axis): p for p in pms}
-    jobs = session.scalars(select(models.Job).where(models.Job.campaign_id == campaign_id)
-                           .order_by(models.Job.id.desc())).all()
     points: dict[str, dict[str, Any]] = {}
     for tp in summary.get("test_points", []):
         points[tp["id"]] = {"id": tp["id"], "alt_ft": tp.get("alt_ft"), "kias": tp.get("kias"),
@@ -131,13 +131,49 @@ def overview(session: Session, campaign_id: int) -> dict[str, Any]:
                            "alt_ft": [e["alt_ft"] for e in members], "test_points": [e["id"] for e in members],
                            "kias": [e["kias"] for e in members]})
     counts = Counter(p.status for p in newest.values())
+    results = _results_or_none(session, campaign_id)
+    conditions = _flown_conditions(results)
     return {"campaign": {"id": camp.id, "name": camp.name, "n_records": len(records),
                          "aircraft": summary.get("aircraft", {}), "loadings": summary.get("loadings", [])},
-            "test_points": list(points.values()), "envelope": traces,
+            "test_points": list(points.values()), "envelope": traces, "conditions": conditions,
+            "boundary": _covered_boundary([e for e in points.values() if e["kias"] is not None], conditions),
             "review_counts": {s: counts.get(s, 0) for s in ("provisional", "accepted", "rejected")},
-            "jobs": [{"id": j.id, "kind": j.kind, "status": j.status, "progress": j.progress, "stage": j.stage}
-                     for j in jobs[:20]],
-            "has_results": latest_pipeline_job(session, campaign_id) is not None}
+            "has_results": results is not None}
+
+
+def _flown_conditions(results: dict[str, Any] | None) -> list[dict[str, Any]]:
+    """The trim shots and the validation doublets of the campaign at their flight condition
+    (Fig. 5's other markers), from the pipeline's stitched model (provisional or not, the
+    records are the same): one group per kind with Mach, altitude and the record names."""
+    st = (results or {}).get("stitched") or {}
+    groups = {"trim shot": [(p.get("record"), p.get("kias"), p.get("alt_ft"))
+                            for p in (st.get("tables") or {}).get("trim_points") or [] if p.get("source") == "trim_shot"],
+              "validation doublet": [(name, v.get("kias"), v.get("alt_ft")) for name, v in (st.get("validation") or {}).items()]}
+    out = []
+    for kind, rows in groups.items():
+        rows = [(n, k, a) for n, k, a in rows if k is not None and a is not None]
+        if rows:
+            out.append({"kind": kind, "records": [n for n, _, _ in rows], "kias": [k for _, k, _ in rows],
+                        "alt_ft": [a for _, _, a in rows], "mach": [mach_of(k, a) for _, k, a in rows]})
+    return out
+
+
+BOUNDARY_ALT_FT = (0.0, 50000.0)
+"""Altitudes the covered-airspeed boundary is drawn over (the manifest gives no aircraft envelope)."""
+
+
+def _covered_boundary(points: list[dict[str, Any]], conditions: list[dict[str, Any]]) -> dict[str, Any] | None:
+    """The lines of constant indicated airspeed at the slowest and the fastest condition flown
+    (test points, trim shots, validation doublets), in Mach over altitude: the airspeed range
+    the stitched tables cover (outside it their end values are held). The manifest carries no
+    aircraft flight envelope, so this is the boundary of the data, not of the aircraft."""
+    kias = [p["kias"] for p in points] + [k for c in conditions for k in c["kias"]]
+    if not kias:
+        return None
+    alts = [BOUNDARY_ALT_FT[0] + i * (BOUNDARY_ALT_FT[1] - BOUNDARY_ALT_FT[0]) / 20 for i in range(21)]
+    lo, hi = min(kias), max(kias)
+    return {"kias": [lo, hi], "alt_ft": alts, "mach_low": [mach_of(lo, a) for a in alts],
+            "mach_high": [mach_of(hi, a) for a in alts]}
 
 
 # --- upload preview ----------------------------------------------------------------------------
@@ -192,11 +228,26 @@ def bode(name: str, kind: str, c: dict[str, Any] | None, *, coherence: bool = Tr
     return out
 
 
+def channel_unit(channel: str) -> str:
+    """The engine unit of a channel (``"az2"`` -> ``"ft/s^2"``), ``"-"`` when unknown."""
+    return U.CHANNEL_UNITS.get(U.base_channel(channel) or "", ("-",))[0]
+
+
+def pair_unit(pair: str | None) -> str | None:
+    """The unit of a frequency response ``"q/de"`` in engine units: ``"(deg/s)/deg"``."""
+    if not pair or "/" not in pair:
+        return None
+    out, inp = pair.split("/", 1)
+    a, b = channel_unit(out), channel_unit(inp)
+    return f"{f'({a})' if '/' in a else a}/{f'({b})' if '/' in b else b}"
+
+
 def _fit_curves(r: dict[str, Any]) -> dict[str, Any]:
     """One fitted response of a point model: flight data vs the model, with the fit band."""
     model = {"freq_radps": r.get("freq_radps"), "mag_db": r.get("fit_mag_db"), "phase_deg": r.get("fit_phase_deg")}
     curves = [bode(DATA, "data", r), bode(MODEL, "model", model, coherence=False)]
-    return {"label": r.get("name") or f"{r.get('output')}/{r.get('input')}", "output": r.get("output"),
+    label = r.get("name") or f"{r.get('output')}/{r.get('input')}"
+    return {"label": label, "unit": pair_unit(label), "output": r.get("output"),
             "input": r.get("input"), "cost": r.get("cost"), "band_radps": r.get("band_radps"),
             "curves": [c for c in curves if c]}
 
@@ -236,9 +287,11 @@ def point_model_plots(session: Session, pm_id: int) -> dict[str, Any]:
     for rec, jrms in (ver.get("jrms") or {}).items():
         hist = histories.get(rec) or {}
         measured, model = hist.get("measured") or {}, hist.get("model") or {}
-        outputs = [{"channel": ch, "unit": U.CHANNEL_UNITS.get(U.base_channel(ch) or "", ("-",))[0],
-                    "measured": measured[ch], "model": model[ch]} for ch in model if ch in measured]
-        verification.append({"record": rec, "jrms": jrms, "time_s": hist.get("time_s", []), "outputs": outputs})
+        outputs = [{"channel": ch, "unit": channel_unit(ch), "measured": measured[ch], "model": model[ch]}
+                   for ch in model if ch in measured]
+        inputs = [{"channel": ch, "unit": channel_unit(ch), "values": v} for ch, v in (hist.get("inputs") or {}).items()]
+        verification.append({"record": rec, "jrms": jrms, "time_s": hist.get("time_s", []), "outputs": outputs,
+                             "inputs": inputs})
     return {"id": pm.id, "test_point": pm.test_point, "loading": pm.loading, "axis": pm.axis,
             "guidelines": GUIDELINES, "parameters": params, "costs": costs, "modes": modes,
             "fits": [_fit_curves(r) for r in d.get("responses") or []], "verification": verification,
@@ -253,6 +306,28 @@ def _choose(options: list[str], wanted: str | None, what: str) -> str | None:
     if wanted not in options:
         raise ApiError(404, "not_found", f"no {what} {wanted!r} (have: {', '.join(options)})", field=what)
     return wanted
+
+
+METHOD_NAMES = {"jio": "joint input-output (JIO)", "conditioned": "conditioned (MISO)", "direct": "direct (SISO)"}
+
+
+def method_statement(axis: str, entry: dict[str, Any]) -> dict[str, Any]:
+    """The one sentence the dashboard says about how an axis' frequency responses were estimated:
+    the method the pipeline used, and why (its ``reason``: the decision first, then, after
+    ``"; rule: "``, what the input-coherence rule alone would have chosen on the pooled sweeps).
+    Single sweeps' coherence is shown as evidence only: the decision is per axis."""
+    method = entry.get("method")
+    decided, _, rule = (entry.get("reason") or "").partition("; rule: ")
+    rule_method = rule.split(":", 1)[0].strip() if rule else None
+    text = f"{axis}: {METHOD_NAMES.get(method, method or 'unknown')} was used, because {decided or 'no reason recorded'}"
+    if rule and rule_method != method:
+        text += (f". The input-coherence rule alone would choose {rule_method} ({rule.split(':', 1)[-1].strip()})"
+                 + ("; with a reference for every surface in closed loop JIO is used whatever that rule says, "
+                    "since only JIO is unbiased by what the loop feeds back" if method == "jio" else ""))
+    elif rule:
+        text += f" ({rule})"
+    return {"method": method, "reason": entry.get("reason"), "statement": text + ".",
+            "max_average_coherence": entry.get("max_average_coherence"), "surfaces": entry.get("surfaces", [])}
 
 
 def checks(session: Session, campaign_id: int, test_point: str | None) -> dict[str, Any]:
@@ -279,6 +354,7 @@ def checks(session: Session, campaign_id: int, test_point: str | None) -> dict[s
                                   bode("fitted K, tau model", "model", c.get("fit"), coherence=False)) if x]
             if curves:
                 consistency.append({"name": name, "record": rec, "band_radps": c.get("band_radps"),
+                                    "unit": "measured/reconstructed",
                                     "numbers": {k: c.get(k) for k in ("K", "K_cr", "scale_error_percent", "tau_ms",
                                                                       "tau_cr_ms", "cost")}, "curves": curves})
         c = r.get("correlation")
@@ -294,8 +370,7 @@ def checks(session: Session, campaign_id: int, test_point: str | None) -> dict[s
                                               for pair, y in (c.get("coherence") or {}).items()],
                                 "autospectra": [{"name": f"G {a}", "freq_radps": freq, "y": y}
                                                 for a, y in (c.get("autospectrum_db") or {}).items()]})
-    axes = {a: {"method": e.get("method"), "reason": e.get("reason"), "max_average_coherence": e.get("max_average_coherence")}
-            for a, e in ((res.get("frequency_responses") or {}).get(tp) or {}).items()} if tp else {}
+    axes = {a: method_statement(a, e) for a, e in ((res.get("frequency_responses") or {}).get(tp) or {}).items()} if tp else {}
     return {"test_points": tps, "test_point": tp, "summary": summary, "consistency": consistency,
             "corrections": entry.get("corrections") or {}, "correlation": correlation,
             "methods": axes, "records": entry.get("records", [])}
@@ -330,12 +405,13 @@ def frequency_responses(session: Session, campaign_id: int, test_point: str | No
     responses = []
     for pair, c in (entry.get("responses") or {}).items():
         f = fits.get(pair)
-        responses.append(f if f else {"label": pair, "band_radps": None, "cost": None,
+        responses.append(f if f else {"label": pair, "unit": pair_unit(pair), "band_radps": None, "cost": None,
                                       "curves": [x for x in [bode(DATA, "data", c)] if x]})
     return {"test_points": sorted(frs), "test_point": tp, "axes": axes, "axis": ax, "method": method,
             "reason": entry.get("reason"), "surfaces": entry.get("surfaces", []),
             "references": entry.get("references", []), "records": entry.get("records", []),
-            "figure_pair": fig.get("pair"), "figure_error": fig.get("error"),
+            "statement": method_statement(ax, entry)["statement"] if entry else None,
+            "figure_pair": fig.get("pair"), "figure_unit": pair_unit(fig.get("pair")), "figure_error": fig.get("error"),
             "windows_vs_composite": windows_vs, "direct_vs_chosen": direct_vs, "responses": responses,
             "point_model": {"id": pm.id, "status": pm.status, "version": pm.version} if pm is not None else None}
 
@@ -364,10 +440,65 @@ def stitched_source(session: Session, campaign_id: int) -> tuple[dict[str, Any],
 
 
 def _pairs(arrays: dict[str, Any], labels: list[str], freq: list[float], phases: dict[str, Any]) -> list[dict[str, Any]]:
-    return [{"pair": pair, "curves": [{"name": lab, "kind": "trend", "freq_radps": freq, "mag_db": mags[i],
+    return [{"pair": pair, "unit": pair_unit(pair), "curves": [{"name": lab, "kind": "trend", "freq_radps": freq, "mag_db": mags[i],
                                        "phase_deg": (phases.get(pair) or [[]] * len(labels))[i]}
                                       for i, lab in enumerate(labels)]}
             for pair, mags in arrays.items()]
+
+
+TREND_CATEGORIES = (
+    ("identified", "point models ± CR bound"),
+    ("fixed", "point models, fixed or constrained (no CR bound)"),
+    ("other_loading", "point models, other loading"),
+    ("rejected", "rejected point models"),
+)
+"""How a point model's value is drawn in a derivative trend, in legend order: identified at the
+reference loading (with its Cramér-Rao bound), fixed or constrained there (no bound of its own),
+identified at another loading (not baselined), or rejected in review (whatever its loading)."""
+
+
+def _trend_points(pms: Any, name: str, ref: str | None) -> list[dict[str, Any]]:
+    """The newest point models' values of derivative ``name``, one group per TREND_CATEGORIES
+    entry that has any (an eliminated parameter is not drawn: it is zero by construction)."""
+    groups: dict[str, dict[str, Any]] = {}
+    for p in pms:
+        v = (p.data.get("parameters") or {}).get(name)
+        kias = p.data.get("kias")
+        if not isinstance(v, dict) or kias is None or v.get("value") is None or v.get("status") == "eliminated":
+            continue
+        key = ("rejected" if p.status == "rejected" else "other_loading" if p.loading != ref
+               else "fixed" if v.get("status") in ("fixed", "constrained") else "identified")
+        g = groups.setdefault(key, {"kias": [], "values": [], "cr": [], "test_points": [], "status": [], "loading": []})
+        g["kias"].append(kias)
+        g["values"].append(v["value"])
+        g["cr"].append((v.get("cr") or 0.0) if key in ("identified", "other_loading") else 0.0)
+        g["test_points"].append(p.test_point)
+        g["status"].append(p.status)
+        g["loading"].append(p.loading)
+    return [{"key": key, "name": label.replace("other loading", ", ".join(sorted(set(groups[key]["loading"]))) + " loading")
+             if key == "other_loading" else label, **groups[key]}
+            for key, label in TREND_CATEGORIES if key in groups]
+
+
+def _modes_over_airspeed(eig: dict[str, Any], axis: str) -> list[dict[str, Any]]:
+    """The eigenvalues of one axis grouped by mode (Figs. 29-30): per mode its roots over
+    airspeed, each with the airspeed as its label. The roots of two real short-period poles
+    ("short period 1", "short period 2") belong to one mode."""
+    modes: dict[str, dict[str, Any]] = {}
+    for kias, roots, named in zip(eig.get("kias", []), eig.get(axis, []), eig.get("modes", [])):
+        have = [tuple(z) for z in roots]
+        for m in named or []:
+            mine = [tuple(z) for z in m.get("roots") or [] if any(abs(z[0] - a) + abs(z[1] - b) < 1e-9 for a, b in have)]
+            if not mine:
+                continue
+            label = m.get("name", "mode").rstrip("0123456789 ") or "mode"
+            e = modes.setdefault(label, {"mode": label, "re": [], "im": [], "kias": [], "text": []})
+            for re_, im in mine:
+                e["re"].append(re_)
+                e["im"].append(im)
+                e["kias"].append(kias)
+                e["text"].append(f"{kias:.0f}")
+    return list(modes.values())
 
 
 def trends(session: Session, campaign_id: int, derivatives: list[str] | None) -> dict[str, Any]:
@@ -390,21 +521,13 @@ def trends(session: Session, campaign_id: int, derivatives: list[str] | None) ->
     panels = []
     for name in shown:
         d = tab["derivatives"][name]
-        pts = [(p.data.get("kias"), p.data["parameters"][name], p.test_point, p.status)
-               for p in newest.values() if p.loading == ref and name in (p.data.get("parameters") or {})]
-        pts = [(k, v, tp, s) for k, v, tp, s in pts if k is not None and v.get("value") is not None
-               and v.get("status") != "eliminated"]
         panels.append({"name": name, "unit": d.get("unit"),
                        "curve": {"kias": tab.get("kias"), "values": d.get("curve")},
                        "anchors": {"kias": tab.get("anchor_kias"), "values": d.get("anchors"),
                                    "names": tab.get("anchor_names")},
-                       "point_models": {"kias": [k for k, *_ in pts], "values": [v["value"] for _, v, *_ in pts],
-                                        "cr": [v.get("cr") or 0.0 for _, v, *_ in pts],
-                                        "test_points": [tp for _, _, tp, _ in pts], "status": [s for *_, s in pts]}})
+                       "point_models": _trend_points(newest.values(), name, ref)})
     eig = tr.get("eigenvalues_over_airspeed") or {}
-    eigen = {axis: [{"kias": k, "label": f"{k:g} KIAS", "re": [z[0] for z in row], "im": [z[1] for z in row]}
-                    for k, row in zip(eig.get("kias", []), eig.get(axis, []))]
-             for axis in ("longitudinal", "lateral")}
+    eigen = {axis: _modes_over_airspeed(eig, axis) for axis in ("longitudinal", "lateral")}
     roa = tr.get("responses_over_airspeed") or {}
     labels = [f"{k:g} KIAS" for k in tr.get("kias", [])] or list(roa.get("labels", []))
     labels = labels if len(labels) == len(roa.get("labels", [])) else list(roa.get("labels", []))
@@ -426,10 +549,151 @@ def _review_counts(session: Session, campaign_id: int) -> dict[str, int]:
     return {"total": len(newest), **{s: c.get(s, 0) for s in ("accepted", "provisional", "rejected")}}
 
 
-def stitched_view(session: Session, campaign_id: int) -> dict[str, Any]:
-    """Trim tables over airspeed with the trim data (Fig. 24), responses over loading
-    (Figs. 32-33), validation doublets (Fig. 25), and whether export is possible (only a
-    stitched model built from accepted point models is exported)."""
+LSS_TRIM_KEYS = {"alpha_deg": "alpha_deg", "theta_deg": "theta_deg", "de_deg": "de_deg", "df_deg": "df_deg",
+                 "thrust_lbf": "dT_lbf"}
+"""Trim-table quantity -> the LSS window average of results.json ``lss[tp].points`` (Fig. 19)."""
+LSS_GRADIENTS = ("theta", "w", "de", "df", "dT")
+"""The trim gradients of Fig. 15, in its order."""
+LSS_CHANNELS = ("vtas", "theta", "alpha", "de", "dT", "h")
+"""The time history of Fig. 14 (the browser reads it from ``/api/records/{id}/channels``)."""
+PRIMARY_PAIRS = ("q/de", "p/da")
+"""The responses heavy and light loading are compared on (Fig. 20: p/da; q/de for the pitch axis)."""
+
+
+def _results_or_none(session: Session, campaign_id: int) -> dict[str, Any] | None:
+    try:
+        return campaign_results(session, campaign_id)[1]
+    except ApiError:
+        return None
+
+
+def _newest_point_models(session: Session, campaign_id: int) -> dict[tuple[str, str], models.PointModel]:
+    """The newest version of each point model, by (test point, axis)."""
+    pms = session.scalars(select(models.PointModel).where(models.PointModel.campaign_id == campaign_id)
+                          .order_by(models.PointModel.version)).all()
+    return {(p.test_point, p.axis): p for p in pms}
+
+
+def _lss_windows(session: Session, campaign_id: int, summary: dict[str, Any],
+                 results: dict[str, Any] | None) -> list[dict[str, Any]]:
+    """Per test point with a level-speed sweep (Figs. 14-15): its record (id, for the time
+    history), the stabilised windows, the window averages with their KIAS, and the trim
+    gradients (slope, intercept, units) of Fig. 15's quantities."""
+    if not results:
+        return []
+    tps = {t["id"]: t for t in summary.get("test_points", [])}
+    rows = {r.name: r for r in session.execute(select(models.Record.name, models.Record.id, models.Record.channels)
+                                               .where(models.Record.campaign_id == campaign_id)).all()}
+    out = []
+    for tp, l in (results.get("lss") or {}).items():
+        alt = (tps.get(tp) or {}).get("alt_ft")
+        points = [{**pt, "kias": float(vtas_to_kias(pt["vtas_ftps"], alt)) if alt is not None else None}
+                  for pt in l.get("points") or [] if pt.get("vtas_ftps") is not None]
+        grads = l.get("gradients") or {}
+        row = rows.get(l.get("record"))
+        out.append({"test_point": tp, "loading": (tps.get(tp) or {}).get("loading"), "alt_ft": alt,
+                    "record": l.get("record"), "record_id": row.id if row else None,
+                    "channels": [c for c in LSS_CHANNELS if row and c in (row.channels or {})],
+                    "segments_s": l.get("segments_s") or [], "form": l.get("form"),
+                    "points": [p for p in points if p["kias"] is not None],
+                    "gradients": {k: grads[k] for k in LSS_GRADIENTS if k in grads}})
+    return out
+
+
+VALIDATION_PANEL_INPUTS = {"pitch": ("de", "df"), "flaperon": ("df", "de"), "roll": ("da", "dh", "dr"),
+                           "yaw": ("dr", "da", "dh"), "throttle": ("dT", "de")}
+"""The surfaces drawn under a validation doublet's outputs (Fig. 25): the one the maneuver moves
+first, then those the flight control system moves with it on that axis."""
+
+
+def _validation_inputs(state: AppState, session: Session, campaign_id: int, name: str, axis: str | None,
+                       time_s: list[float]) -> list[dict[str, Any]]:
+    """The measured surfaces of a validation record on the samples of its stored outputs (the
+    stitch keeps every k-th sample from the first; Fig. 25 draws the inputs under them)."""
+    row = session.scalar(select(models.Record).where(models.Record.campaign_id == campaign_id,
+                                                     models.Record.name == name).limit(1))
+    if row is None or not time_s:
+        return []
+    rec = load_stored(state, row)
+    step = max(1, round((time_s[-1] - time_s[0]) / (len(time_s) - 1) / rec.dt_s)) if len(time_s) > 1 else 1
+    idx = slice(0, step * len(time_s), step)
+    return [{"channel": ch, "unit": rec.units.get(ch) or channel_unit(ch), "values": rec[ch][idx].tolist()}
+            for ch in VALIDATION_PANEL_INPUTS.get(axis or "", VALIDATION_INPUTS) if ch in rec and len(rec[ch][idx]) == len(time_s)]
+
+
+def _loading_table(summary: dict[str, Any], st: dict[str, Any]) -> dict[str, Any]:
+    """Table 4: every loading of the campaign (weight, cg, inertias, fuel) and the inertia-ratio
+    check of the baselining (Lda light / heavy against Ixx heavy / light)."""
+    keys = ("fuel_lb", "weight_lb", "xcg_in", "zcg_in", "ixx_slugft2", "iyy_slugft2", "izz_slugft2", "ixz_slugft2")
+    return {"rows": [{"name": ld.get("name"), **{k: ld.get(k) for k in keys}} for ld in summary.get("loadings", [])],
+            "inertia_ratio": st.get("inertia_ratio")}
+
+
+def _baselining(st: dict[str, Any], results: dict[str, Any] | None, newest: dict[tuple[str, str], models.PointModel],
+                summary: dict[str, Any], rol: dict[str, Any], loading: dict[str, Any]) -> dict[str, Any]:
+    """Heavy vs light at the repeated test point (Fig. 20: flight data of both loadings), the
+    stitched model scaled to the light loading vs the light point model and its flight data
+    (Fig. 21), and the identified point models added to the responses over loading (Figs. 32-33,
+    in place in ``loading["pairs"]``)."""
+    ratios = st.get("inertia_ratio") or []
+    ir = (ratios[0] if ratios else {}) if isinstance(ratios, list) else ratios  # the first repeated test point
+    heavy_tp, light_tp = ir.get("heavy"), ir.get("light")
+    if not heavy_tp or not light_tp:
+        return {"heavy": None, "light": None, "heavy_vs_light": [], "scaled_vs_light": []}
+    frs = (results or {}).get("frequency_responses") or {}
+
+    def flight(tp: str, pair: str) -> dict[str, Any] | None:
+        for entry in (frs.get(tp) or {}).values():
+            if pair in (entry.get("responses") or {}):
+                return entry["responses"][pair]
+        return None
+
+    def fit(tp: str, pair: str) -> dict[str, Any] | None:
+        for (t, _), pm in newest.items():
+            if t == tp:
+                for r in (pm.data or {}).get("responses") or []:
+                    if r.get("name") == pair:
+                        return {"freq_radps": r.get("freq_radps"), "mag_db": r.get("fit_mag_db"),
+                                "phase_deg": r.get("fit_phase_deg")}
+        return None
+
+    names = {ld.get("name"): ld for ld in summary.get("loadings", [])}
+    hl, ll = ir.get("heavy_loading"), ir.get("light_loading")
+    heavy_vs_light = []
+    for pair in PRIMARY_PAIRS:
+        curves = [c for c in (bode(f"{heavy_tp} ({hl}) flight data", "data", flight(heavy_tp, pair), coherence=False),
+                              bode(f"{light_tp} ({ll}) flight data", "light", flight(light_tp, pair), coherence=False)) if c]
+        if len(curves) == 2:
+            heavy_vs_light.append({"pair": pair, "unit": pair_unit(pair), "curves": curves})
+    weights = rol.get("weights_lb") or []
+    light_w = (names.get(ll) or {}).get("weight_lb")
+    at_light = min(range(len(weights)), key=lambda i: abs(weights[i] - light_w)) if weights and light_w else None
+    scaled = []
+    for pair, mags in (rol.get("magnitude_db") or {}).items():
+        phases = (rol.get("phase_deg") or {}).get(pair) or []
+        curves = [bode(f"{light_tp} flight data", "data", flight(light_tp, pair), coherence=False),
+                  bode(f"{light_tp} identified model", "model", fit(light_tp, pair), coherence=False)]
+        if at_light is not None:
+            curves.append({"name": f"stitched model scaled to {ll} ({weights[at_light]:.0f} lb)", "kind": "stitched",
+                           "freq_radps": rol.get("freq_radps"), "mag_db": mags[at_light],
+                           "phase_deg": phases[at_light] if at_light < len(phases) else None})
+        scaled.append({"pair": pair, "unit": pair_unit(pair), "curves": [c for c in curves if c]})
+    for p in loading["pairs"]:  # Figs. 32-33: the identified models at both loadings over the stitched ones
+        for tp, ld, kind in ((heavy_tp, hl, "model"), (light_tp, ll, "light_model")):
+            c = bode(f"{tp} identified model ({ld})", kind, fit(tp, p["pair"]), coherence=False)
+            if c:
+                p["curves"].append(c)
+    return {"heavy": heavy_tp, "light": light_tp, "heavy_loading": hl, "light_loading": ll, "kias": ir.get("kias"),
+            "alt_ft": ir.get("alt_ft"), "heavy_vs_light": heavy_vs_light, "scaled_vs_light": scaled}
+
+
+def stitched_view(state: AppState, session: Session, campaign_id: int) -> dict[str, Any]:
+    """Trim tables over airspeed with the trim data, the LSS data and the repurposed LSS grid
+    (Figs. 19, 24), the LSS windows and trim gradients (Figs. 14-15), the loading table
+    (Table 4), heavy vs light (Fig. 20), the scaled stitched model vs the light point model and
+    flight (Fig. 21), responses over loading with the point models (Figs. 32-33), validation
+    doublets with their inputs (Fig. 25), and whether export is possible (only a stitched
+    model built from accepted point models is exported)."""
     source, st = stitched_source(session, campaign_id)
     counts = _review_counts(session, campaign_id)
     accepted = accepted_point_models(session, campaign_id)
@@ -448,13 +712,20 @@ def stitched_view(session: Session, campaign_id: int) -> dict[str, Any]:
     tab = st.get("tables") or {}
     trim_pts = tab.get("trim_points") or []
     level = tab.get("level_reference") or []
+    camp = get_campaign(session, campaign_id)
+    results = _results_or_none(session, campaign_id)
+    lss = _lss_windows(session, campaign_id, camp.summary or {}, results)
     trim_panels = []
     for key, t in (tab.get("trim") or {}).items():
         pts = [p for p in trim_pts if p.get(key) is not None]
         lev = [p for p in level if p.get(key) is not None]
+        lss_key = LSS_TRIM_KEYS.get(key)
+        lss_pts = [(w, pt) for w in lss for pt in w["points"] if lss_key and pt.get(lss_key) is not None]
         trim_panels.append({"name": key, "unit": t.get("unit"), "curve": {"kias": tab.get("kias"), "values": t.get("curve")},
                             "points": {"kias": [p["kias"] for p in pts], "values": [p[key] for p in pts],
                                        "labels": [f"{p.get('record')} ({p.get('source')}, {p.get('loading')})" for p in pts]},
+                            "lss": {"kias": [pt["kias"] for _, pt in lss_pts], "values": [pt[lss_key] for _, pt in lss_pts],
+                                    "labels": [f"{w['record']} ({w['loading']})" for w, _ in lss_pts]},
                             "level_reference": {"kias": [p["kias"] for p in lev], "values": [p[key] for p in lev]}})
     rol = (st.get("trends") or {}).get("responses_over_loading") or {}
     weights = rol.get("weights_lb") or []
@@ -467,9 +738,12 @@ def stitched_view(session: Session, campaign_id: int) -> dict[str, Any]:
         outs = [{"channel": o, "unit": units.get(o) or "-", "measured": v["measured"][o], "model": v["simulated"][o]}
                 for o in (v.get("simulated") or {}) if o in (v.get("measured") or {})]
         validation.append({"record": name, "axis": v.get("axis"), "loading": v.get("loading"), "kias": v.get("kias"),
-                           "alt_ft": v.get("alt_ft"), "jrms": v.get("jrms"), "time_s": v.get("time_s", []), "outputs": outs})
+                           "alt_ft": v.get("alt_ft"), "jrms": v.get("jrms"), "time_s": v.get("time_s", []), "outputs": outs,
+                           "inputs": _validation_inputs(state, session, campaign_id, name, v.get("axis"), v.get("time_s") or [])})
+    newest = _newest_point_models(session, campaign_id)
+    baselining = _baselining(st, results, newest, camp.summary or {}, rol, loading)
     return {"source": source, "review_counts": counts, "accepted_point_model_ids": [p.id for p in accepted],
             "export": export, "reference_loading": tab.get("reference_loading"), "ref_alt_ft": tab.get("ref_alt_ft"),
             "interpolation": tab.get("interpolation"), "trim": trim_panels, "loading": loading,
-            "validation": validation, "trim_check": st.get("trim_check") or [], "anchor_check": st.get("anchor_check") or [],
-            "guidelines": GUIDELINES}
+            "validation": validation, "lss": lss, "loadings": _loading_table(camp.summary or {}, st),
+            "baselining": baselining, "guidelines": GUIDELINES}

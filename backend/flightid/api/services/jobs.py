@@ -34,7 +34,7 @@ def get_job(session: Session, job_id: int) -> models.Job:
 def create_job(state: AppState, session: Session, body: JobCreate, idempotency_key: str | None = None) -> tuple[int, JobOut, dict[str, str]]:
     """Queue a job. 202 Accepted with Location and Retry-After for a new (or still running)
     computation; 200 with the finished job when the same kind, parameters and inputs already
-    succeeded (``reused`` true)."""
+    succeeded (``reused`` true), unless ``force``."""
     executor = state.registry.get(body.kind)
     if executor is None:
         raise ApiError(422, "unknown_job_kind", f"unknown job kind {body.kind!r}", field="kind",
@@ -50,7 +50,7 @@ def create_job(state: AppState, session: Session, body: JobCreate, idempotency_k
     elif executor.needs_campaign:
         raise ApiError(422, "missing_campaign", f"a {body.kind} job needs a campaign_id", field="campaign_id")
     job, reused = queue.enqueue(session, kind=body.kind, params=body.params, campaign_id=body.campaign_id,
-                                input_hashes=inputs, idempotency_key=None if reused_key(session, idempotency_key) else idempotency_key)
+                                input_hashes=inputs, force=body.force, idempotency_key=None if reused_key(session, idempotency_key) else idempotency_key)
     session.commit()
     headers = {"Location": f"/api/jobs/{job.id}"}
     if job.status == "succeeded":

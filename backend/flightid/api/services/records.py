@@ -119,6 +119,13 @@ def _load(path: str, name: str, mapping: tuple[tuple[str, str], ...], units: tup
     return recs[0]
 
 
+def load_stored(state: AppState, row: models.Record) -> Record:
+    """The stored record of a ``record`` row, read with the mapping and units of its upload."""
+    opts = row.read_options or {}
+    return _load(str(state.store.path(row.file_sha256)), row.name,
+                 tuple(sorted((opts.get("mapping") or {}).items())), tuple(sorted((opts.get("units") or {}).items())))
+
+
 def decimate(n: int, max_points: int, values: NDArray[np.float64], method: str) -> NDArray[np.intp]:
     """Indices of the samples to plot: all of them when ``n <= max_points``; ``stride`` every
     k-th sample; ``minmax`` the smallest and the largest sample of each of ``max_points // 2``
@@ -138,9 +145,7 @@ def decimate(n: int, max_points: int, values: NDArray[np.float64], method: str) 
 def channels(state: AppState, session: Session, record_id: int, names: list[str] | None,
              max_points: int, method: str) -> ChannelsOut:
     row = get_record(session, record_id)
-    opts = row.read_options or {}
-    rec = _load(str(state.store.path(row.file_sha256)), row.name,
-                tuple(sorted((opts.get("mapping") or {}).items())), tuple(sorted((opts.get("units") or {}).items())))
+    rec = load_stored(state, row)
     wanted = names or list(rec.channels)
     missing = [n for n in wanted if n not in rec.channels]
     if missing:
