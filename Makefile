@@ -8,11 +8,15 @@ DEMO   ?= demo-campaign
 .PHONY: demo test install bench clean
 
 $(STAMP): pyproject.toml constraints.txt
-	test -x $(PY) || $(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install -q --upgrade pip
-	$(PY) -m pip install -q -c constraints.txt -e '.[test]'
-	rm -f $(VENV)/.installed-*
-	touch $@
+	@echo "make: [1/3] creating the virtualenv $(VENV) (first run, or pyproject.toml/constraints.txt changed)"
+	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	@echo "make: [2/3] upgrading pip"
+	@$(PY) -m pip install -q --upgrade pip
+	@echo "make: [3/3] installing flightid and its pinned dependencies (a few minutes; pip lists each package)"
+	@$(PY) -m pip install --progress-bar off -c constraints.txt -e '.[test]'
+	@rm -f $(VENV)/.installed-*
+	@touch $@
+	@echo "make: dependencies installed"
 
 install: $(STAMP)
 
@@ -20,6 +24,7 @@ test: $(STAMP)
 	$(PY) -m pytest -q
 
 demo: $(STAMP)
+	@echo "make: starting the demo (generation, storage and the pipeline job print their progress)"
 	$(PY) -m flightid demo --dir $(DEMO)
 
 # Every bench script prints its figures and writes bench/out/<script>.md; report.py assembles

@@ -8,8 +8,18 @@ import pytest
 
 pytestmark = pytest.mark.browser
 
-BODE_TITLES = {"Magnitude (dB)", "Phase (deg)", "Frequency (rad/s)"}
-DATA, MODEL, STITCHED = "flight data", "identified model", "stitched model"
+BODE_TITLES = {"Phase (deg)", "Frequency (rad/s)"}
+DATA, MODEL, STITCHED, INPUT = "flight data", "identified model", "stitched model", "measured input"
+
+
+def bode_titles(unit: str | None) -> set[str]:
+    """The axis titles of a Bode figure: the magnitude's carries the response's unit."""
+    return BODE_TITLES | {f"Magnitude (dB, {unit})" if unit else "Magnitude (dB)"}
+
+
+def time_trace_names(v: dict, model: str) -> list[str]:
+    """What timeFigure draws: flight data and model per output, then the measured inputs."""
+    return [n for _ in v["outputs"] for n in (DATA, model)] + [INPUT for _ in v.get("inputs") or []]
 
 
 def api(live, path: str, **params):
@@ -55,8 +65,10 @@ def test_overview(page, live):
     page.open(f"#/campaign/{live.campaign_id}", "overview")
     labels = {"accepted": "accepted", "provisional": "in review (provisional)", "rejected": "rejected",
               "none": "no point model"}
-    info = check_plot(page, "plot-envelope", [labels[t["status"]] for t in ov["envelope"]],
-                      {"Mach number (-)", "Pressure altitude (ft)"})
+    boundary = [f"airspeed range covered ({ov['boundary']['kias'][0]:.3g}-{ov['boundary']['kias'][1]:.3g} KIAS)"]
+    info = check_plot(page, "plot-envelope", [labels[t["status"]] for t in ov["envelope"]] + boundary
+                      + [f"{c['kind']}s" for c in ov["conditions"]], {"Mach number (-)", "Pressure altitude (ft)"})
+    assert {c["kind"] for c in ov["conditions"]} == {"trim shot", "validation doublet"}
     assert sum(len(t["test_points"]) for t in ov["envelope"]) == len(ov["test_points"]) == 3
     rows = page.page.locator("#test-point-table tbody tr")
     assert rows.count() == len(ov["test_points"])
@@ -91,12 +103,12 @@ def test_checks(page, live):
     assert ck["summary"] and ck["consistency"], "the quick campaign has consistency checks"
     page.open(f"#/campaign/{live.campaign_id}/checks", "checks")
     for i, c in enumerate(ck["consistency"]):
-        check_plot(page, f"plot-consistency-{i}", bode_trace_names(c["curves"]), BODE_TITLES)
+        check_plot(page, f"plot-consistency-{i}", bode_trace_names(c["curves"]), bode_titles(c["unit"]))
     for i, c in enumerate(ck["correlation"]):
         if c["coherence"]:
             names = [s["name"] for s in c["coherence"]] + [s["name"] for s in c["autospectra"]]
             check_plot(page, f"plot-correlation-{i}", names, {"Coherence γ² (-)", "Autospectrum (dB)", "Frequency (rad/s)"})
-            assert c["recommendation"] in page.page.locator(f"#recommendation-{i}").text_content()
+            assert "This sweep alone" in page.page.locator(f"#sweep-coherence-{i}").text_content()
     assert page.page.locator("#consistency-table tbody tr").count() == len(ck["summary"])
     page.screenshot("4-checks")
     assert page.errors == []
@@ -107,12 +119,13 @@ def test_frequency_responses(page, live, axis):
     fr = api(live, f"/api/dashboard/campaigns/{live.campaign_id}/frequency-responses", axis=axis)
     page.open(f"#/campaign/{live.campaign_id}/responses?tp={fr['test_point']}&axis={axis}", "responses")
     assert fr["windows_vs_composite"] and fr["direct_vs_chosen"] and fr["responses"]
-    info = check_plot(page, "plot-windows", bode_trace_names(fr["windows_vs_composite"]), BODE_TITLES | {"Coherence (-)"})
+    info = check_plot(page, "plot-windows", bode_trace_names(fr["windows_vs_composite"]),
+                      bode_titles(fr["figure_unit"]) | {"Coherence (-)"})
     assert len([n for n in info["names"] if n.startswith("window")]) >= 2
-    check_plot(page, "plot-direct-jio", bode_trace_names(fr["direct_vs_chosen"]), BODE_TITLES)
+    check_plot(page, "plot-direct-jio", bode_trace_names(fr["direct_vs_chosen"]), bode_titles(fr["figure_unit"]))
     fitted = 0
     for i, r in enumerate(fr["responses"]):
-        info = check_plot(page, f"plot-fit-{i}", bode_trace_names(r["curves"]), BODE_TITLES)
+        info = check_plot(page, f"plot-fit-{i}", bode_trace_names(r["curves"]), bode_titles(r["unit"]))
         assert DATA in info["names"]
         if MODEL in info["names"]:  # a response the point model fitted: its fit band is shaded
             fitted += 1
@@ -129,13 +142,14 @@ def test_review(page, live):
     plots = api(live, f"/api/dashboard/point-models/{pm['id']}/plots")
     page.open(f"#/campaign/{live.campaign_id}/point-model/{pm['id']}", "review")
     for i, f in enumerate(plots["fits"]):
-        check_plot(page, f"plot-fit-{i}", bode_trace_names(f["curves"]), BODE_TITLES | {"Coherence (-)"})
+        check_plot(page, f"plot-fit-{i}", bode_trace_names(f["curves"]), bode_titles(f["unit"]) | {"Coherence (-)"})
     with_th = [v for v in plots["verification"] if v["outputs"]]
     assert with_th, "the point model has verification time histories"
     for i, v in enumerate(with_th):
-        names = [n for _ in v["outputs"] for n in (DATA, MODEL)]
-        info = check_plot(page, f"plot-verification-{i}", names, {"Time (s)"})
+        assert v["inputs"], "Fig. 17: the inputs are drawn under the outputs"
+        info = check_plot(page, f"plot-verification-{i}", time_trace_names(v, MODEL), {"Time (s)"})
         assert f"{v['outputs'][0]['channel']} ({v['outputs'][0]['unit']})" in info["axis_titles"]
+        assert f"{v['inputs'][0]['channel']} ({v['inputs'][0]['unit']})" in info["axis_titles"]
     rows = page.page.locator("#parameter-table tbody tr")
     assert rows.count() == len(plots["parameters"])
     header = page.page.locator("#parameter-table thead").text_content()
@@ -194,15 +208,16 @@ def test_trends(page, live):
     page.open(f"#/campaign/{live.campaign_id}/trends", "trends")
     assert len(tr["derivatives"]) >= 6
     for i, p in enumerate(tr["derivatives"]):
-        info = check_plot(page, f"plot-derivative-{i}", ["stitched model", "stitched anchors", "point models ± CR bound"],
-                          {"Indicated airspeed (kt)", f"{p['name']} ({p['unit']})"})
-        assert len(p["point_models"]["kias"]) >= 1  # reference-loading point models with error bars
+        info = check_plot(page, f"plot-derivative-{i}", ["stitched model", "stitched anchors"]
+                          + [g["name"] for g in p["point_models"]], {"Indicated airspeed (kt)", f"{p['name']} ({p['unit']})"})
+        ident = [g for g in p["point_models"] if g["key"] == "identified"]
+        assert ident and len(ident[0]["kias"]) >= 1  # reference-loading point models with error bars
     for axis in ("longitudinal", "lateral"):
-        check_plot(page, f"plot-eigen-{axis}", [r["label"] for r in tr["eigenvalues"][axis]],
+        check_plot(page, f"plot-eigen-{axis}", [m["mode"] for m in tr["eigenvalues"][axis]],
                    {"Real part (1/s)", "Imaginary part (rad/s)"})
     assert len(tr["responses_over_airspeed"]) >= 3
     for i, r in enumerate(tr["responses_over_airspeed"]):
-        check_plot(page, f"plot-airspeed-response-{i}", bode_trace_names(r["curves"]), BODE_TITLES)
+        check_plot(page, f"plot-airspeed-response-{i}", bode_trace_names(r["curves"]), bode_titles(r["unit"]))
     check_plot(page, "plot-cm-mach", ["Cm_alpha", "Cm_u"], {"Mach number (-)", "Cm_alpha (1/rad)", "Cm_u (-)"})
     page.screenshot("7-trends")
     assert page.errors == []
@@ -212,14 +227,14 @@ def test_stitched_model_view(page, live):
     sv = api(live, f"/api/dashboard/campaigns/{live.campaign_id}/stitched")
     page.open(f"#/campaign/{live.campaign_id}/stitched", "stitched")
     assert sv["trim"] and sv["loading"]["pairs"] and sv["validation"]
-    names = [n for _ in sv["trim"] for n in ("stitched trim table", "trim data (flight)", "repurposed LSS grid")]
+    lss = ("LSS data (flight)",) if any(p["lss"]["kias"] for p in sv["trim"]) else ()
+    names = [n for _ in sv["trim"] for n in ("stitched trim table", "trim data (flight)", "repurposed LSS grid") + lss]
     check_plot(page, "plot-trim", names, {"Indicated airspeed (kt)", "alpha (deg)", "thrust (lbf)"})
     for i, p in enumerate(sv["loading"]["pairs"]):
-        info = check_plot(page, f"plot-loading-{i}", bode_trace_names(p["curves"]), BODE_TITLES)
+        info = check_plot(page, f"plot-loading-{i}", bode_trace_names(p["curves"]), bode_titles(p["unit"]))
         assert {"25343 lb", "27387 lb"} <= set(info["names"])
     for i, v in enumerate(sv["validation"]):
-        names = [n for _ in v["outputs"] for n in (DATA, STITCHED)]
-        check_plot(page, f"plot-validation-{i}", names, {"Time (s)"})
+        check_plot(page, f"plot-validation-{i}", time_trace_names(v, STITCHED), {"Time (s)"})
     assert page.page.locator("#validation-table tbody tr").count() == len(sv["validation"])
     page.screenshot("8-stitched")
     assert page.errors == []

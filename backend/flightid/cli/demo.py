@@ -50,6 +50,30 @@ def say(text: str) -> None:
     print(f"flightid demo: {text}", flush=True)
 
 
+class Heartbeat:
+    """While a long step without progress of its own runs (generating the campaign, storing the
+    upload), says every ``every_s`` seconds that it still runs and for how long: the terminal is
+    never silent for minutes."""
+
+    def __init__(self, what: str, every_s: float = 10.0) -> None:
+        self.what, self.every_s = what, every_s
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="demo-heartbeat", daemon=True)
+        self.t0 = time.perf_counter()
+
+    def _run(self) -> None:
+        while not self._stop.wait(self.every_s):
+            print(f"  ... still {self.what} ({time.perf_counter() - self.t0:.0f} s)", flush=True)
+
+    def __enter__(self) -> Heartbeat:
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._stop.set()
+        self._thread.join()
+
+
 def ensure_campaign(folder: Path, *, quick: bool, seed: int) -> Path:
     """The campaign's manifest in ``folder``, generated first when missing. Generated into a
     temporary sibling folder and renamed, so an interrupted run leaves no half campaign."""
@@ -64,7 +88,8 @@ def ensure_campaign(folder: Path, *, quick: bool, seed: int) -> Path:
     tmp = Path(tempfile.mkdtemp(prefix=f".{folder.name}-", dir=folder.parent))
     try:
         t0 = time.perf_counter()
-        summary = generate_campaign(tmp, seed=seed, quick=quick, fmt="csv")
+        with Heartbeat("designing, flying and writing the records"):
+            summary = generate_campaign(tmp, seed=seed, quick=quick, fmt="csv")
         shutil.rmtree(folder, ignore_errors=True)
         tmp.rename(folder)
     finally:
@@ -85,9 +110,11 @@ def ensure_uploaded(state: Any, manifest: Path) -> int:
     from flightid.api.services.campaigns import upload_campaign
 
     files = campaign_files(manifest.parent)
+    size_mb = sum(p.stat().st_size for p in files.values()) / 1e6
+    say(f"storing the campaign ({len(files)} files, {size_mb:.0f} MB) in {state.settings.data_dir} ...")
     handles = [(rel, open(p, "rb")) for rel, p in files.items()]
     try:
-        with state.factory() as session:
+        with state.factory() as session, Heartbeat("checking and storing the files"):
             status, out = upload_campaign(state, session, handles, None)
     finally:
         for _, fh in handles:
