@@ -76,7 +76,7 @@ async function route() {
     current = mod;
     const root = h('section', { id: `view-${view}`, 'aria-labelledby': `title-${view}` });
     main.replaceChildren(root);
-    await mod.render(root, params, { navigate });
+    await mod.render(root, params, { navigate, replace });
   } catch (err) {
     if (route.token !== token) return;
     main.replaceChildren(h('h1', {}, 'Could not show this view'), err.problem ? problemBox(err) : h('div', { class: 'error', role: 'alert' }, String(err)));
@@ -87,6 +87,20 @@ async function route() {
 export function navigate(hash) {
   if (location.hash === hash) route(); else location.hash = hash;
 }
+
+// A view that only forwards (the review list to its first model) replaces its history entry:
+// Back then leaves the view instead of landing on the forwarder again.
+export function replace(hash) {
+  history.replaceState(history.state, '', hash);
+  route();
+}
+
+// "Skip to content" moves the focus to the view; as a plain #view link the router would take it
+// for a route.
+document.querySelector('a.skip')?.addEventListener('click', e => {
+  e.preventDefault();
+  document.getElementById('view').focus();
+});
 
 // Long work anywhere shows progress: the header follows every queued or running job.
 async function pollActivity() {

@@ -108,7 +108,7 @@ export function freqAxis(range = FREQ_RANGE_RADPS) {
   const tickvals = [];
   for (let e = lo; e <= hi; e++) tickvals.push(Number((10 ** e).toPrecision(1)));
   return { title: 'Frequency (rad/s)', type: 'log', range: [Math.log10(range[0]), Math.log10(range[1])], autorange: false,
-    tickmode: 'array', tickvals, ticktext: tickvals.map(String), minor: { ticks: 'inside', ticklen: 3, showgrid: true, gridcolor: '#f1f3f5' } };
+    tickmode: 'array', tickvals, ticktext: tickvals.map(String) };
 }
 
 export function coherenceGuide(yref) {
@@ -158,13 +158,13 @@ export function alignPhases(curves) {
 // ('(deg/s)/deg'), shown in the magnitude title.
 export function bodeFigure(curves, { band, title, coherence = true, height, unit, range } = {}) {
   const hasCoherence = coherence && curves.some(c => c.coherence);
-  const panels = [{ title: unit ? `Magnitude (dB, ${unit})` : 'Magnitude (dB)' }, { title: 'Phase (deg)' }];
+  const panels = [{ title: unit ? `Magnitude (dB)<br>${unit}` : 'Magnitude (dB)' }, { title: 'Phase (deg)' }];
   if (hasCoherence) panels.push({ title: 'Coherence (-)', range: [0, 1.05] });
   const layout = stackedLayout(panels, freqAxis(range), { height: height || (hasCoherence ? 470 : 360) });
   layout.shapes = [...bandShape(band), ...(hasCoherence ? [coherenceGuide('y3')] : [])];
   if (title) layout.title = { text: title, font: { size: 13 }, x: 0.01, y: 0.995 };
   layout.legend = { orientation: 'h', x: 0, y: -0.14, yanchor: 'top' };
-  layout.margin = { l: 64, r: 12, t: title ? 34 : 14, b: 80 };
+  layout.margin = { l: 72, r: 12, t: title ? 34 : 14, b: 80 };
   const data = [];
   let other = 1;
   alignPhases(curves).forEach(c => {
@@ -177,15 +177,21 @@ export function bodeFigure(curves, { band, title, coherence = true, height, unit
   return { data, layout };
 }
 
+// Title on the first line of the top margin, the legend on the second, just above the panels.
+export function topTitleAndLegend(layout, title) {
+  if (title) layout.title = { text: title, font: { size: 13 }, x: 0.01, xanchor: 'left', y: 0.995, yref: 'container', yanchor: 'top' };
+  layout.margin = { l: 80, r: 12, t: 64, b: 48 };
+  layout.legend = { orientation: 'h', x: 0, y: 1.0, yanchor: 'bottom' };
+  return layout;
+}
+
 // Time histories stacked on one time axis: outputs on top, the inputs that drove them below
 // (paper Figs. 17, 25). series: [{label, unit, traces: [{name, kind, y}]}]; one legend entry per name.
 export function timeFigure(time_s, outputs, inputs, { title, height } = {}) {
   const panels = [...outputs, ...inputs];
   const layout = stackedLayout(panels.map(p => ({ title: `${p.label} (${p.unit})` })), { title: 'Time (s)' },
     { gap: 0.03, height: height || 95 * panels.length + 120 });
-  if (title) layout.title = { text: title, font: { size: 13 }, x: 0.01 };
-  layout.margin = { l: 80, r: 12, t: 60, b: 48 };
-  layout.legend = { orientation: 'h', x: 0.5, y: 1.0, yanchor: 'bottom' };
+  topTitleAndLegend(layout, title);
   const seen = new Set();
   const data = panels.flatMap((p, k) => p.traces.map(t => {
     const first = !seen.has(t.name);

@@ -14,7 +14,7 @@ DATA, MODEL, STITCHED, INPUT = "flight data", "identified model", "stitched mode
 
 def bode_titles(unit: str | None) -> set[str]:
     """The axis titles of a Bode figure: the magnitude's carries the response's unit."""
-    return BODE_TITLES | {f"Magnitude (dB, {unit})" if unit else "Magnitude (dB)"}
+    return BODE_TITLES | {f"Magnitude (dB){unit}" if unit else "Magnitude (dB)"}  # two lines: dB, then the unit
 
 
 def time_trace_names(v: dict, model: str) -> list[str]:

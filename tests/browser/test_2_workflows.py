@@ -98,6 +98,7 @@ def test_stale_page_gets_412_and_is_told(page, live):
         assert c.post(f"/api/point-models/{pm['id']}/review", headers={"If-Match": etag},
                       json={"decision": "reject", "reviewer": "other engineer", "note": "needs another look"}).status_code == 200
     page.page.fill("#reviewer", "test pilot")
+    page.page.fill("#review-note", "flags understood: acceptable for the stitch")  # a flagged model needs one
     page.page.click("#accept")
     page.page.wait_for_selector("#review-message .notice", timeout=20_000)
     assert "Reload it" in page.page.locator("#review-message").text_content()

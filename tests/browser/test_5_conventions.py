@@ -79,7 +79,7 @@ def test_frequency_axes_guideline_band_units_phase_and_legend(page, live, axis):
     pair = "q/de" if axis == "longitudinal" else "p/da"
     k = next(i for i, r in enumerate(fr["responses"]) if r["label"] == pair)
     assert fr["responses"][k]["unit"] == "(deg/s)/deg"
-    assert "Magnitude (dB, (deg/s)/deg)" in page.plot(f"plot-fit-{k}")["axis_titles"]
+    assert "Magnitude (dB)(deg/s)/deg" in page.plot(f"plot-fit-{k}")["axis_titles"]  # two lines of one title
     # overlaid phases (windows and composite) on one branch at the first common frequency
     fig = figure(page, "plot-windows")
     phases = [t for t in fig["traces"] if t["yaxis"] == "y2"]

@@ -6,10 +6,14 @@ import { ApiError, get, request } from '../api.js';
 import { badge, fmt, h, problemBox, table } from '../dom.js';
 import { bodeFigure, plot, timeFigure } from '../plots.js';
 
-export async function render(root, { campaignId, pointModelId }, { navigate }) {
-  const latest = await get(`/api/point-models?campaign_id=${campaignId}&latest=true`);
+let keys = null;
+export function cleanup() { if (keys) document.removeEventListener('keydown', keys); keys = null; }
+
+export async function render(root, { campaignId, pointModelId }, { navigate, replace }) {
+  const queue = await get(`/api/dashboard/campaigns/${campaignId}/review-queue`);
   if (!pointModelId) {
-    if (latest.length) { navigate(`#/campaign/${campaignId}/point-model/${latest[0].id}`); return; }
+    const first = queue.rows.find(r => r.status === 'provisional') || queue.rows[0];
+    if (first) { replace(`#/campaign/${campaignId}/point-model/${first.id}`); return; }
     root.append(h('h1', { id: 'title-review' }, 'Point-model review'), h('p', {}, 'No point models yet: run the pipeline (Jobs view).'));
     return;
   }
@@ -28,8 +32,16 @@ export async function render(root, { campaignId, pointModelId }, { navigate }) {
   const accept = h('button', { class: 'ok', id: 'accept' }, 'Accept');
   const reject = h('button', { class: 'danger', id: 'reject' }, 'Reject');
   const msg = h('div', { id: 'review-message', 'aria-live': 'polite' });
+  const row = queue.rows.find(r => r.id === pm.id) || queue.rows.find(r => r.test_point === pm.test_point && r.axis === pm.axis && r.loading === pm.loading);
+  const outside = row && row.id === pm.id ? row.outside_guidelines : [];
   async function decide(decision) {
     if (!reviewer.value.trim()) { msg.replaceChildren(h('div', { class: 'problem', role: 'alert' }, 'Enter the reviewer name first.')); reviewer.focus(); return; }
+    if (decision === 'accept' && outside.length && !note.value.trim()) {
+      msg.replaceChildren(h('div', { class: 'problem', role: 'alert', id: 'note-required' },
+        `This model has ${outside.length} finding(s) outside the guidelines: say in the note why you accept it.`));
+      note.focus();
+      return;
+    }
     localStorage.setItem('flightid.reviewer', reviewer.value.trim());
     accept.disabled = reject.disabled = true;
     try {
@@ -93,29 +105,70 @@ export async function render(root, { campaignId, pointModelId }, { navigate }) {
     { label: 'Note', cell: r => r.note || '—' },
   ], reviews, { id: 'audit-table', caption: 'Audit trail' }) : h('p', { id: 'audit-table', class: 'muted' }, 'No decision yet.');
 
-  const sideList = h('ul', { class: 'list', id: 'point-model-list' }, latest.map(m => h('li', {}, h('a', {
-    href: `#/campaign/${campaignId}/point-model/${m.id}`, 'aria-current': m.test_point === pm.test_point && m.axis === pm.axis && m.loading === pm.loading ? 'true' : null,
-  }, h('span', {}, `${m.test_point} ${m.axis}`), badge(m.status)))));
+  const sideList = queueList(campaignId, queue, pm);
+  const next = nextUnreviewed(queue, pm);
 
   const fitBoxes = plots.fits.map((f, i) => h('div', { class: 'panel' }, h('div', { id: `plot-fit-${i}`, class: 'plot' })));
   const verBoxes = plots.verification.filter(v => v.outputs.length).map((v, i) => h('div', { class: 'panel' }, h('div', { id: `plot-verification-${i}`, class: 'plot' })));
   root.append(
     h('h1', { id: 'title-review' }, `Point model ${pm.test_point} ${pm.axis} v${pm.version} `, h('span', { id: 'pm-status' }, badge(pm.status))),
     h('div', { class: 'row' },
-      h('nav', { class: 'side', 'aria-label': 'Point models' }, sideList),
+      h('nav', { class: 'side queue', 'aria-label': 'Point models in review order' }, sideList),
       h('div', { class: 'grow' },
-        h('div', { class: 'panel', id: 'decision' }, h('h2', {}, 'Decision'),
-          h('p', { class: 'muted' }, `Loading ${pm.loading} · structure ${plots.structure || '—'} · J_ave ${fmt(pm.j_ave, 4)} · ${params.filter(p => p.flags?.length).length} parameter(s) beyond the guidelines`,
-            (plots.flags.correlated_pairs || []).length ? ` · correlated pairs: ${plots.flags.correlated_pairs.map(p => p.join('/')).join(', ')}` : '',
-            (plots.flags.high_cost_responses || []).length ? ` · high-cost responses: ${plots.flags.high_cost_responses.join(', ')}` : ''),
-          h('div', { class: 'toolbar' }, h('label', {}, 'Reviewer', reviewer)), note, h('div', { class: 'toolbar' }, accept, reject), msg),
+        decisionBar({ pm, plots, outside, reviewer, note, accept, reject, msg, next, campaignId }),
         h('div', { class: 'grid2' }, h('div', {}, paramTable), h('div', {}, costTable, modeTable, verTable)),
         h('h2', {}, 'Frequency responses: flight data vs identified model (fit band shaded)'), h('div', { class: 'grid2' }, fitBoxes),
         h('h2', {}, 'Time-domain verification'), verBoxes.length ? verBoxes : h('p', { class: 'muted' }, 'No verification time histories stored.'),
         h('h2', {}, 'History'), history, audit)));
 
+  keys = reviewKeys({ accept, reject, decide, next, navigate, campaignId });
+  document.addEventListener('keydown', keys);
+
   // --- plots -----------------------------------------------------------------------------------
   await drawPlots(pm, plots);
+}
+
+// --- review queue (anchor first), next unreviewed, sticky decision bar, keys ---------------------
+// Separate functions so the decision form's other concerns (who may decide) merge cleanly.
+
+function queueList(campaignId, queue, pm) {
+  const g = queue.guidelines;
+  return table([
+    { label: 'Point model', cell: r => h('a', { href: `#/campaign/${campaignId}/point-model/${r.id}`, 'aria-current': r.id === pm.id ? 'true' : null, class: 'queue-link' },
+      `${r.test_point} ${r.axis}`, r.anchor ? h('span', { class: 'anchor-tag', title: 'anchor test point' }, ' anchor') : null) },
+    { label: 'J_ave', cell: r => fmt(r.j_ave, 3), num: true, cls: r => (r.j_ave > g.j_ave ? 'flag-bad' : null) },
+    { label: 'Worst CR (%)', cell: r => (r.worst_cr_percent == null ? '—' : `${fmt(r.worst_cr_percent, 3)} ${r.worst_cr_parameter}`), num: true,
+      cls: r => (r.worst_cr_percent > g.cr_percent ? 'flag-bad' : null) },
+    { label: 'Flags', cell: r => (r.outside_guidelines.length ? h('span', { title: r.outside_guidelines.join('; ') }, `${r.outside_guidelines.length}`) : '0'), num: true },
+    { label: 'Status', cell: r => badge(r.status) },
+  ], queue.rows, { id: 'point-model-list', caption: `Review order: anchor (${queue.anchor || '—'}) first`, rowClass: r => (r.id === pm.id ? 'current' : null) });
+}
+
+function nextUnreviewed(queue, pm) {
+  const i = queue.rows.findIndex(r => r.id === pm.id);
+  const after = [...queue.rows.slice(i + 1), ...queue.rows.slice(0, Math.max(i, 0))];
+  return after.find(r => r.status === 'provisional') || null;
+}
+
+function decisionBar({ pm, plots, outside, reviewer, note, accept, reject, msg, next, campaignId }) {
+  const nextLink = next ? h('a', { class: 'button secondary', id: 'next-unreviewed', href: `#/campaign/${campaignId}/point-model/${next.id}` }, `Next unreviewed: ${next.test_point} ${next.axis} (n)`)
+    : h('span', { class: 'muted', id: 'next-unreviewed' }, 'No other model waits for review.');
+  return h('div', { class: 'panel decision-bar', id: 'decision', role: 'region', 'aria-label': 'Decision' },
+    h('div', { class: 'toolbar' }, h('strong', {}, 'Decision'),
+      h('span', { class: 'muted' }, `Loading ${pm.loading} · structure ${plots.structure || '—'} · J_ave ${fmt(pm.j_ave, 4)}`), nextLink),
+    outside.length ? h('p', { class: 'notice', id: 'outside-guidelines' }, `Outside the guidelines: ${outside.join('; ')}. Accepting needs a note saying why.`)
+      : h('p', { class: 'success', id: 'outside-guidelines' }, 'Every parameter and response within the guidelines.'),
+    h('div', { class: 'toolbar' }, h('label', {}, 'Reviewer', reviewer), accept, reject, h('span', { class: 'muted' }, 'keys: a accept, r reject, n next')),
+    note, msg);
+}
+
+function reviewKeys({ accept, reject, decide, next, navigate, campaignId }) {
+  return e => {
+    if (e.ctrlKey || e.metaKey || e.altKey || /^(INPUT|TEXTAREA|SELECT)$/.test(e.target.tagName)) return;
+    if (e.key === 'a' && !accept.disabled) { e.preventDefault(); accept.focus(); decide('accept'); }
+    else if (e.key === 'r' && !reject.disabled) { e.preventDefault(); reject.focus(); decide('reject'); }
+    else if (e.key === 'n' && next) { e.preventDefault(); navigate(`#/campaign/${campaignId}/point-model/${next.id}`); }
+  };
 }
 
 // Fig. 16 (fits, with the response's unit and the fit band) and Fig. 17 (verification: the

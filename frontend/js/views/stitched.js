@@ -5,7 +5,7 @@
 // buttons, disabled with the reason until a stitched model has been built from approved point models.
 import { ApiError, get, request } from '../api.js';
 import { fmt, h, problemBox, table } from '../dom.js';
-import { COLORS, bodeFigure, line, plot, stackedLayout, timeFigure, yref } from '../plots.js';
+import { COLORS, bodeFigure, line, plot, stackedLayout, timeFigure, topTitleAndLegend, yref } from '../plots.js';
 import { ramp } from './trends.js';
 
 let timer = null;
@@ -106,10 +106,10 @@ const GRADIENT_OF = { theta: ['theta_deg', 'θ (deg)'], w: ['w_ftps', 'w (ft/s)'
 
 function lssSection(sv) {
   if (!sv.lss.length) return null;
-  return [h('h2', {}, 'Level-speed sweeps: stabilised windows and trim gradients'),
+  return h('section', { id: 'lss-section' }, h('h2', {}, 'Level-speed sweeps: stabilised windows and trim gradients'),
     h('div', { class: 'grid2' }, sv.lss.map((l, i) => [
       h('div', { class: 'panel' }, h('div', { id: `plot-lss-time-${i}`, class: 'plot' })),
-      h('div', { class: 'panel' }, h('div', { id: `plot-lss-gradients-${i}`, class: 'plot' }))]))];
+      h('div', { class: 'panel' }, h('div', { id: `plot-lss-gradients-${i}`, class: 'plot' }))])));
 }
 
 async function drawLss(sv) {
@@ -118,9 +118,7 @@ async function drawLss(sv) {
       const th = await get(`/api/records/${l.record_id}/channels?max_points=800&names=${encodeURIComponent(l.channels.join(','))}`);
       const chans = l.channels.filter(c => th.channels[c]);
       const layout = stackedLayout(chans.map(c => ({ title: LSS_TH[c] || `${c} (${th.channels[c].unit})` })), { title: 'Time (s)' }, { gap: 0.03, height: 80 * chans.length + 120 });
-      layout.title = { text: `${l.test_point} LSS ${l.record}: stabilised windows shaded`, font: { size: 13 }, x: 0.01 };
-      layout.margin = { l: 80, r: 12, t: 56, b: 48 };
-      layout.legend = { orientation: 'h', x: 0.5, y: 1.0, yanchor: 'bottom' };
+      topTitleAndLegend(layout, `${l.test_point} LSS ${l.record}: stabilised windows shaded`);
       layout.shapes = l.segments_s.map(([t0, t1]) => ({ type: 'rect', xref: 'x', yref: 'paper', x0: t0, x1: t1, y0: 0, y1: 1, fillcolor: 'rgba(214, 39, 40, 0.14)', line: { width: 0 }, layer: 'below', name: 'stabilised window' }));
       const data = chans.map((c, k) => ({ type: 'scatter', mode: 'lines', name: 'flight data', legendgroup: 'data', showlegend: k === 0, x: th.channels[c].time_s, y: th.channels[c].values, yaxis: yref(k), line: line('data') }));
       await plot(document.getElementById(`plot-lss-time-${i}`), data, layout, `lss-time-${l.test_point}`);
@@ -129,9 +127,7 @@ async function drawLss(sv) {
     const u = l.points.map(p => p.u_ftps);
     const span = [Math.min(...u), Math.max(...u)];
     const layout = stackedLayout(grads.map(([g]) => ({ title: GRADIENT_OF[g][1] })), { title: 'u (ft/s)' }, { gap: 0.03, height: 80 * grads.length + 120 });
-    layout.title = { text: `${l.test_point} trim gradients (${l.loading}, ${fmt(l.alt_ft)} ft)`, font: { size: 13 }, x: 0.01 };
-    layout.margin = { l: 80, r: 12, t: 56, b: 48 };
-    layout.legend = { orientation: 'h', x: 0.5, y: 1.0, yanchor: 'bottom' };
+    topTitleAndLegend(layout, `${l.test_point} trim gradients (${l.loading}, ${fmt(l.alt_ft)} ft)`);
     layout.annotations = grads.map(([g, gr], k) => ({ xref: 'paper', yref: `${yref(k)} domain`, x: 0.99, y: 0.95, xanchor: 'right', yanchor: 'top', showarrow: false,
       font: { size: 10, color: '#5a6470' }, text: `d${g}/du = ${fmt(gr.slope, 4)} ± ${fmt(gr.slope_stderr, 2)} ${gr.units}` }));
     const data = grads.flatMap(([g, gr], k) => [
@@ -147,7 +143,7 @@ function loadingSection(sv) {
   const rows = sv.loadings.rows;
   const ir = sv.baselining;
   const ratio = (sv.loadings.inertia_ratio || [])[0];
-  return [h('h2', {}, 'Loadings and baselining'),
+  return h('section', { id: 'loading-section' }, h('h2', {}, 'Loadings and baselining'),
     table([
       { label: 'Loading', cell: r => r.name }, { label: 'Fuel (lb)', key: 'fuel_lb', num: true }, { label: 'Weight (lb)', key: 'weight_lb', num: true },
       { label: 'Xcg (in)', key: 'xcg_in', num: true }, { label: 'Zcg (in)', key: 'zcg_in', num: true },
@@ -157,7 +153,7 @@ function loadingSection(sv) {
     ratio ? h('p', { class: 'muted', id: 'inertia-ratio' }, `Inertia ratio check at ${ratio.heavy}/${ratio.light} (${fmt(ratio.kias)} KIAS): Lda ${ratio.light_loading} / ${ratio.heavy_loading} = ${fmt(ratio.derivative_ratio, 4)} against Ixx ${ratio.heavy_loading} / ${ratio.light_loading} = ${fmt(ratio.inertia_ratio, 4)} (${fmt(ratio.error_percent, 2)} % apart).`) : null,
     ir.heavy_vs_light.length || ir.scaled_vs_light.length ? h('div', { class: 'grid2' },
       ir.heavy_vs_light.map((_, i) => h('div', { class: 'panel' }, h('div', { id: `plot-heavy-light-${i}`, class: 'plot' }))),
-      ir.scaled_vs_light.map((_, i) => h('div', { class: 'panel' }, h('div', { id: `plot-scaled-${i}`, class: 'plot' })))) : null];
+      ir.scaled_vs_light.map((_, i) => h('div', { class: 'panel' }, h('div', { id: `plot-scaled-${i}`, class: 'plot' })))) : null);
 }
 
 async function drawBaselining(sv) {

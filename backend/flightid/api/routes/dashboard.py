@@ -42,6 +42,12 @@ def overview(campaign_id: int, request: Request, db: ReadDb) -> Response:
     return cached_view(request, db, campaign_id, "overview", (), lambda: svc.overview(db, campaign_id))
 
 
+@router.get("/campaigns/{campaign_id}/review-queue")
+def review_queue(campaign_id: int, request: Request, db: ReadDb) -> Response:
+    """The newest point models in review order (anchor first) with J_ave, worst CR, flags, status."""
+    return cached_view(request, db, campaign_id, "review-queue", (), lambda: svc.review_queue(db, campaign_id))
+
+
 @router.get("/point-models/{pm_id}/plots")
 def point_model_plots(pm_id: int, request: Request, db: ReadDb) -> Response:
     """Parameter, cost and mode rows with the guidelines; fitted responses; verification."""

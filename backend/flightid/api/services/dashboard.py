@@ -298,6 +298,59 @@ def point_model_plots(session: Session, pm_id: int) -> dict[str, Any]:
             "flags": flags, "structure": d.get("structure")}
 
 
+def _anchor_test_point(summary: dict[str, Any]) -> str | None:
+    """The anchor of the campaign (the paper's TP3): the test point of the first loading whose
+    condition was also flown in another loading (it anchors both the identification and the
+    baselining); without one, the test point nearest the middle of the airspeeds flown."""
+    tps = summary.get("test_points", [])
+    if not tps:
+        return None
+    first = tps[0].get("loading")
+    for t in tps:
+        if t.get("loading") == first and any(o.get("loading") != first and o.get("alt_ft") == t.get("alt_ft")
+                                             and o.get("kias") == t.get("kias") for o in tps):
+            return t["id"]
+    kias = sorted(t.get("kias") or 0 for t in tps)
+    mid = kias[len(kias) // 2]
+    return min(tps, key=lambda t: abs((t.get("kias") or 0) - mid))["id"]
+
+
+AXIS_ORDER = ("longitudinal", "lateral")
+
+
+def review_queue(session: Session, campaign_id: int) -> dict[str, Any]:
+    """The newest point model of each (test point, loading, axis) in review order: the anchor's
+    first, then by loading as the campaign lists them and airspeed; per row J_ave, the worst
+    Cramér-Rao bound of a free parameter, every flag (parameters and responses outside the
+    guidelines, correlated pairs, the data-adequacy flags when the model has them) and the status."""
+    camp = get_campaign(session, campaign_id)
+    summary = camp.summary or {}
+    anchor = _anchor_test_point(summary)
+    order = {t["id"]: i for i, t in enumerate(summary.get("test_points", []))}
+    loadings = [ld.get("name") for ld in summary.get("loadings", [])]
+    rows = []
+    for p in _newest_point_models(session, campaign_id):
+        d = p.data or {}
+        flags = d.get("flags") or {}
+        params = {k: v for k, v in (d.get("parameters") or {}).items() if isinstance(v, dict)}
+        free = [(k, v["cr_percent"]) for k, v in params.items() if v.get("status") == "free" and v.get("cr_percent") is not None]
+        worst = max(free, key=lambda kv: kv[1]) if free else (None, None)
+        outside = ([f"{k} CR {params[k].get('cr_percent', 0):.1f} % (> {CR_MAX_PERCENT:g})" for k in flags.get("high_cr", [])]
+                   + [f"{k} insensitivity {params[k].get('insensitivity_percent', 0):.1f} % (> {INSENSITIVITY_MAX_PERCENT:g})"
+                      for k in flags.get("high_insensitivity", [])]
+                   + [f"J {r}" for r in flags.get("high_cost_responses", [])]
+                   + ([f"J_ave {p.j_ave:.1f}"] if flags.get("j_ave_ok") is False and p.j_ave is not None else [])
+                   + [f"correlated {'/'.join(pair)}" for pair in flags.get("correlated_pairs", [])]
+                   + [str(f) for f in (d.get("adequacy") or {}).get("flags", [])])
+        rows.append({"id": p.id, "test_point": p.test_point, "loading": p.loading, "axis": p.axis, "version": p.version,
+                     "status": p.status, "j_ave": p.j_ave, "kias": d.get("kias"), "anchor": p.test_point == anchor,
+                     "worst_cr_parameter": worst[0], "worst_cr_percent": worst[1], "outside_guidelines": outside})
+    rows.sort(key=lambda r: (not r["anchor"], loadings.index(r["loading"]) if r["loading"] in loadings else 99,
+                             r["kias"] if r["kias"] is not None else 1e9, order.get(r["test_point"], 99),
+                             AXIS_ORDER.index(r["axis"]) if r["axis"] in AXIS_ORDER else 9, r["axis"]))
+    return {"anchor": anchor, "guidelines": GUIDELINES, "rows": rows}
+
+
 # --- data checks ---------------------------------------------------------------------------------
 
 def _choose(options: list[str], wanted: str | None, what: str) -> str | None:
@@ -567,11 +620,11 @@ def _results_or_none(session: Session, campaign_id: int) -> dict[str, Any] | Non
         return None
 
 
-def _newest_point_models(session: Session, campaign_id: int) -> dict[tuple[str, str], models.PointModel]:
-    """The newest version of each point model, by (test point, axis)."""
+def _newest_point_models(session: Session, campaign_id: int) -> list[models.PointModel]:
+    """The newest version of each point model (test point, loading, axis), with its data."""
     pms = session.scalars(select(models.PointModel).where(models.PointModel.campaign_id == campaign_id)
                           .order_by(models.PointModel.version)).all()
-    return {(p.test_point, p.axis): p for p in pms}
+    return list({(p.test_point, p.loading, p.axis): p for p in pms}.values())
 
 
 def _lss_windows(session: Session, campaign_id: int, summary: dict[str, Any],
@@ -629,7 +682,7 @@ def _loading_table(summary: dict[str, Any], st: dict[str, Any]) -> dict[str, Any
             "inertia_ratio": st.get("inertia_ratio")}
 
 
-def _baselining(st: dict[str, Any], results: dict[str, Any] | None, newest: dict[tuple[str, str], models.PointModel],
+def _baselining(st: dict[str, Any], results: dict[str, Any] | None, newest: list[models.PointModel],
                 summary: dict[str, Any], rol: dict[str, Any], loading: dict[str, Any]) -> dict[str, Any]:
     """Heavy vs light at the repeated test point (Fig. 20: flight data of both loadings), the
     stitched model scaled to the light loading vs the light point model and its flight data
@@ -649,8 +702,8 @@ def _baselining(st: dict[str, Any], results: dict[str, Any] | None, newest: dict
         return None
 
     def fit(tp: str, pair: str) -> dict[str, Any] | None:
-        for (t, _), pm in newest.items():
-            if t == tp:
+        for pm in newest:
+            if pm.test_point == tp:
                 for r in (pm.data or {}).get("responses") or []:
                     if r.get("name") == pair:
                         return {"freq_radps": r.get("freq_radps"), "mag_db": r.get("fit_mag_db"),
