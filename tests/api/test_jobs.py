@@ -66,6 +66,19 @@ def test_same_inputs_reuse_the_finished_result(service):
     assert service.drain() == 1 and service.count("job") == 2
 
 
+def test_force_computes_again_but_joins_a_running_job(service):
+    campaign = upload_campaign(service.client)
+    first = post_job(service.client, kind="validate", campaign_id=campaign["id"]).json()
+    joined = post_job(service.client, kind="validate", campaign_id=campaign["id"], force=True)
+    assert joined.status_code == 202 and joined.json()["id"] == first["id"]  # still queued: joined, not doubled
+    service.drain()
+    forced = post_job(service.client, kind="validate", campaign_id=campaign["id"], force=True)
+    assert forced.status_code == 202 and forced.json()["reused"] is False and forced.json()["id"] != first["id"]
+    assert service.drain() == 1
+    reused = post_job(service.client, kind="validate", campaign_id=campaign["id"]).json()
+    assert reused["reused"] is True and reused["id"] == forced.json()["id"]  # the newest result answers
+
+
 def test_idempotency_key_returns_the_stored_response(service):
     key = {"Idempotency-Key": "job-42"}
     a = service.client.post("/api/jobs", json={"kind": "count", "params": {"n": 1}}, headers=key)

@@ -227,8 +227,8 @@ def test_stitched_model_view(page, live):
     sv = api(live, f"/api/dashboard/campaigns/{live.campaign_id}/stitched")
     page.open(f"#/campaign/{live.campaign_id}/stitched", "stitched")
     assert sv["trim"] and sv["loading"]["pairs"] and sv["validation"]
-    lss = ("LSS data (flight)",) if any(p["lss"]["kias"] for p in sv["trim"]) else ()
-    names = [n for _ in sv["trim"] for n in ("stitched trim table", "trim data (flight)", "repurposed LSS grid") + lss]
+    names = [n for p in sv["trim"] for n in ("stitched trim table", "trim data (flight)", "repurposed LSS grid")
+             + (("LSS data (flight)",) if p["lss"]["kias"] else ())]
     check_plot(page, "plot-trim", names, {"Indicated airspeed (kt)", "alpha (deg)", "thrust (lbf)"})
     for i, p in enumerate(sv["loading"]["pairs"]):
         info = check_plot(page, f"plot-loading-{i}", bode_trace_names(p["curves"]), bode_titles(p["unit"]))

@@ -124,13 +124,17 @@ def test_eigenvalue_maps_labelled_and_coloured_by_mode(page, live):
 
 
 def test_rejected_fixed_and_other_loading_points_marked_apart(page, live):
+    trends_url = f"/api/dashboard/campaigns/{live.campaign_id}/trends"
     with live.client() as c:
+        etag = c.get(trends_url).headers["etag"]
+        assert c.get(trends_url, headers={"If-None-Match": etag}).status_code == 304  # the browser's copy is current
         pms = c.get("/api/point-models", params={"campaign_id": live.campaign_id, "latest": "true"}).json()
         target = next(p for p in pms if p["test_point"] == "TP1" and p["axis"] == "longitudinal")
-        etag = c.get(f"/api/point-models/{target['id']}").headers["etag"]
-        r = c.post(f"/api/point-models/{target['id']}/review", headers={"If-Match": etag},
+        pm_etag = c.get(f"/api/point-models/{target['id']}").headers["etag"]
+        r = c.post(f"/api/point-models/{target['id']}/review", headers={"If-Match": pm_etag},
                    json={"decision": "reject", "reviewer": "conventions test", "note": "marker check"})
         r.raise_for_status()
+        assert c.get(trends_url, headers={"If-None-Match": etag}).status_code == 200  # a review is a new data version
     try:
         tr = api(live, f"/api/dashboard/campaigns/{live.campaign_id}/trends", derivatives="Zw,Mq,Xu")
         page.open(f"#/campaign/{live.campaign_id}/trends?d=Zw,Mq,Xu", "trends", timeout_ms=90_000)

@@ -60,7 +60,7 @@ def test_trim_tables_show_lss_data_and_repurposed_lss(stitched_page):
     lss = [p for p in sv["trim"] if p["lss"]["kias"]]
     assert {p["name"] for p in lss} == {"alpha_deg", "theta_deg", "de_deg", "df_deg", "thrust_lbf"}
     info = page.plot("plot-trim")
-    assert info["names"].count("LSS data (flight)") == len(sv["trim"]) and "repurposed LSS grid" in info["names"]
+    assert info["names"].count("LSS data (flight)") == len(lss) and "repurposed LSS grid" in info["names"]
     assert page.errors == []
 
 
@@ -71,7 +71,7 @@ def test_loading_table_and_inertia_ratio(stitched_page):
     header = page.page.locator("#loading-table thead").text_content()
     for col in ("Fuel (lb)", "Weight (lb)", "Xcg (in)", "Zcg (in)", "Ixx (slug ft²)", "Ixz (slug ft²)"):
         assert col in header
-    assert "25343" in page.page.locator("#loading-table").text_content()
+    assert "25,343" in page.page.locator("#loading-table").text_content()  # weights in full, not 3 digits
     assert "Lda light / heavy" in page.page.locator("#inertia-ratio").text_content()
     assert page.errors == []
 

@@ -158,8 +158,8 @@ function decisionBar({ pm, plots, outside, reviewer, note, accept, reject, msg, 
       h('span', { class: 'muted' }, `Loading ${pm.loading} · structure ${plots.structure || '—'} · J_ave ${fmt(pm.j_ave, 4)}`), nextLink),
     outside.length ? h('p', { class: 'notice', id: 'outside-guidelines' }, `Outside the guidelines: ${outside.join('; ')}. Accepting needs a note saying why.`)
       : h('p', { class: 'success', id: 'outside-guidelines' }, 'Every parameter and response within the guidelines.'),
-    h('div', { class: 'toolbar' }, h('label', {}, 'Reviewer', reviewer), accept, reject, h('span', { class: 'muted' }, 'keys: a accept, r reject, n next')),
-    note, msg);
+    h('div', { class: 'toolbar' }, h('label', {}, 'Reviewer', reviewer)), note,
+    h('div', { class: 'toolbar' }, accept, reject, h('span', { class: 'muted' }, 'keys: a accept, r reject, n next')), msg);
 }
 
 function reviewKeys({ accept, reject, decide, next, navigate, campaignId }) {

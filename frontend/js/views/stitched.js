@@ -70,7 +70,7 @@ export async function render(root, { campaignId }, { navigate }) {
     h('div', { class: 'grid2' }, sv.validation.map((v, i) => h('div', { class: 'panel' }, h('div', { id: `plot-validation-${i}`, class: 'plot' })))),
   );
 
-  const hasLss = sv.trim.some(p => p.lss.kias.length);
+  const firstLss = sv.trim.findIndex(p => p.lss.kias.length);
   if (sv.trim.length) {
     const layout = stackedLayout(sv.trim.map(p => ({ title: TRIM_TITLES[p.name] || `${p.name} (${p.unit})` })), { title: 'Indicated airspeed (kt)' }, { gap: 0.03, height: 150 * sv.trim.length + 100 });
     layout.legend = { orientation: 'h', x: 0, y: 1.0, yanchor: 'bottom' };
@@ -79,7 +79,7 @@ export async function render(root, { campaignId }, { navigate }) {
       { type: 'scatter', mode: 'lines', name: 'stitched trim table', legendgroup: 'table', showlegend: k === 0, x: p.curve.kias, y: p.curve.values, yaxis: yref(k), line: line('stitched') },
       { type: 'scatter', mode: 'markers', name: 'trim data (flight)', legendgroup: 'points', showlegend: k === 0, x: p.points.kias, y: p.points.values, text: p.points.labels, yaxis: yref(k), marker: { color: COLORS.data, size: 8 } },
       { type: 'scatter', mode: 'markers', name: 'repurposed LSS grid', legendgroup: 'lss', showlegend: k === 0, x: p.level_reference.kias, y: p.level_reference.values, yaxis: yref(k), marker: { color: COLORS.model, size: 7, symbol: 'diamond-open' } },
-      ...(hasLss ? [{ type: 'scatter', mode: 'markers', name: 'LSS data (flight)', legendgroup: 'lssdata', showlegend: k === 0, x: p.lss.kias, y: p.lss.values, text: p.lss.labels, yaxis: yref(k), marker: { color: COLORS.light, size: 7, symbol: 'triangle-up-open' } }] : []),
+      ...(p.lss.kias.length ? [{ type: 'scatter', mode: 'markers', name: 'LSS data (flight)', legendgroup: 'lssdata', showlegend: k === firstLss, x: p.lss.kias, y: p.lss.values, text: p.lss.labels, yaxis: yref(k), marker: { color: COLORS.light, size: 7, symbol: 'triangle-up-open' } }] : []),
     ]);
     await plot(document.getElementById('plot-trim'), data, layout, 'trim-tables');
   }
@@ -145,11 +145,11 @@ function loadingSection(sv) {
   const ratio = (sv.loadings.inertia_ratio || [])[0];
   return h('section', { id: 'loading-section' }, h('h2', {}, 'Loadings and baselining'),
     table([
-      { label: 'Loading', cell: r => r.name }, { label: 'Fuel (lb)', key: 'fuel_lb', num: true }, { label: 'Weight (lb)', key: 'weight_lb', num: true },
-      { label: 'Xcg (in)', key: 'xcg_in', num: true }, { label: 'Zcg (in)', key: 'zcg_in', num: true },
-      { label: 'Ixx (slug ft²)', key: 'ixx_slugft2', num: true }, { label: 'Iyy (slug ft²)', key: 'iyy_slugft2', num: true },
-      { label: 'Izz (slug ft²)', key: 'izz_slugft2', num: true }, { label: 'Ixz (slug ft²)', key: 'ixz_slugft2', num: true },
-    ], rows, { id: 'loading-table', caption: 'Loadings flown' }),
+      { label: 'Loading', cell: r => r.name },
+      ...[['Fuel (lb)', 'fuel_lb'], ['Weight (lb)', 'weight_lb'], ['Xcg (in)', 'xcg_in'], ['Zcg (in)', 'zcg_in'], ['Ixx (slug ft²)', 'ixx_slugft2'],
+        ['Iyy (slug ft²)', 'iyy_slugft2'], ['Izz (slug ft²)', 'izz_slugft2'], ['Ixz (slug ft²)', 'ixz_slugft2']]
+        .map(([label, key]) => ({ label, num: true, cell: r => (r[key] == null ? '—' : r[key].toLocaleString('en-US', { maximumFractionDigits: 1 })) })),
+    ], rows, { id: 'loading-table', caption: 'Loadings flown (Table 4)' }),
     ratio ? h('p', { class: 'muted', id: 'inertia-ratio' }, `Inertia ratio check at ${ratio.heavy}/${ratio.light} (${fmt(ratio.kias)} KIAS): Lda ${ratio.light_loading} / ${ratio.heavy_loading} = ${fmt(ratio.derivative_ratio, 4)} against Ixx ${ratio.heavy_loading} / ${ratio.light_loading} = ${fmt(ratio.inertia_ratio, 4)} (${fmt(ratio.error_percent, 2)} % apart).`) : null,
     ir.heavy_vs_light.length || ir.scaled_vs_light.length ? h('div', { class: 'grid2' },
       ir.heavy_vs_light.map((_, i) => h('div', { class: 'panel' }, h('div', { id: `plot-heavy-light-${i}`, class: 'plot' }))),
