@@ -12,10 +12,10 @@ against a live ``flightid serve`` (uvicorn, 127.0.0.1, temporary data directory,
 Usage: python bench/bench_api.py [--clients 20] [--requests 20] [--pipeline-jobs 2] [--jobs 40]
 
 ``--dashboard-only`` measures just the dashboard endpoints (step 3) on the browser tests' live
-service (``tests/browser/liveserver.py``: the quick campaign with its cached pipeline output, every
-point model accepted, the stitched model built), cold (first request after the job) and under
-the clients. Run it with ``PYTHONPATH`` on another checkout's ``backend`` to measure that code
-("before") with this script; the fragment records which.
+service in a child process (``tests/browser/liveserver.py``: the quick campaign with its cached
+pipeline output, every point model accepted, the stitched model built): the first request after
+the jobs, then the clients. ``--before DIR`` first measures the flightid package of another
+checkout's ``backend`` folder DIR the same way ("before"); the fragment names both.
 """
 
 from __future__ import annotations
@@ -185,8 +185,10 @@ def queue_throughput(workers: int, n_jobs: int) -> float:
 DASHBOARD_VIEWS = ("overview", "trends", "stitched", "checks", "frequency-responses")
 
 
-def dashboard_only(clients: int, requests: int, label: str) -> None:
-    """Step 3 for the dashboard endpoints on the live test service (cached pipeline output)."""
+def serve_live() -> None:
+    """Child process of ``--dashboard-only``: the browser tests' live service (cached pipeline
+    output, uvicorn in this process), every point model accepted and the stitched model built;
+    prints ``READY <base url> <campaign id> <flightid folder>`` and serves until stdin closes."""
     sys.path.insert(0, str(ROOT / "tests" / "browser"))
     import flightid
     from liveserver import cached_quick_pipeline, load_processed_campaign, start_service
@@ -202,22 +204,43 @@ def dashboard_only(clients: int, requests: int, label: str) -> None:
                     c.post(f"/api/point-models/{i['id']}/review", json={"decision": "accept", "reviewer": "bench"},
                            headers={"If-Match": etag}).raise_for_status()
                 job = live.wait_job(c.post("/api/stitched-models", json={"campaign_id": cid}).json()["id"])
-                print(f"stitch job: {job['status']}")
-                cold = {}
-                for view in DASHBOARD_VIEWS:
-                    t0 = time.perf_counter()
-                    c.get(f"/api/dashboard/campaigns/{cid}/{view}").raise_for_status()
-                    cold[view] = (time.perf_counter() - t0) * 1000
+                assert job["status"] == "succeeded", job["error"]
             code = Path(flightid.__file__).resolve().parents[1]
-            print(f"\ndashboard endpoints [{label}] (flightid from {code.parent.name}/{code.name}), "
-                  f"{clients} concurrent clients x {requests} requests, in-process uvicorn:")
-            print(f"{'endpoint':<34}{'first ms':>9}{'p50 ms':>9}{'p95 ms':>9}{'req/s':>8}{'errors':>8}{'kB':>9}")
-            for view in DASHBOARD_VIEWS:
-                lat, wall, errors, size = hammer(live.base_url, [f"/api/dashboard/campaigns/{cid}/{view}"], clients, requests)
-                print(f"{'dashboard ' + view:<34}{cold[view]:>9.1f}{pct(lat, 50):>9.1f}{pct(lat, 95):>9.1f}"
-                      f"{len(lat) / wall:>8.0f}{errors:>8}{size / 1000:>9.1f}")
+            print(f"READY {live.base_url} {cid} {code.parent.name}/{code.name}", flush=True)
+            sys.stdin.read()
         finally:
             live.stop()
+
+
+def dashboard_only(clients: int, requests: int, label: str, backend: Path | None) -> None:
+    """Step 3 for the dashboard endpoints, the service in a child process (``serve_live``) with
+    ``backend`` (a checkout's backend folder) first on its path, the clients here."""
+    env = {**os.environ, "PYTHONPATH": str(backend.resolve())} if backend else dict(os.environ)
+    child = subprocess.Popen([sys.executable, __file__, "--serve-live"], env=env, stdin=subprocess.PIPE,
+                             stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    try:
+        line = ""
+        while not line.startswith("READY"):
+            line = child.stdout.readline()
+            if not line:
+                raise SystemExit("the live service did not start")
+        _, base, cid, code = line.split()
+        cold = {}
+        with httpx.Client(base_url=base, timeout=120) as c:
+            for view in DASHBOARD_VIEWS:
+                t0 = time.perf_counter()
+                c.get(f"/api/dashboard/campaigns/{cid}/{view}").raise_for_status()
+                cold[view] = (time.perf_counter() - t0) * 1000
+        print(f"\ndashboard endpoints [{label}] (flightid from {code}), {clients} concurrent clients x {requests} "
+              "requests, service in its own process:")
+        print(f"{'endpoint':<34}{'first ms':>9}{'p50 ms':>9}{'p95 ms':>9}{'req/s':>8}{'errors':>8}{'kB':>9}")
+        for view in DASHBOARD_VIEWS:
+            lat, wall, errors, size = hammer(base, [f"/api/dashboard/campaigns/{cid}/{view}"], clients, requests)
+            print(f"{'dashboard ' + view:<34}{cold[view]:>9.1f}{pct(lat, 50):>9.1f}{pct(lat, 95):>9.1f}"
+                  f"{len(lat) / wall:>8.0f}{errors:>8}{size / 1000:>9.1f}")
+    finally:
+        child.stdin.close()
+        child.wait(60)
 
 
 def main() -> None:
@@ -230,15 +253,15 @@ def main() -> None:
     ap.add_argument("--label", default="after", help="names the code measured (--dashboard-only)")
     ap.add_argument("--before", type=Path, help="with --dashboard-only: first measure the flightid package of "
                     "this backend folder (another checkout) in a child process, labelled 'before'")
+    ap.add_argument("--serve-live", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.serve_live:
+        serve_live()
+        return
     if args.dashboard_only:
         if args.before:
-            env = {**os.environ, "PYTHONPATH": str(args.before.resolve())}
-            child = subprocess.run([sys.executable, __file__, "--dashboard-only", "--label", "before",
-                                    "--clients", str(args.clients), "--requests", str(args.requests)],
-                                   env=env, capture_output=True, text=True, check=True)
-            print(child.stdout.split("dashboard endpoints", 1)[-1].join(["dashboard endpoints", ""]).rstrip())
-        dashboard_only(args.clients, args.requests, args.label)
+            dashboard_only(args.clients, args.requests, "before", args.before)
+        dashboard_only(args.clients, args.requests, args.label, None)
         return
     campaign_root = campaign_dir()
     print(f"flightid API bench: quick campaign {campaign_root.name}, {os.cpu_count()} CPUs")
@@ -272,6 +295,9 @@ def main() -> None:
 if __name__ == "__main__":
     from _report import printed_fragment
 
+    if "--serve-live" in sys.argv:
+        main()
+        sys.exit(0)
     if "--dashboard-only" in sys.argv:
         with printed_fragment("bench_api_dashboard", "Dashboard endpoints before and after the per-job view cache",
                               "The overview, trends, stitched, checks and frequency-responses endpoints on the "

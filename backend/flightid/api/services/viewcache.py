@@ -49,20 +49,15 @@ def data_version(session: Session, campaign_id: int | None) -> tuple[int, ...]:
     a point model's status) and stitched models."""
     m = models
     pm = select(m.PointModel.id).where(m.PointModel.campaign_id == campaign_id)
-    parts = [
-        select(func.coalesce(func.max(m.Job.id), 0), func.count(m.Job.id))
-        .where(m.Job.campaign_id == campaign_id, m.Job.status == "succeeded"),
-        select(func.coalesce(func.max(m.Record.id), 0), func.count(m.Record.id)).where(m.Record.campaign_id == campaign_id),
-        select(func.coalesce(func.max(m.PointModel.id), 0), func.count(m.PointModel.id))
-        .where(m.PointModel.campaign_id == campaign_id),
-        select(func.coalesce(func.max(m.Review.id), 0), func.count(m.Review.id)).where(m.Review.point_model_id.in_(pm)),
-        select(func.coalesce(func.max(m.StitchedModel.id), 0), func.count(m.StitchedModel.id))
-        .where(m.StitchedModel.campaign_id == campaign_id),
-    ]
-    version: list[int] = []
-    for q in parts:
-        version += [int(v or 0) for v in session.execute(q).one()]
-    return tuple(version)
+    parts = []
+    for col, where in ((m.Job.id, (m.Job.campaign_id == campaign_id, m.Job.status == "succeeded")),
+                       (m.Record.id, (m.Record.campaign_id == campaign_id,)),
+                       (m.PointModel.id, (m.PointModel.campaign_id == campaign_id,)),
+                       (m.Review.id, (m.Review.point_model_id.in_(pm),)),
+                       (m.StitchedModel.id, (m.StitchedModel.campaign_id == campaign_id,))):
+        parts += [select(func.coalesce(func.max(col), 0)).where(*where).scalar_subquery(),
+                  select(func.count(col)).where(*where).scalar_subquery()]
+    return tuple(int(v or 0) for v in session.execute(select(*parts)).one())  # one round trip per request
 
 
 class ViewCache:
