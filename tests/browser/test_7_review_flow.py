@@ -60,10 +60,21 @@ def test_keys_focus_visibly_and_next_goes_to_the_next_unreviewed(page, live):
     page.page.fill("#reviewer", "review flow test")
     page.page.locator("h1").click()  # keys act outside the form fields
     page.page.keyboard.press("a")
-    assert page.page.evaluate("() => document.activeElement.id") == "accept"
+    if row["outside_guidelines"]:  # 'a' is the Accept button, with its rule: the note is asked for and focused
+        page.page.wait_for_selector("#note-required")
+        assert page.page.evaluate("() => document.activeElement.id") == "review-note"
+    else:
+        assert page.page.evaluate("() => document.activeElement.id") == "accept"
     assert page.page.evaluate("() => getComputedStyle(document.activeElement).outlineStyle") != "none"
-    if row["outside_guidelines"]:
-        page.page.wait_for_selector("#note-required")  # 'a' is the Accept button: the same rule
+    page.page.locator("h1").click()
+    page.page.keyboard.press("r")  # reject needs no note: the focus lands on the button (and it is recorded)
+    page.page.wait_for_selector("#pm-status .badge.rejected", timeout=30_000)
+    page.page.keyboard.press("Tab")
+    assert page.page.evaluate("() => getComputedStyle(document.activeElement).outlineStyle") != "none"
+    with live.client() as c:  # restore: the later tests and the screenshots expect every model accepted
+        etag = c.get(f"/api/point-models/{row['id']}").headers["etag"]
+        c.post(f"/api/point-models/{row['id']}/review", headers={"If-Match": etag},
+               json={"decision": "accept", "reviewer": "review flow test", "note": "restored"}).raise_for_status()
     pending = [r for r in q["rows"] if r["status"] == "provisional" and r["id"] != row["id"]]
     page.page.locator("h1").click()
     if pending:
