@@ -17,6 +17,7 @@ compiled); warm runs reload in the same context. Each profile also runs with the
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import statistics
 import sys
@@ -99,7 +100,7 @@ def main() -> int:
     for view, rate, cold, warm in rows:
         for label, rs in (("cold", cold), ("warm", warm)):
             fp = med(rs, "first_plot_ms")
-            verdict = "" if fp != fp else ("ok" if fp <= TARGET_MS else f"{fp / TARGET_MS:.1f}x") if rate == 1.0 else ""
+            verdict = "" if math.isnan(fp) or rate != 1.0 else ("ok" if fp <= TARGET_MS else f"{fp / TARGET_MS:.1f}x")
             print(f"{view:<10}{rate:>4.0f}x{label:>8}{med(rs, 'first_paint_ms'):>11.0f}ms"
                   f"{fp:>10.0f}ms{med(rs, 'done_ms'):>9.0f}ms{med(rs, 'plotly_kb'):>11.0f}  {verdict}")
     print("(median ms from navigation start; 'first plot' NaN: the view draws none; plotly kB: transferred, 0 when cached)")
