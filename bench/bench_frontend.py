@@ -41,7 +41,7 @@ def measure(page, url: str, view: str) -> dict[str, float]:
     return page.evaluate("""() => {
         const mark = performance.getEntriesByName('flightid:first-plot')[0];
         const fcp = performance.getEntriesByName('first-contentful-paint')[0];
-        const js = performance.getEntriesByType('resource').find(r => r.name.includes('/vendor/plotly/'));
+        const js = performance.getEntriesByType('resource').find(r => r.name.includes('/vendor/plotly/') && r.name.endsWith('.min.js'));
         return { first_plot_ms: mark ? mark.startTime : NaN, first_paint_ms: fcp ? fcp.startTime : NaN,
                  done_ms: performance.now(), plotly_kb: js ? js.encodedBodySize / 1000 : 0 }; }""")
 

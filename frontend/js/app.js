@@ -1,6 +1,7 @@
 // Hash router: every view has its own URL (#/campaign/1/point-model/5) that survives a reload.
 import { get } from './api.js';
 import { h, problemBox } from './dom.js';
+import { plotlyReady } from './plots.js';
 
 const ROUTES = [
   { re: /^\/?$/, view: 'home' },
@@ -17,6 +18,10 @@ const ROUTES = [
   { re: /^\/campaign\/(\d+)\/stitched$/, view: 'stitched', keys: ['campaignId'] },
   { re: /^\/campaign\/(\d+)\/jobs(?:\/(\d+))?$/, view: 'jobs', keys: ['campaignId', 'jobId'] },
 ];
+
+// Views that draw plots start compiling Plotly.js (already fetched by the preload) while they
+// fetch their data; the others (home, upload, jobs) never load it.
+const PLOT_VIEWS = new Set(['overview', 'records', 'checks', 'responses', 'review', 'trends', 'stitched']);
 
 const NAV = [
   ['overview', 'Overview', c => `#/campaign/${c}`],
@@ -68,6 +73,7 @@ async function route() {
   if (params.campaignId) lastCampaign = params.campaignId;
   renderNav(view, params.campaignId || (['upload', 'jobs'].includes(view) ? null : lastCampaign));
   main.replaceChildren(h('p', { class: 'muted' }, 'Loading…'));
+  if (PLOT_VIEWS.has(view)) plotlyReady().catch(() => {});  // a failure is reported by the first plot
   const token = Symbol(view);
   route.token = token;
   try {
