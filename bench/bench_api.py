@@ -11,6 +11,12 @@ against a live ``flightid serve`` (uvicorn, 127.0.0.1, temporary data directory,
 4. queue overhead: ``--jobs`` ``validate`` jobs of a two-record campaign, 1 and 2 workers (jobs/s).
 
 Usage: python bench/bench_api.py [--clients 20] [--requests 20] [--pipeline-jobs 2] [--jobs 40]
+
+``--dashboard-only`` measures just the dashboard endpoints (step 3) on the browser tests' live
+service in a child process (``tests/browser/liveserver.py``: the quick campaign with its cached
+pipeline output, every point model accepted, the stitched model built): the first request after
+the jobs, then the clients. ``--before DIR`` first measures the flightid package of another
+checkout's ``backend`` folder DIR the same way ("before"); the fragment names both.
 """
 
 from __future__ import annotations
@@ -177,13 +183,88 @@ def queue_throughput(workers: int, n_jobs: int) -> float:
     return n_jobs / elapsed
 
 
+DASHBOARD_VIEWS = ("overview", "trends", "stitched", "checks", "frequency-responses")
+
+
+def serve_live() -> None:
+    """Child process of ``--dashboard-only``: the browser tests' live service (cached pipeline
+    output, uvicorn in this process), every point model accepted and the stitched model built;
+    prints ``READY <base url> <campaign id> <flightid folder>`` and serves until stdin closes."""
+    sys.path.insert(0, str(ROOT / "tests" / "browser"))
+    from liveserver import cached_quick_pipeline, load_processed_campaign, start_service
+
+    import flightid
+
+    with tempfile.TemporaryDirectory() as tmp:
+        live = start_service(Path(tmp) / "data", cached_quick_pipeline())
+        try:
+            load_processed_campaign(live, campaign_dir() / "campaign.toml")
+            cid = live.campaign_id
+            with live.client("bench.reviewer") as c:  # not the admin, who started the pipeline job
+                for i in c.get("/api/point-models", params={"campaign_id": cid, "latest": True}).json():
+                    etag = c.get(f"/api/point-models/{i['id']}").headers["etag"]
+                    c.post(f"/api/point-models/{i['id']}/review", json={"decision": "accept"},
+                           headers={"If-Match": etag}).raise_for_status()
+                job = live.wait_job(c.post("/api/stitched-models", json={"campaign_id": cid}).json()["id"])
+                assert job["status"] == "succeeded", job["error"]
+            code = Path(flightid.__file__).resolve().parents[1]
+            print(f"READY {live.base_url} {cid} {code.parent.name}/{code.name}", flush=True)
+            sys.stdin.read()
+        finally:
+            live.stop()
+
+
+def dashboard_only(clients: int, requests: int, label: str, backend: Path | None) -> None:
+    """Step 3 for the dashboard endpoints, the service in a child process (``serve_live``) with
+    ``backend`` (a checkout's backend folder) first on its path, the clients here."""
+    env = {**os.environ, "PYTHONPATH": str(backend.resolve())} if backend else dict(os.environ)
+    child = subprocess.Popen([sys.executable, __file__, "--serve-live"], env=env, stdin=subprocess.PIPE,
+                             stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    try:
+        line = ""
+        while not line.startswith("READY"):
+            line = child.stdout.readline()
+            if not line:
+                raise SystemExit("the live service did not start")
+        _, base, cid, code = line.split()
+        cold = {}
+        with httpx.Client(base_url=base, timeout=120) as c:
+            for view in DASHBOARD_VIEWS:
+                t0 = time.perf_counter()
+                c.get(f"/api/dashboard/campaigns/{cid}/{view}").raise_for_status()
+                cold[view] = (time.perf_counter() - t0) * 1000
+        print(f"\ndashboard endpoints [{label}] (flightid from {code}), {clients} concurrent clients x {requests} "
+              "requests, service in its own process:")
+        print(f"{'endpoint':<34}{'first ms':>9}{'p50 ms':>9}{'p95 ms':>9}{'req/s':>8}{'errors':>8}{'kB':>9}")
+        for view in DASHBOARD_VIEWS:
+            lat, wall, errors, size = hammer(base, [f"/api/dashboard/campaigns/{cid}/{view}"], clients, requests)
+            print(f"{'dashboard ' + view:<34}{cold[view]:>9.1f}{pct(lat, 50):>9.1f}{pct(lat, 95):>9.1f}"
+                  f"{len(lat) / wall:>8.0f}{errors:>8}{size / 1000:>9.1f}")
+    finally:
+        child.stdin.close()
+        child.wait(60)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--clients", type=int, default=20)
     ap.add_argument("--requests", type=int, default=20, help="per client and endpoint")
     ap.add_argument("--pipeline-jobs", type=int, default=2)
     ap.add_argument("--jobs", type=int, default=40, help="validate jobs for the queue figure")
+    ap.add_argument("--dashboard-only", action="store_true", help="only the dashboard endpoints, on the test service")
+    ap.add_argument("--label", default="after", help="names the code measured (--dashboard-only)")
+    ap.add_argument("--before", type=Path, help="with --dashboard-only: first measure the flightid package of "
+                    "this backend folder (another checkout) in a child process, labelled 'before'")
+    ap.add_argument("--serve-live", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.serve_live:
+        serve_live()
+        return
+    if args.dashboard_only:
+        if args.before:
+            dashboard_only(args.clients, args.requests, "before", args.before)
+        dashboard_only(args.clients, args.requests, args.label, None)
+        return
     campaign_root = campaign_dir()
     print(f"flightid API bench: quick campaign {campaign_root.name}, {os.cpu_count()} CPUs")
     with tempfile.TemporaryDirectory() as tmp:
@@ -216,6 +297,16 @@ def main() -> None:
 if __name__ == "__main__":
     from _report import printed_fragment
 
+    if "--serve-live" in sys.argv:
+        main()
+        sys.exit(0)
+    if "--dashboard-only" in sys.argv:
+        with printed_fragment("bench_api_dashboard", "Dashboard endpoints before and after the per-job view cache",
+                              "The overview, trends, stitched, checks and frequency-responses endpoints on the "
+                              "quick campaign (all point models accepted, stitched model built): the first "
+                              "request after the jobs, then p50 / p95 under concurrent clients."):
+            main()
+        sys.exit(0)
     with printed_fragment("bench_api", "REST service: read latency and job throughput",
                           "A live `flightid serve` (2 workers) on the quick campaign's real results: "
                           "pipeline and stitch jobs, read endpoints under concurrent clients "

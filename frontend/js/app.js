@@ -1,6 +1,7 @@
 // Hash router: every view has its own URL (#/campaign/1/point-model/5) that survives a reload.
 import { currentUser, get, signOut } from './api.js';
 import { h, problemBox } from './dom.js';
+import { plotlyReady } from './plots.js';
 
 const ROUTES = [
   { re: /^\/?$/, view: 'home' },
@@ -18,6 +19,10 @@ const ROUTES = [
   { re: /^\/campaign\/(\d+)\/stitched$/, view: 'stitched', keys: ['campaignId'] },
   { re: /^\/campaign\/(\d+)\/jobs(?:\/(\d+))?$/, view: 'jobs', keys: ['campaignId', 'jobId'] },
 ];
+
+// Views that draw plots start compiling Plotly.js (already fetched by the preload) while they
+// fetch their data; the others (home, upload, jobs) never load it.
+const PLOT_VIEWS = new Set(['overview', 'records', 'checks', 'responses', 'review', 'trends', 'stitched']);
 
 const NAV = [
   ['overview', 'Overview', c => `#/campaign/${c}`],
@@ -88,6 +93,7 @@ async function route() {
   if (params.campaignId) lastCampaign = params.campaignId;
   renderNav(view, params.campaignId || (['upload', 'jobs'].includes(view) ? null : lastCampaign));
   main.replaceChildren(h('p', { class: 'muted' }, 'Loading…'));
+  if (PLOT_VIEWS.has(view)) plotlyReady().catch(() => {});  // a failure is reported by the first plot
   const token = Symbol(view);
   route.token = token;
   try {
@@ -96,7 +102,7 @@ async function route() {
     current = mod;
     const root = h('section', { id: `view-${view}`, 'aria-labelledby': `title-${view}` });
     main.replaceChildren(root);
-    await mod.render(root, params, { navigate, user });
+    await mod.render(root, params, { navigate, replace, user });
   } catch (err) {
     if (route.token !== token) return;
     main.replaceChildren(h('h1', {}, 'Could not show this view'), err.problem ? problemBox(err) : h('div', { class: 'error', role: 'alert' }, String(err)));
@@ -107,6 +113,20 @@ async function route() {
 export function navigate(hash) {
   if (location.hash === hash) route(); else location.hash = hash;
 }
+
+// A view that only forwards (the review list to its first model) replaces its history entry:
+// Back then leaves the view instead of landing on the forwarder again.
+export function replace(hash) {
+  history.replaceState(history.state, '', hash);
+  route();
+}
+
+// "Skip to content" moves the focus to the view; as a plain #view link the router would take it
+// for a route.
+document.querySelector('a.skip')?.addEventListener('click', e => {
+  e.preventDefault();
+  document.getElementById('view').focus();
+});
 
 // Long work anywhere shows progress: the header follows every queued or running job.
 async function pollActivity() {

@@ -135,6 +135,8 @@ class JobCreate(In):
     def _finite_and_shallow(cls, params: dict[str, Any]) -> dict[str, Any]:
         check_json_value(params, "params")
         return params
+    force: bool = Field(False, description="Compute again even when a job with the same kind, parameters and "
+                        "inputs already succeeded (a queued or running one is still joined)")
 
 
 class JobOut(Out):

@@ -41,7 +41,7 @@ def create_job(state: AppState, session: Session, body: JobCreate, user: Princip
     :func:`flightid.api.middleware.client_key`). 202 Accepted with Location and Retry-After for a
     new (or still running) computation; 200 with the finished job when the same kind, parameters
     and inputs already succeeded (``reused`` true); 429 ``too_many_jobs`` when the client has its
-    limit of active jobs. Point models to stitch (the executor's ``approved_param``) must be
+    limit of active jobs. ``force`` computes again. Point models to stitch (the executor's ``approved_param``) must be
     accepted point models of the campaign (422 naming the id)."""
     executor = state.registry.get(body.kind)
     if executor is None:
@@ -69,7 +69,7 @@ def create_job(state: AppState, session: Session, body: JobCreate, user: Princip
         raise ApiError(429, "too_many_jobs", f"{limit} jobs of yours are queued or running: wait for one to end "
                        "(or cancel one)", headers={"Retry-After": str(max(1, state.settings.retry_after_s) * 10)})
     job, reused = queue.enqueue(session, kind=body.kind, params=body.params, campaign_id=body.campaign_id,
-                                input_hashes=inputs, idempotency_key=None if reused_key(session, idempotency_key) else idempotency_key)
+                                input_hashes=inputs, force=body.force, idempotency_key=None if reused_key(session, idempotency_key) else idempotency_key)
     if not reused:  # the relationship (not only the id), so nothing is read after the commit
         job.creator = session.get(models.User, user.id) if user.id is not None else None
         if job.client is None:
