@@ -127,6 +127,35 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
+def start_serve(data_dir: Path, port: int, log: Path, *, workers: int = 1, env: dict[str, str] | None = None,
+                timeout_s: float = 90.0):
+    """A real ``flightid serve`` subprocess (the test job kinds loaded, heartbeat 0.2 s), polled
+    until ``/api/health`` answers; fails the test when it exits or does not come up."""
+    import os
+    import subprocess
+    import time
+
+    import httpx
+    import pytest
+
+    env = dict(os.environ, FLIGHTID_EXTRA_EXECUTORS=EXTRA, FLIGHTID_HEARTBEAT_S="0.2",
+               PYTHONPATH=os.pathsep.join([str(HERE), os.environ.get("PYTHONPATH", "")]), **(env or {}))
+    proc = subprocess.Popen([sys.executable, "-m", "flightid", "serve", "--port", str(port), "--data-dir",
+                             str(data_dir), "--workers", str(workers)], env=env, stdout=log.open("ab"),
+                            stderr=subprocess.STDOUT)
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if proc.poll() is not None:
+            pytest.fail(f"server exited: {log.read_text()}")
+        try:
+            if httpx.get(f"http://127.0.0.1:{port}/api/health", timeout=1).status_code == 200:
+                return proc
+        except httpx.HTTPError:
+            time.sleep(0.1)
+    proc.kill()
+    pytest.fail(f"server did not start: {log.read_text()}")
+
+
 class LiveServer:
     """``create_app(settings)`` under a real uvicorn on a free port, in a daemon thread (the
     lifespan starts the settings' worker processes); ``base`` is its URL."""

@@ -1,9 +1,17 @@
 """Fixtures of the API tests: a service on a temporary data directory (workers = 0, the test
-drains the queue). The helpers live in ``apihelpers``."""
+drains the queue). The helpers live in ``apihelpers``.
+
+Every test of the ``service`` fixture runs twice: on SQLite (``[sqlite]``) and on PostgreSQL
+(``[postgresql]``, a fresh schema per test on the server named by ``FLIGHTID_TEST_DATABASE_URL``,
+which ``.ci/run`` starts). Without that variable the PostgreSQL runs are skipped, saying so, and
+fail under ``CI=true``.
+"""
 
 from __future__ import annotations
 
+import os
 import time
+import uuid
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -15,9 +23,53 @@ from flightid.api.app import create_app
 from flightid.api.settings import Settings
 
 
+PG_ENV = "FLIGHTID_TEST_DATABASE_URL"
+
+
+@pytest.fixture(scope="session")
+def pg_server():
+    """An AUTOCOMMIT engine on the PostgreSQL server of ``FLIGHTID_TEST_DATABASE_URL``."""
+    from sqlalchemy import create_engine
+    from sqlalchemy.exc import OperationalError
+
+    url = os.environ.get(PG_ENV)
+    missing = None if url else f"no PostgreSQL server: {PG_ENV} is not set (.ci/run starts one; see .ci/postgres)"
+    engine = None
+    if url:
+        engine = create_engine(url, isolation_level="AUTOCOMMIT")
+        try:
+            engine.connect().close()
+        except OperationalError as err:
+            missing = f"PostgreSQL server of {PG_ENV} not reachable: {err.orig}"
+    if missing:
+        if os.environ.get("CI") == "true":
+            pytest.fail(missing)
+        pytest.skip(missing)
+    yield engine
+    engine.dispose()
+
+
 @pytest.fixture
-def service(tmp_path: Path) -> Iterator[Service]:
-    settings = Settings(data_dir=tmp_path / "data", workers=0, extra_executors=EXTRA, max_upload_bytes=MAX_UPLOAD)
+def pg_url(pg_server) -> Iterator[str]:
+    """The URL of a fresh schema on the test server (its ``search_path``), dropped afterwards."""
+    schema = f"t_{uuid.uuid4().hex[:16]}"
+    with pg_server.connect() as conn:
+        conn.exec_driver_sql(f"CREATE SCHEMA {schema}")
+    yield pg_server.url.update_query_dict({"options": f"-csearch_path={schema}"}).render_as_string(hide_password=False)
+    with pg_server.connect() as conn:
+        conn.exec_driver_sql(f"DROP SCHEMA {schema} CASCADE")
+
+
+@pytest.fixture(params=["sqlite", "postgresql"])
+def database_url(request) -> str | None:
+    """None (the SQLite file in the data directory) or a fresh PostgreSQL schema."""
+    return request.getfixturevalue("pg_url") if request.param == "postgresql" else None
+
+
+@pytest.fixture
+def service(tmp_path: Path, database_url: str | None) -> Iterator[Service]:
+    settings = Settings(data_dir=tmp_path / "data", workers=0, extra_executors=EXTRA, max_upload_bytes=MAX_UPLOAD,
+                        database_url=database_url)
     app = create_app(settings)
     with TestClient(app) as client:
         yield Service(app, client, settings.data_dir)

@@ -1,5 +1,6 @@
-"""The Alembic migrations build exactly the tables of flightid.db.models, and 0002 fills
-point_model.j_ave for rows written before it."""
+"""The Alembic migrations build exactly the tables of flightid.db.models (on SQLite and on
+PostgreSQL, where the JSON columns are JSONB), and 0002 fills point_model.j_ave for rows written
+before it."""
 
 from __future__ import annotations
 
@@ -12,14 +13,18 @@ from flightid.db.models import Base
 from flightid.db.session import alembic_config, make_engine, upgrade
 
 
-def test_migrations_match_the_models(tmp_path):
-    engine = make_engine(f"sqlite:///{tmp_path / 'f.db'}")
+def test_migrations_match_the_models(tmp_path, database_url):
+    engine = make_engine(database_url or f"sqlite:///{tmp_path / 'f.db'}")
     upgrade(engine)
     with engine.connect() as conn:
         diff = compare_metadata(MigrationContext.configure(conn), Base.metadata)
+        json_types = {t for (t,) in conn.execute(text(
+            "SELECT DISTINCT data_type FROM information_schema.columns WHERE table_schema = current_schema() "
+            "AND column_name IN ('data', 'params', 'files', 'response')"))} if engine.dialect.name == "postgresql" else None
     engine.dispose()
     print(diff)
     assert diff == []
+    assert json_types in (None, {"jsonb"})
 
 
 def test_0002_fills_j_ave_from_the_stored_data(tmp_path):

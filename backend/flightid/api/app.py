@@ -1,8 +1,11 @@
 """The FastAPI application: ``create_app(settings)`` builds one per process.
 
 Start-up order: data folders, engine, ``alembic upgrade head``, recovery of jobs whose worker
-died with the previous process (one ``flightid serve`` per database), removal of stored files a
-crash left without their row, then (in the lifespan) the worker processes and their supervisor. Run it with ``flightid serve`` or ``uvicorn --factory flightid.api.app:create_app``.
+died with the previous process, removal of stored files a crash left without their row, then (in
+the lifespan) the worker processes and their supervisor. A SQLite database belongs to one
+``flightid serve``: every job left running is re-queued at once. A PostgreSQL database may be
+shared by several services, each with its worker pool: only jobs whose heartbeat is older than
+``stale_after_s`` are re-queued (the others have a live worker elsewhere). Run it with ``flightid serve`` or ``uvicorn --factory flightid.api.app:create_app``.
 """
 
 from __future__ import annotations
@@ -60,7 +63,8 @@ def build_state(settings: Settings) -> AppState:
     engine = make_engine(settings.db_url, settings.db_busy_timeout_s)
     upgrade(engine)
     factory = make_sessionmaker(engine)
-    queue.recover(factory)
+    shared = engine.dialect.name != "sqlite"
+    queue.recover(factory, stale_after_s=settings.stale_after_s if shared else None)
     with factory.begin() as session:  # files a crash left without their row
         for sha in sweep_orphans(session, store):
             logging.getLogger("flightid.api").warning("start-up: removed a stored file without its row: %s", sha)

@@ -6,8 +6,9 @@ A backup has the layout of a data directory (``flightid.db``, ``files/``, ``jobs
 ``backup.json``. The stored files copied are those the snapshot's ``file`` rows name, each checked
 against its sha256 while it is copied; job folders of the snapshot's jobs are copied as they are.
 Both commands build into a temporary sibling folder and rename it into place at the end, so an
-interrupted run leaves no half-written backup or data directory. PostgreSQL (``pg_dump``) is not
-supported yet: a non-SQLite ``database_url`` is refused.
+interrupted run leaves no half-written backup or data directory. A PostgreSQL database is backed
+up with its own tools (``pg_dump -Fc`` / ``pg_restore``, consistent while the service runs) and the
+file store copied beside it: a non-SQLite ``database_url`` is refused with that hint.
 """
 
 from __future__ import annotations
@@ -57,8 +58,9 @@ def _data_dir_and_db(data_dir: str | None) -> tuple[Path, Path]:
     url = make_url(settings.db_url)
     if url.get_backend_name() != "sqlite":
         raise FlightIdError("not_available", f"backup and restore support SQLite only; the database is "
-                            f"{url.get_backend_name()} (use its own tool, e.g. pg_dump; flightid does not support "
-                            "PostgreSQL yet)", field="database_url")
+                            f"{url.get_backend_name()}: back it up with its own tool (PostgreSQL: pg_dump -Fc "
+                            "DBNAME > flightid.dump, restored with pg_restore) and copy the file store "
+                            "(DATA_DIR/files or FLIGHTID_STORE_URL) beside it", field="database_url")
     root = settings.data_dir.resolve()
     if url.database is None or Path(url.database).resolve() != root / DB_NAME:
         raise FlightIdError("not_available", f"backup and restore need the database at DATA_DIR/{DB_NAME} "

@@ -1,7 +1,9 @@
 """SQLAlchemy 2 tables of the service: campaigns, stored files, records, jobs, point models,
 reviews, stitched models and stored idempotent responses.
 
-Portable SQL only (JSON, not JSONB); the SQLite specifics live in :mod:`flightid.db.session`.
+Portable SQL on SQLite (default) and PostgreSQL: JSON columns are JSONB on PostgreSQL (binary,
+with equality and indexes; plain ``json`` has neither), JSON text on SQLite. The dialect
+specifics of transactions live in :mod:`flightid.db.session`.
 Every change of these tables needs an Alembic revision under ``flightid/db/migrations/versions``.
 """
 
@@ -21,8 +23,13 @@ from sqlalchemy import (
     Text,
     UniqueConstraint,
 )
+from sqlalchemy.dialects.postgresql import JSONB
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column
 from sqlalchemy.types import TypeDecorator
+
+
+JSONDoc = JSON().with_variant(JSONB(), "postgresql")
+"""The type of every JSON column (the migrations use the same)."""
 
 
 def utcnow() -> datetime:
@@ -43,7 +50,7 @@ class UTCDateTime(TypeDecorator[datetime]):
 
 
 class Base(DeclarativeBase):
-    type_annotation_map = {dict[str, Any]: JSON, list[Any]: JSON, datetime: UTCDateTime}
+    type_annotation_map = {dict[str, Any]: JSONDoc, list[Any]: JSONDoc, datetime: UTCDateTime}
 
 
 class Campaign(Base):
@@ -58,8 +65,8 @@ class Campaign(Base):
     name: Mapped[str] = mapped_column(String(200))
     created_at: Mapped[datetime] = mapped_column(UTCDateTime, default=utcnow)
     manifest_sha256: Mapped[str | None] = mapped_column(ForeignKey("file.sha256"), nullable=True)
-    files: Mapped[dict[str, Any]] = mapped_column(JSON, default=dict)
-    summary: Mapped[dict[str, Any]] = mapped_column(JSON, default=dict)
+    files: Mapped[dict[str, Any]] = mapped_column(JSONDoc, default=dict)
+    summary: Mapped[dict[str, Any]] = mapped_column(JSONDoc, default=dict)
 
 
 class File(Base):
@@ -87,9 +94,9 @@ class Record(Base):
     test_point: Mapped[str | None] = mapped_column(String(100), nullable=True)
     maneuver: Mapped[str | None] = mapped_column(String(50), nullable=True)
     axis: Mapped[str | None] = mapped_column(String(50), nullable=True)
-    meta: Mapped[dict[str, Any]] = mapped_column("metadata", JSON, default=dict)
-    channels: Mapped[dict[str, Any]] = mapped_column(JSON, default=dict)  # name -> unit
-    read_options: Mapped[dict[str, Any]] = mapped_column(JSON, default=dict)  # mapping, units of the upload
+    meta: Mapped[dict[str, Any]] = mapped_column("metadata", JSONDoc, default=dict)
+    channels: Mapped[dict[str, Any]] = mapped_column(JSONDoc, default=dict)  # name -> unit
+    read_options: Mapped[dict[str, Any]] = mapped_column(JSONDoc, default=dict)  # mapping, units of the upload
     n_samples: Mapped[int] = mapped_column(Integer)
     sample_rate_hz: Mapped[float] = mapped_column(Float)
     duration_s: Mapped[float] = mapped_column(Float)
@@ -107,16 +114,16 @@ class Job(Base):
     campaign_id: Mapped[int | None] = mapped_column(
         ForeignKey("campaign.id", ondelete="SET NULL"), nullable=True, index=True
     )
-    params: Mapped[dict[str, Any]] = mapped_column(JSON, default=dict)
-    input_hashes: Mapped[dict[str, Any]] = mapped_column(JSON, default=dict)
+    params: Mapped[dict[str, Any]] = mapped_column(JSONDoc, default=dict)
+    input_hashes: Mapped[dict[str, Any]] = mapped_column(JSONDoc, default=dict)
     cache_key: Mapped[str] = mapped_column(String(64), index=True)
     software_version: Mapped[str] = mapped_column(String(50))
     progress: Mapped[float] = mapped_column(Float, default=0.0)
     stage: Mapped[str] = mapped_column(Text, default="")
     log: Mapped[str] = mapped_column(Text, default="")
-    result: Mapped[dict[str, Any] | None] = mapped_column(JSON, nullable=True)
+    result: Mapped[dict[str, Any] | None] = mapped_column(JSONDoc, nullable=True)
     result_path: Mapped[str | None] = mapped_column(String(500), nullable=True)
-    error: Mapped[dict[str, Any] | None] = mapped_column(JSON, nullable=True)
+    error: Mapped[dict[str, Any] | None] = mapped_column(JSONDoc, nullable=True)
     attempts: Mapped[int] = mapped_column(Integer, default=0)
     cancel_requested: Mapped[bool] = mapped_column(Boolean, default=False)
     worker: Mapped[str | None] = mapped_column(String(100), nullable=True)
@@ -139,7 +146,7 @@ class PointModel(Base):
     axis: Mapped[str] = mapped_column(String(50))
     version: Mapped[int] = mapped_column(Integer)
     job_id: Mapped[int | None] = mapped_column(ForeignKey("job.id", ondelete="SET NULL"), nullable=True)
-    data: Mapped[dict[str, Any]] = mapped_column(JSON)
+    data: Mapped[dict[str, Any]] = mapped_column(JSONDoc)
     j_ave: Mapped[float | None] = mapped_column(Float, nullable=True)  # copy of data["j_ave"] for lists
     status: Mapped[str] = mapped_column(String(20), default="provisional")
     etag: Mapped[str] = mapped_column(String(64), default="")
@@ -168,8 +175,8 @@ class StitchedModel(Base):
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
     campaign_id: Mapped[int] = mapped_column(ForeignKey("campaign.id", ondelete="CASCADE"), index=True)
     job_id: Mapped[int | None] = mapped_column(ForeignKey("job.id", ondelete="SET NULL"), nullable=True)
-    data: Mapped[dict[str, Any]] = mapped_column(JSON)
-    point_model_ids: Mapped[list[Any]] = mapped_column(JSON)
+    data: Mapped[dict[str, Any]] = mapped_column(JSONDoc)
+    point_model_ids: Mapped[list[Any]] = mapped_column(JSONDoc)
     created_at: Mapped[datetime] = mapped_column(UTCDateTime, default=utcnow)
 
 
@@ -181,6 +188,6 @@ class Idempotency(Base):
     method: Mapped[str] = mapped_column(String(10))
     path: Mapped[str] = mapped_column(String(500))
     status_code: Mapped[int] = mapped_column(Integer)
-    response: Mapped[dict[str, Any]] = mapped_column(JSON)
-    headers: Mapped[dict[str, Any]] = mapped_column(JSON, default=dict)
+    response: Mapped[dict[str, Any]] = mapped_column(JSONDoc)
+    headers: Mapped[dict[str, Any]] = mapped_column(JSONDoc, default=dict)
     created_at: Mapped[datetime] = mapped_column(UTCDateTime, default=utcnow)

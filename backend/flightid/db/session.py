@@ -5,8 +5,11 @@ handling is switched off (``isolation_level = None``) and every write transactio
 ``BEGIN IMMEDIATE``; read-only sessions (:func:`read_session`) start a deferred ``BEGIN`` so that
 readers never wait for the write lock in WAL mode. A writer waits up to the busy timeout for the
 lock held by another connection or process, then fails with "database is locked" (:func:`is_busy`),
-which the API answers with 503 and ``Retry-After`` and the workers retry. Other databases get
-plain SQLAlchemy behaviour.
+which the API answers with 503 and ``Retry-After`` and the workers retry.
+
+PostgreSQL (``postgresql+psycopg://...``) locks rows, not the database: writers of different rows
+never wait for each other. A write that waits for a row lock longer than the busy timeout
+(``lock_timeout``) fails with ``lock_not_available``, which :func:`is_busy` counts as busy too.
 """
 
 from __future__ import annotations
@@ -25,19 +28,31 @@ MIGRATIONS_DIR = Path(__file__).with_name("migrations")
 READONLY = "flightid_readonly"
 BUSY_TIMEOUT_S = 5.0
 BUSY_MESSAGES = ("database is locked", "database is busy", "database table is locked")
+MIGRATION_LOCK = 0x666C6964  # PostgreSQL advisory lock key of the migrations ("flid")
+BUSY_SQLSTATES = ("55P03",)  # PostgreSQL lock_not_available (lock_timeout)
 
 
 def is_busy(err: BaseException) -> bool:
     """True for the error of a write that waited the whole busy timeout for another writer."""
-    return isinstance(err, OperationalError) and any(m in str(err.orig) for m in BUSY_MESSAGES)
+    if not isinstance(err, OperationalError):
+        return False
+    return getattr(err.orig, "sqlstate", None) in BUSY_SQLSTATES or any(m in str(err.orig) for m in BUSY_MESSAGES)
 
 
 def make_engine(url: str, busy_timeout_s: float = BUSY_TIMEOUT_S) -> Engine:
     """An engine for ``url``; for SQLite, WAL mode, foreign keys, ``BEGIN IMMEDIATE`` and a write
-    that waits at most ``busy_timeout_s`` for the lock."""
-    if not url.startswith("sqlite"):
-        return create_engine(url, pool_pre_ping=True)
+    that waits at most ``busy_timeout_s`` for the lock; for PostgreSQL, a row lock waited for at
+    most ``busy_timeout_s``."""
     busy_ms = int(busy_timeout_s * 1000)
+    if not url.startswith("sqlite"):
+        engine = create_engine(url, pool_pre_ping=True)
+        if engine.dialect.name == "postgresql":
+            @event.listens_for(engine, "connect")
+            def _connect_pg(dbapi_conn, _record) -> None:  # type: ignore[no-untyped-def]
+                with dbapi_conn.cursor() as cur:
+                    cur.execute(f"SET SESSION lock_timeout = {busy_ms}")
+                dbapi_conn.commit()
+        return engine
     engine = create_engine(url, connect_args={"check_same_thread": False, "timeout": busy_timeout_s})
 
     @event.listens_for(engine, "connect")
@@ -81,8 +96,12 @@ def alembic_config(url: str) -> Config:
 
 
 def upgrade(engine: Engine) -> None:
-    """Bring the database schema to the newest revision (``alembic upgrade head``)."""
+    """Bring the database schema to the newest revision (``alembic upgrade head``). On
+    PostgreSQL, services starting together on one database take turns (an advisory lock held to
+    the end of the migration's transaction)."""
     cfg = alembic_config(engine.url.render_as_string(hide_password=False))
     with engine.begin() as conn:
+        if engine.dialect.name == "postgresql":
+            conn.exec_driver_sql(f"SELECT pg_advisory_xact_lock({MIGRATION_LOCK})")
         cfg.attributes["connection"] = conn
         command.upgrade(cfg, "head")

@@ -1,5 +1,5 @@
 """The job queue on the service database: enqueue, claim, heartbeat, complete, fail, cancel,
-recover. Short write transactions only (``BEGIN IMMEDIATE`` on SQLite); nothing here computes.
+recover. Short write transactions only (``BEGIN IMMEDIATE`` on SQLite, row locks on PostgreSQL); nothing here computes.
 
 ``Job.attempts`` is the fencing token: :func:`claim` increments it, and every later write of the
 worker (:func:`heartbeat`, :func:`complete`, :func:`fail`) names the attempt it claimed, so a worker
@@ -66,11 +66,17 @@ def claim(factory: sessionmaker[Session], worker: str, job_id: int | None = None
 
     Returns ``(job_id, attempt)`` or None when nothing is queued. One ``UPDATE ... WHERE id =
     (SELECT ... LIMIT 1) AND status = 'queued' RETURNING``: two workers never get the same job.
+    On SQLite the write transaction (``BEGIN IMMEDIATE``) serialises the claims. On PostgreSQL the
+    subquery takes the row lock ``FOR UPDATE SKIP LOCKED``: a concurrent claim skips the job this
+    one is taking and gets the next, instead of waiting for it and then finding it running.
     """
-    target = (select(Job.id).where(Job.status == "queued").order_by(Job.id).limit(1).scalar_subquery()
-              if job_id is None else job_id)
+    pick = select(Job.id).where(Job.status == "queued")
+    if job_id is not None:
+        pick = pick.where(Job.id == job_id)
+    if factory.kw["bind"].dialect.name == "postgresql":
+        pick = pick.with_for_update(skip_locked=True)
     now = _now()
-    stmt = (update(Job).where(Job.id == target, Job.status == "queued")
+    stmt = (update(Job).where(Job.id == pick.order_by(Job.id).limit(1).scalar_subquery(), Job.status == "queued")
             .values(status="running", attempts=Job.attempts + 1, started_at=now, heartbeat_at=now,
                     worker=worker, stage="started")
             .returning(Job.id, Job.attempts)

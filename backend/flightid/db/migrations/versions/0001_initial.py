@@ -1,5 +1,6 @@
 """Initial schema: every table of flightid.db.models (campaign, file, record, job, point_model,
-review, stitched_model, idempotency).
+review, stitched_model, idempotency). JSON columns are JSONB on PostgreSQL (this revision predates
+PostgreSQL support, so no database was ever built from it with plain ``json``).
 
 Revision ID: 0001
 Revises: (none)
@@ -10,12 +11,15 @@ from __future__ import annotations
 
 import sqlalchemy as sa
 from alembic import op
+from sqlalchemy.dialects import postgresql
 
 
 revision = '0001'
 down_revision = None
 branch_labels = None
 depends_on = None
+
+JSON = sa.JSON().with_variant(postgresql.JSONB(), 'postgresql')
 
 
 def upgrade() -> None:
@@ -32,8 +36,8 @@ def upgrade() -> None:
     sa.Column('method', sa.String(length=10), nullable=False),
     sa.Column('path', sa.String(length=500), nullable=False),
     sa.Column('status_code', sa.Integer(), nullable=False),
-    sa.Column('response', sa.JSON(), nullable=False),
-    sa.Column('headers', sa.JSON(), nullable=False),
+    sa.Column('response', JSON, nullable=False),
+    sa.Column('headers', JSON, nullable=False),
     sa.Column('created_at', sa.DateTime(timezone=True), nullable=False),
     sa.PrimaryKeyConstraint('key')
     )
@@ -42,8 +46,8 @@ def upgrade() -> None:
     sa.Column('name', sa.String(length=200), nullable=False),
     sa.Column('created_at', sa.DateTime(timezone=True), nullable=False),
     sa.Column('manifest_sha256', sa.String(length=64), nullable=True),
-    sa.Column('files', sa.JSON(), nullable=False),
-    sa.Column('summary', sa.JSON(), nullable=False),
+    sa.Column('files', JSON, nullable=False),
+    sa.Column('summary', JSON, nullable=False),
     sa.ForeignKeyConstraint(['manifest_sha256'], ['file.sha256'], ),
     sa.PrimaryKeyConstraint('id')
     )
@@ -52,16 +56,16 @@ def upgrade() -> None:
     sa.Column('kind', sa.String(length=50), nullable=False),
     sa.Column('status', sa.String(length=20), nullable=False),
     sa.Column('campaign_id', sa.Integer(), nullable=True),
-    sa.Column('params', sa.JSON(), nullable=False),
-    sa.Column('input_hashes', sa.JSON(), nullable=False),
+    sa.Column('params', JSON, nullable=False),
+    sa.Column('input_hashes', JSON, nullable=False),
     sa.Column('cache_key', sa.String(length=64), nullable=False),
     sa.Column('software_version', sa.String(length=50), nullable=False),
     sa.Column('progress', sa.Float(), nullable=False),
     sa.Column('stage', sa.Text(), nullable=False),
     sa.Column('log', sa.Text(), nullable=False),
-    sa.Column('result', sa.JSON(), nullable=True),
+    sa.Column('result', JSON, nullable=True),
     sa.Column('result_path', sa.String(length=500), nullable=True),
-    sa.Column('error', sa.JSON(), nullable=True),
+    sa.Column('error', JSON, nullable=True),
     sa.Column('attempts', sa.Integer(), nullable=False),
     sa.Column('cancel_requested', sa.Boolean(), nullable=False),
     sa.Column('worker', sa.String(length=100), nullable=True),
@@ -88,9 +92,9 @@ def upgrade() -> None:
     sa.Column('test_point', sa.String(length=100), nullable=True),
     sa.Column('maneuver', sa.String(length=50), nullable=True),
     sa.Column('axis', sa.String(length=50), nullable=True),
-    sa.Column('metadata', sa.JSON(), nullable=False),
-    sa.Column('channels', sa.JSON(), nullable=False),
-    sa.Column('read_options', sa.JSON(), nullable=False),
+    sa.Column('metadata', JSON, nullable=False),
+    sa.Column('channels', JSON, nullable=False),
+    sa.Column('read_options', JSON, nullable=False),
     sa.Column('n_samples', sa.Integer(), nullable=False),
     sa.Column('sample_rate_hz', sa.Float(), nullable=False),
     sa.Column('duration_s', sa.Float(), nullable=False),
@@ -111,7 +115,7 @@ def upgrade() -> None:
     sa.Column('axis', sa.String(length=50), nullable=False),
     sa.Column('version', sa.Integer(), nullable=False),
     sa.Column('job_id', sa.Integer(), nullable=True),
-    sa.Column('data', sa.JSON(), nullable=False),
+    sa.Column('data', JSON, nullable=False),
     sa.Column('status', sa.String(length=20), nullable=False),
     sa.Column('etag', sa.String(length=64), nullable=False),
     sa.Column('created_at', sa.DateTime(timezone=True), nullable=False),
@@ -127,8 +131,8 @@ def upgrade() -> None:
     sa.Column('id', sa.Integer(), nullable=False),
     sa.Column('campaign_id', sa.Integer(), nullable=False),
     sa.Column('job_id', sa.Integer(), nullable=True),
-    sa.Column('data', sa.JSON(), nullable=False),
-    sa.Column('point_model_ids', sa.JSON(), nullable=False),
+    sa.Column('data', JSON, nullable=False),
+    sa.Column('point_model_ids', JSON, nullable=False),
     sa.Column('created_at', sa.DateTime(timezone=True), nullable=False),
     sa.ForeignKeyConstraint(['campaign_id'], ['campaign.id'], ondelete='CASCADE'),
     sa.ForeignKeyConstraint(['job_id'], ['job.id'], ondelete='SET NULL'),

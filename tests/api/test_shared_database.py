@@ -1,0 +1,77 @@
+"""Two ``flightid serve`` processes, each with its own pool of two worker processes, on one
+PostgreSQL database: 20 jobs posted to both are each claimed exactly once (``FOR UPDATE SKIP
+LOCKED``), and the workers of both services take part."""
+
+from __future__ import annotations
+
+import signal
+from concurrent.futures import ThreadPoolExecutor
+import subprocess
+import time
+from pathlib import Path
+
+import httpx
+import pytest
+from sqlalchemy import create_engine, text
+
+from apihelpers import free_port, start_serve
+
+N_JOBS = 20
+
+
+def parent_pid(pid: int) -> int | None:
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except FileNotFoundError:
+        return None
+    return int(stat.rsplit(")", 1)[1].split()[1])
+
+
+def test_two_services_on_one_postgresql_claim_each_job_once(tmp_path, pg_url):
+    env = {"FLIGHTID_DATABASE_URL": pg_url}
+    ports = [free_port(), free_port()]
+    servers = []
+    try:
+        # Started together on the empty database: their migrations take turns.
+        with ThreadPoolExecutor(2) as pool:
+            started = [pool.submit(start_serve, tmp_path / f"data{i}", port, tmp_path / f"server{i}.log",
+                                   workers=2, env=env) for i, port in enumerate(ports)]
+        servers.extend(f.result() for f in started if f.exception() is None)
+        for f in started:
+            f.result()  # the first that did not start fails the test (the others are stopped below)
+        bases = [f"http://127.0.0.1:{p}" for p in ports]
+        ids = []
+        for k in range(N_JOBS):
+            body = {"kind": "sleep", "params": {"seconds": 0.4, "steps": 2, "k": k}}
+            r = httpx.post(f"{bases[k % 2]}/api/jobs", json=body, timeout=30)
+            assert r.status_code == 202, r.text
+            ids.append(r.json()["id"])
+        assert len(set(ids)) == N_JOBS
+        deadline = time.monotonic() + 180
+        while time.monotonic() < deadline:
+            jobs = [httpx.get(f"{bases[0]}/api/jobs/{i}", timeout=30).json() for i in ids]
+            if all(j["status"] in ("succeeded", "failed", "cancelled") for j in jobs):
+                break
+            time.sleep(0.5)
+        else:
+            pytest.fail(f"jobs not final: {[(j['id'], j['status']) for j in jobs]}")
+        engine = create_engine(pg_url)
+        with engine.connect() as conn:
+            workers = dict(conn.execute(text("SELECT id, worker FROM job")).all())
+        engine.dispose()
+        by_service = {parent_pid(int(w.rsplit(":", 1)[1])) for w in workers.values()}
+        logs = {i: httpx.get(f"{bases[1]}/api/jobs/{i}/log", timeout=30).text for i in ids}
+        print({i: (j["status"], j["attempts"], workers[i]) for i, j in zip(ids, jobs)}, by_service)
+        assert all(j["status"] == "succeeded" and j["attempts"] == 1 for j in jobs)
+        assert all(logs[i].count("started") == 1 and logs[i].count("succeeded") == 1 for i in ids), logs
+        assert by_service == {s.pid for s in servers}, "the workers of both services claim jobs"
+    finally:
+        for s in servers:
+            s.send_signal(signal.SIGTERM)
+        for s in servers:
+            try:
+                s.wait(20)
+            except subprocess.TimeoutExpired:
+                s.kill()
+    for i, s in enumerate(servers):
+        assert "Traceback" not in (tmp_path / f"server{i}.log").read_text()
