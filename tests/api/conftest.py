@@ -162,3 +162,38 @@ def quick_stitched(live: LiveServer, quick_flow: dict) -> dict:
             rec["exports"] = {fmt: c.get(f"/api/stitched-models/{sm_id}/export", params={"format": fmt}).content
                               for fmt in ("json", "csv", "hdf5")}
     return rec
+
+
+@pytest.fixture(scope="session")
+def s3_server(tmp_path_factory) -> Iterator[dict]:
+    """A local S3-compatible server (moto in server mode, a subprocess on 127.0.0.1 and a free
+    port) with the bucket ``flightid``; yields the fsspec options that reach it."""
+    import subprocess
+    import sys
+
+    import httpx
+
+    from apihelpers import free_port
+
+    port = free_port()
+    log = tmp_path_factory.mktemp("moto") / "moto.log"
+    proc = subprocess.Popen([sys.executable, "-m", "moto.server", "-H", "127.0.0.1", "-p", str(port)],
+                            stdout=log.open("wb"), stderr=subprocess.STDOUT)
+    endpoint = f"http://127.0.0.1:{port}"
+    try:
+        deadline = time.monotonic() + 60
+        while True:
+            try:
+                httpx.get(endpoint, timeout=1)
+                break
+            except httpx.HTTPError:
+                if proc.poll() is not None or time.monotonic() > deadline:
+                    pytest.fail(f"moto server did not start: {log.read_text()}")
+                time.sleep(0.2)
+        options = {"endpoint_url": endpoint, "key": "testing", "secret": "testing"}
+        import fsspec
+        fsspec.filesystem("s3", **options).mkdir("flightid")
+        yield options
+    finally:
+        proc.terminate()
+        proc.wait(10)

@@ -57,7 +57,7 @@ class UploadLimit:
 def build_state(settings: Settings) -> AppState:
     """Folders, engine, migrations and start-up recovery."""
     settings.data_dir.mkdir(parents=True, exist_ok=True)
-    store = BlobStore(settings.data_dir.resolve())
+    store = BlobStore.open(settings.data_dir.resolve(), settings.store_url, settings.store_options)
     shutil.rmtree(store.tmp_dir, ignore_errors=True)  # leftovers of uploads cut off by a crash
     store.tmp_dir.mkdir(parents=True)
     engine = make_engine(settings.db_url, settings.db_busy_timeout_s)
@@ -78,7 +78,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     @asynccontextmanager
     async def lifespan(_app: FastAPI) -> AsyncIterator[None]:
-        pool = WorkerPool(settings.workers, settings.db_url, state.store.data_dir, settings.extra_executors,
+        pool = WorkerPool(settings.workers, settings.db_url, state.store, settings.extra_executors,
                           heartbeat_s=settings.heartbeat_s, stale_after_s=settings.stale_after_s,
                           busy_timeout_s=settings.db_busy_timeout_s)
         state.engine.dispose()  # no connection crosses into the workers

@@ -19,8 +19,9 @@ from flightid.errors import FlightIdError, Problem
 
 MEDIA_TYPE = "application/problem+json"
 TYPE_BASE = "urn:flightid:problem:"
-STATUS_OF_CODE = {"file_too_large": 413, "not_available": 501}
-"""FlightIdError codes whose HTTP status is not 422 (the input was understood but is unusable)."""
+STATUS_OF_CODE = {"file_too_large": 413, "not_available": 501, "stored_file_corrupt": 500, "stored_file_missing": 500}
+"""FlightIdError codes whose HTTP status is not 422 (the input was understood but is unusable; or
+the service's own file store is damaged: 500)."""
 
 
 class ApiError(Exception):

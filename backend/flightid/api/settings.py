@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 from pydantic import Field
 
@@ -18,7 +19,14 @@ class Settings(BaseSettings):
     model_config = SettingsConfigDict(env_prefix="FLIGHTID_", extra="ignore")
 
     data_dir: Path = Field(Path("flightid-data"), description="uploads, job outputs and the SQLite database")
-    database_url: str | None = Field(None, description="SQLAlchemy URL; default sqlite:///DATA_DIR/flightid.db")
+    database_url: str | None = Field(None, description="SQLAlchemy URL; default sqlite:///DATA_DIR/flightid.db "
+                                     "(or postgresql+psycopg://USER@HOST:PORT/DB, shared by several services)")
+    store_url: str | None = Field(None, description="the file store: default DATA_DIR/files; an fsspec URL "
+                                  "(s3://bucket/prefix, file:///shared/store) shared by the services and workers of "
+                                  "several machines, DATA_DIR/files then being each one's cache")
+    store_options: dict[str, Any] = Field(default_factory=dict, description="options of store_url's file system "
+                                          "as JSON, e.g. {\"endpoint_url\": \"http://minio:9000\"}; credentials from "
+                                          "its own environment (AWS_ACCESS_KEY_ID, ...)")
     workers: int = Field(1, ge=0, description="worker processes; 0 = none (tests drain the queue themselves)")
     max_upload_bytes: int = Field(200 * 1024 * 1024, gt=0, description="largest accepted file (bytes): a record "
                                   "upload, or one file of a campaign")

@@ -61,6 +61,10 @@ def _data_dir_and_db(data_dir: str | None) -> tuple[Path, Path]:
                             f"{url.get_backend_name()}: back it up with its own tool (PostgreSQL: pg_dump -Fc "
                             "DBNAME > flightid.dump, restored with pg_restore) and copy the file store "
                             "(DATA_DIR/files or FLIGHTID_STORE_URL) beside it", field="database_url")
+    if settings.store_url:
+        raise FlightIdError("not_available", "backup and restore copy DATA_DIR/files; the file store is at "
+                            "FLIGHTID_STORE_URL: copy it with its own tools (e.g. aws s3 sync) beside a pg_dump or "
+                            "SQLite backup", field="store_url")
     root = settings.data_dir.resolve()
     if url.database is None or Path(url.database).resolve() != root / DB_NAME:
         raise FlightIdError("not_available", f"backup and restore need the database at DATA_DIR/{DB_NAME} "

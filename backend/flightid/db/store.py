@@ -3,6 +3,12 @@
 Files live under ``DATA_DIR/files/ab/cdef...`` (sha256 hex, first two digits as folder). A file is
 written under a temporary name in ``DATA_DIR/tmp`` first and only renamed into the store once it
 has been validated, so a failed upload leaves nothing behind.
+
+With a store URL (``FLIGHTID_STORE_URL``: any fsspec URL, ``s3://bucket/prefix`` or
+``file:///shared/store``) the blobs live there, under the same ``ab/cdef...`` names, shared by the
+services and workers of several machines; ``DATA_DIR/files`` is then each machine's read-through
+cache. Every read (:meth:`BlobStore.read_path`) checks the content against its sha256, whichever
+the backend: a damaged blob is refused (``stored_file_corrupt``), never used.
 """
 
 from __future__ import annotations
@@ -10,7 +16,9 @@ from __future__ import annotations
 import hashlib
 import os
 import shutil
-from dataclasses import dataclass
+import uuid
+from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -18,15 +26,99 @@ from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
 from flightid.db import models
+from flightid.errors import FlightIdError
 
 CHUNK = 1 << 20
 
 
+def corrupt(sha256: str, where: str) -> FlightIdError:
+    return FlightIdError("stored_file_corrupt", f"stored file {sha256} in {where} does not match its sha256: "
+                         "the file store is damaged (restore the file from a backup)", file=sha256)
+
+
+@dataclass(frozen=True)
+class RemoteBlobs:
+    """Blobs under an fsspec URL, named ``ab/cdef...`` below it. ``options`` are the file
+    system's (e.g. ``{"endpoint_url": ...}`` for an S3-compatible server; credentials come from
+    the usual environment of that file system, e.g. ``AWS_ACCESS_KEY_ID``)."""
+
+    url: str
+    options: dict[str, Any] = field(default_factory=dict)
+
+    @cached_property
+    def _fs(self) -> tuple[Any, str]:
+        from fsspec.core import url_to_fs
+
+        fs, root = url_to_fs(self.url, **self.options)
+        return fs, root.rstrip("/")
+
+    def __getstate__(self) -> dict[str, Any]:
+        return {k: v for k, v in self.__dict__.items() if k != "_fs"}  # each process opens its own
+
+    @property
+    def _local(self) -> bool:
+        protocol = self._fs[0].protocol
+        return "file" in (protocol if isinstance(protocol, tuple) else (protocol,))
+
+    def key(self, sha256: str) -> str:
+        return f"{self._fs[1]}/{sha256[:2]}/{sha256[2:]}"
+
+    def exists(self, sha256: str) -> bool:
+        fs = self._fs[0]
+        fs.invalidate_cache()  # another machine may have stored it since the last listing
+        return bool(fs.exists(self.key(sha256)))
+
+    def upload(self, path: Path, sha256: str) -> None:
+        """Store the local file ``path`` as ``sha256`` unless it is there already. On a shared
+        file system the copy gets a temporary name first and is renamed: readers never see half
+        a file (an object store's PUT is atomic by itself)."""
+        if self.exists(sha256):
+            return
+        fs, key = self._fs[0], self.key(sha256)
+        if not self._local:
+            fs.put_file(str(path), key)
+            return
+        fs.makedirs(key.rsplit("/", 1)[0], exist_ok=True)
+        tmp = f"{key}.{uuid.uuid4().hex}.tmp"
+        try:
+            fs.put_file(str(path), tmp)
+            fs.mv(tmp, key)
+        finally:
+            if fs.exists(tmp):
+                fs.rm_file(tmp)
+
+    def download(self, sha256: str, dest: Path) -> bool:
+        """Copy the blob to the local file ``dest``; False when the store has no such blob."""
+        try:
+            self._fs[0].get_file(self.key(sha256), str(dest))
+        except FileNotFoundError:
+            return False
+        return True
+
+    def delete(self, sha256: str) -> None:
+        try:
+            self._fs[0].rm_file(self.key(sha256))
+        except FileNotFoundError:
+            pass
+
+
 @dataclass(frozen=True)
 class BlobStore:
-    """The file store of one data directory."""
+    """The file store of one data directory: ``DATA_DIR/files``, or ``remote`` with
+    ``DATA_DIR/files`` as its local cache."""
 
     data_dir: Path
+    remote: RemoteBlobs | None = None
+
+    @classmethod
+    def open(cls, data_dir: Path, url: str | None = None, options: dict[str, Any] | None = None) -> "BlobStore":
+        """The store of the settings ``data_dir``, ``store_url``, ``store_options``."""
+        return cls(Path(data_dir), RemoteBlobs(url, dict(options or {})) if url else None)
+
+    @property
+    def where(self) -> str:
+        """The store's name in messages (no server path)."""
+        return "the file store" if self.remote is None else f"the file store {self.remote.url}"
 
     @property
     def tmp_dir(self) -> Path:
@@ -49,20 +141,51 @@ class BlobStore:
         else:
             dest.parent.mkdir(parents=True, exist_ok=True)
             os.replace(tmp_path, dest)
+        if self.remote is not None:
+            self.remote.upload(dest, sha)
         return sha, size
+
+    def read_path(self, sha256: str) -> Path:
+        """A local file with the content of ``sha256``, checked against it: the stored file, or
+        the remote blob fetched into the local cache. ``stored_file_corrupt`` when the content
+        does not match, ``stored_file_missing`` when the store has no such blob."""
+        local = self.path(sha256)
+        if not local.is_file() and self.remote is not None:
+            self.tmp_dir.mkdir(parents=True, exist_ok=True)
+            tmp = self.tmp_dir / f"{uuid.uuid4().hex}.get"
+            try:
+                if self.remote.download(sha256, tmp):
+                    if sha256_file(tmp)[0] != sha256:
+                        raise corrupt(sha256, self.where)
+                    local.parent.mkdir(parents=True, exist_ok=True)
+                    os.replace(tmp, local)
+            finally:
+                tmp.unlink(missing_ok=True)
+        if not local.is_file():
+            raise FlightIdError("stored_file_missing", f"stored file {sha256} is not in {self.where}", file=sha256)
+        if sha256_file(local)[0] != sha256:
+            raise corrupt(sha256, "the local file store" if self.remote is not None else self.where)
+        return local
+
+    def delete(self, sha256: str) -> None:
+        """Remove a blob no row names any more (and its cached copy)."""
+        self.path(sha256).unlink(missing_ok=True)
+        if self.remote is not None:
+            self.remote.delete(sha256)
 
     def materialize(self, files: dict[str, str], dest: Path) -> Path:
         """Lay out stored files under ``dest`` with their campaign-relative names (hard links
-        where possible); returns ``dest``."""
+        where possible), each checked against its sha256 (:meth:`read_path`); returns ``dest``."""
         for rel, sha in files.items():
+            source = self.read_path(sha)
             target = dest / rel
             target.parent.mkdir(parents=True, exist_ok=True)
             if target.exists():
                 target.unlink()
             try:
-                os.link(self.path(sha), target)
+                os.link(source, target)
             except OSError:
-                shutil.copyfile(self.path(sha), target)
+                shutil.copyfile(source, target)
         return dest
 
 
@@ -136,7 +259,9 @@ def store_stitched(session: Session, campaign_id: int, job_id: int | None, stitc
 def sweep_orphans(session: Session, store: BlobStore) -> list[str]:
     """Remove the stored files no ``file`` row names (a crash between moving an upload in and its
     commit, or between a delete's commit and its unlink); returns their sha256. Only names the
-    store gives (``ab/`` + 62 hex digits) are considered. Run at start-up, before any upload."""
+    store gives (``ab/`` + 62 hex digits) are considered. Run at start-up, before any upload.
+    With a store URL only the local cache is swept: the shared store may hold the blob of another
+    service's upload between its move and its commit."""
     known = set(session.scalars(select(models.File.sha256)))
     removed = []
     for path in sorted((store.data_dir / "files").glob("??/*")):

@@ -25,7 +25,6 @@ import time
 import traceback
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 from sqlalchemy.exc import SQLAlchemyError
@@ -176,14 +175,13 @@ def drain(factory: sessionmaker[Session], store: BlobStore, registry: dict[str, 
     return n
 
 
-def worker_main(database_url: str, data_dir: str, extra_executors: str, stop: Any,
+def worker_main(database_url: str, store: BlobStore, extra_executors: str, stop: Any,
                 poll_s: float = 0.2, heartbeat_s: float = 1.0, stale_after_s: float = 30.0,
                 busy_timeout_s: float = 5.0) -> None:
     """Entry point of a worker process: poll the queue until ``stop`` (an Event) is set. A failed
     transaction (or any other error outside a job) is logged and retried after a back-off."""
     engine = make_engine(database_url, busy_timeout_s)
     factory = make_sessionmaker(engine)
-    store = BlobStore(Path(data_dir))
     registry = load_registry(extra_executors)
     name = worker_name()
     parent = multiprocessing.parent_process()
@@ -224,13 +222,13 @@ class WorkerPool:
 
     QUICK_DEATH_S = 10.0
 
-    def __init__(self, n: int, database_url: str, data_dir: Path, extra_executors: str = "",
+    def __init__(self, n: int, database_url: str, store: BlobStore, extra_executors: str = "",
                  heartbeat_s: float = 1.0, stale_after_s: float = 30.0, busy_timeout_s: float = 5.0,
                  supervise_s: float = SUPERVISE_S) -> None:
         self._ctx = multiprocessing.get_context("spawn")
         self._stop = self._ctx.Event()
         self._halt = threading.Event()
-        self._args = (database_url, str(data_dir), extra_executors, self._stop)
+        self._args = (database_url, store, extra_executors, self._stop)
         self._kwargs = {"heartbeat_s": heartbeat_s, "stale_after_s": stale_after_s, "busy_timeout_s": busy_timeout_s}
         self.n, self.supervise_s = n, supervise_s
         self.processes: list[Any] = []

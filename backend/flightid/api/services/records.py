@@ -57,7 +57,7 @@ def store_files(session: Session, store: BlobStore, files: list[tuple[Path, str]
 
 def discard_new(store: BlobStore, hashes: dict[Path, str], existed: set[str]) -> None:
     for sha in set(hashes.values()) - existed:
-        store.path(sha).unlink(missing_ok=True)
+        store.delete(sha)
 
 
 def upload_record(state: AppState, session: Session, stream: BinaryIO, filename: str | None, *,
@@ -140,7 +140,7 @@ def channels(state: AppState, session: Session, record_id: int, names: list[str]
              max_points: int, method: str) -> ChannelsOut:
     row = get_record(session, record_id)
     opts = row.read_options or {}
-    rec = _load(str(state.store.path(row.file_sha256)), row.name,
+    rec = _load(str(state.store.read_path(row.file_sha256)), row.name,
                 tuple(sorted((opts.get("mapping") or {}).items())), tuple(sorted((opts.get("units") or {}).items())))
     wanted = names or list(rec.channels)
     missing = [n for n in wanted if n not in rec.channels]
@@ -174,5 +174,5 @@ def delete_record(state: AppState, session: Session, record_id: int) -> None:
         session.delete(session.get(models.File, sha))
     session.commit()
     if remove_file and session.get(models.File, sha) is None:  # under the write lock: no upload re-adds it meanwhile
-        state.store.path(sha).unlink(missing_ok=True)
+        state.store.delete(sha)
     session.rollback()
