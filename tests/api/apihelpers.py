@@ -225,3 +225,55 @@ def engine_fingerprint() -> str:
         if rel.parts[0] not in ("api", "db", "jobs", "cli"):
             h.update(rel.as_posix().encode() + path.read_bytes())
     return h.hexdigest()[:16]
+
+
+class DaskCluster:
+    """``dask scheduler`` and ``n_workers`` ``dask worker`` processes (one thread each, no nanny:
+    a killed worker stays dead) on 127.0.0.1, free ports; ``address`` is the scheduler's."""
+
+    def __init__(self, n_workers: int, log_dir: Path) -> None:
+        self.n_workers, self.log_dir = n_workers, log_dir
+        self.port = free_port()
+        self.address = f"tcp://127.0.0.1:{self.port}"
+        self.procs: list = []
+
+    def _spawn(self, args: list[str], log: str):
+        import os
+        import subprocess
+        dask = Path(sys.executable).with_name("dask")
+        env = dict(os.environ, DASK_DISTRIBUTED__WORKER__DAEMON="False")
+        return subprocess.Popen([str(dask), *args], stdout=(self.log_dir / log).open("wb"),
+                                stderr=subprocess.STDOUT, env=env)
+
+    def __enter__(self) -> "DaskCluster":
+        import time
+
+        from distributed import Client
+        self.procs.append(self._spawn(["scheduler", "--host", "127.0.0.1", "--port", str(self.port),
+                                       "--no-dashboard"], "scheduler.log"))
+        for i in range(self.n_workers):
+            self.procs.append(self._spawn(["worker", self.address, "--host", "127.0.0.1", "--nthreads", "1",
+                                           "--no-nanny", "--no-dashboard", "--name", f"w{i}"], f"worker{i}.log"))
+        deadline = time.monotonic() + 120
+        with Client(self.address, timeout="60s") as client:
+            while len(client.scheduler_info()["workers"]) < self.n_workers:
+                if time.monotonic() > deadline or any(p.poll() is not None for p in self.procs):
+                    self.__exit__()
+                    raise RuntimeError(f"dask cluster did not start: see {self.log_dir}")
+                time.sleep(0.2)
+        return self
+
+    def workers(self, client) -> dict[str, int]:
+        """Worker address -> pid, as the scheduler knows them."""
+        return {addr: w["pid"] for addr, w in client.scheduler_info()["workers"].items()}
+
+    def __exit__(self, *exc) -> None:
+        for p in reversed(self.procs):
+            if p.poll() is None:
+                p.terminate()
+        for p in self.procs:
+            try:
+                p.wait(15)
+            except Exception:  # noqa: BLE001 - a worker stuck in a task: kill it
+                p.kill()
+                p.wait(5)

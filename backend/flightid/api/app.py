@@ -10,6 +10,7 @@ shared by several services, each with its worker pool: only jobs whose heartbeat
 
 from __future__ import annotations
 
+import asyncio
 import logging
 import shutil
 from collections.abc import AsyncIterator
@@ -28,6 +29,7 @@ from flightid.db.store import BlobStore, sweep_orphans
 from flightid.jobs import queue
 from flightid.jobs.executors import load_registry
 from flightid.jobs.worker import WorkerPool, drain, run_one
+from flightid.pipeline import fanout
 
 MULTIPART_SLACK_BYTES = 64 * 1024
 
@@ -60,6 +62,7 @@ def build_state(settings: Settings) -> AppState:
     store = BlobStore.open(settings.data_dir.resolve(), settings.store_url, settings.store_options)
     shutil.rmtree(store.tmp_dir, ignore_errors=True)  # leftovers of uploads cut off by a crash
     store.tmp_dir.mkdir(parents=True)
+    fanout.check_serving(settings.fanout())
     engine = make_engine(settings.db_url, settings.db_busy_timeout_s)
     upgrade(engine)
     factory = make_sessionmaker(engine)
@@ -78,9 +81,11 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     @asynccontextmanager
     async def lifespan(_app: FastAPI) -> AsyncIterator[None]:
+        serving = fanout.serving(settings.fanout())
+        state.fanout = await asyncio.to_thread(serving.__enter__)  # a LocalCluster takes seconds to start
         pool = WorkerPool(settings.workers, settings.db_url, state.store, settings.extra_executors,
                           heartbeat_s=settings.heartbeat_s, stale_after_s=settings.stale_after_s,
-                          busy_timeout_s=settings.db_busy_timeout_s)
+                          busy_timeout_s=settings.db_busy_timeout_s, fanout=state.fanout)
         state.engine.dispose()  # no connection crosses into the workers
         pool.start(state.factory)  # with its supervisor: a dead worker is replaced
         state.pool = pool
@@ -88,6 +93,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             yield
         finally:
             pool.stop(state.factory)
+            await asyncio.to_thread(serving.__exit__, None, None, None)
             state.engine.dispose()
 
     app = FastAPI(title="flightid", version=__version__, lifespan=lifespan,
@@ -115,5 +121,5 @@ def run_queued(app: FastAPI, job_id: int | None = None) -> int:
     (``job_id``) or all of them; returns how many ran."""
     state: AppState = app.state.flightid
     if job_id is not None:
-        return int(run_one(state.factory, state.store, state.registry, job_id) is not None)
-    return drain(state.factory, state.store, state.registry)
+        return int(run_one(state.factory, state.store, state.registry, job_id, fanout=state.fanout) is not None)
+    return drain(state.factory, state.store, state.registry, state.fanout)

@@ -30,6 +30,7 @@ class AppState:
     store: BlobStore
     registry: dict[str, Executor]
     pool: WorkerPool | None = None  # the lifespan's worker processes (None before it starts)
+    fanout: Any = None  # where pipeline jobs run their per-point tasks (set by the lifespan; None: inline)
 
 
 def get_state(request: Request) -> AppState:

@@ -34,6 +34,11 @@ class Settings(BaseSettings):
                                     "files unpacked)")
     host: str = "127.0.0.1"
     port: int = 8000
+    executor: str = Field("inline", description="where a pipeline job's per-point tasks run: inline (in the job's "
+                          "worker), processes (local processes), dask (the scheduler at 'scheduler', or a LocalCluster)")
+    scheduler: str | None = Field(None, description="Dask scheduler address (tcp://HOST:PORT) of executor dask")
+    executor_workers: int | None = Field(None, ge=1, description="processes of executor processes, or of dask's "
+                                         "LocalCluster (default: the CPU count)")
     extra_executors: str = Field("", description="more job kinds: module:attribute[,module:attribute]")
     heartbeat_s: float = Field(1.0, gt=0, description="how often a running job reports (s)")
     stale_after_s: float = Field(30.0, gt=0, description="a running job silent this long is re-queued (s)")
@@ -42,6 +47,11 @@ class Settings(BaseSettings):
     db_busy_timeout_s: float = Field(5.0, gt=0, description="how long a write waits for the database lock held "
                                      "by another writer before it is answered 503 database_busy (s)")
     busy_retry_after_s: int = Field(2, ge=0, description="Retry-After sent with 503 database_busy (s)")
+
+    def fanout(self) -> Any:
+        """The executor of a pipeline job's per-point tasks."""
+        from flightid.pipeline.fanout import make_executor
+        return make_executor(self.executor, workers=self.executor_workers, scheduler=self.scheduler)
 
     @property
     def db_url(self) -> str:

@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Callable, Sequence
+from typing import Any
 
 from flightid import __version__
 from flightid.errors import FlightIdError
@@ -47,6 +48,23 @@ def add_read_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--units", action="append", default=[], metavar="NAME=UNIT",
                    help="unit of a column or channel whose header has none or a wrong one "
                    "(repeat)")
+
+
+def add_executor_options(p: argparse.ArgumentParser) -> None:
+    """``--executor inline|processes|dask``, ``--scheduler tcp://HOST:PORT``, ``--executor-workers N``:
+    where the pipeline's per-point tasks run (:mod:`flightid.pipeline.fanout`)."""
+    p.add_argument("--executor", choices=("inline", "processes", "dask"), default=None,
+                   help="where the per-point tasks run (default inline: in this process)")
+    p.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
+                   help="the Dask scheduler of --executor dask (default: a LocalCluster started for the run)")
+    p.add_argument("--executor-workers", type=int, default=None, metavar="N",
+                   help="worker processes of --executor processes, or of the LocalCluster (default: CPU count)")
+
+
+def executor(args: argparse.Namespace) -> Any:
+    """The executor :func:`add_executor_options`' flags name."""
+    from flightid.pipeline.fanout import make_executor
+    return make_executor(args.executor, workers=args.executor_workers, scheduler=args.scheduler)
 
 
 def read_options(args: argparse.Namespace) -> dict[str, dict[str, str]]:

@@ -21,7 +21,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from flightid.cli import add_read_options, command, read_options
+from flightid.cli import add_executor_options, add_read_options, command, executor, read_options
 
 
 def _read(path: str, loads: Callable[[str], Any], bad: type[Exception], code: str,
@@ -74,7 +74,7 @@ def cmd_pipeline(args: argparse.Namespace) -> int:
 
     results = run_pipeline(args.campaign, args.out, only_approved=approved,
                            identification=overrides, progress=progress, log=log,
-                           read_options=read_options(args))
+                           read_options=read_options(args), executor=executor(args))
     print(summary(results))
     print(f"results: {Path(args.out) / 'results.json'}")
     return 1 if results.get("failures") or not results.get("point_models") else 0
@@ -92,4 +92,5 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="TOML file of [[identification]] tables replacing the manifest's for "
                    "this run")
     add_read_options(p)
+    add_executor_options(p)
     p.set_defaults(handler=cmd_pipeline)

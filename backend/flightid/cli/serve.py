@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from flightid.cli import command
+from flightid.cli import add_executor_options, command
 
 
 @command
@@ -18,6 +18,7 @@ def _register_serve(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--port", type=int, default=None, help="TCP port (default 8000)")
     p.add_argument("--data-dir", default=None, help="uploads, job outputs and SQLite database (default ./flightid-data)")
     p.add_argument("--workers", type=int, default=None, help="job worker processes (default 1; 0 = none)")
+    add_executor_options(p)
     p.set_defaults(handler=cmd_serve)
 
 
@@ -27,7 +28,8 @@ def cmd_serve(args: argparse.Namespace) -> int:
     from flightid.api.app import create_app
     from flightid.api.settings import Settings
 
-    given = {"host": args.host, "port": args.port, "data_dir": args.data_dir, "workers": args.workers}
+    given = {"host": args.host, "port": args.port, "data_dir": args.data_dir, "workers": args.workers,
+             "executor": args.executor, "scheduler": args.scheduler, "executor_workers": args.executor_workers}
     settings = Settings(**{k: v for k, v in given.items() if v is not None})
     app = create_app(settings)
     url = f"http://{settings.host}:{settings.port}"

@@ -48,6 +48,7 @@ class JobContext:
     progress: Progress
     cancel: Callable[[], bool]
     log: Callable[[str], None]
+    fanout: Any = None  # where a pipeline's per-point tasks run (flightid.pipeline.fanout; None: in the job)
 
     def campaign_dir(self) -> Path:
         """The campaign laid out as files (manifest and records) under ``work_dir/campaign``."""
@@ -112,7 +113,7 @@ def run_pipeline_job(ctx: JobContext) -> dict[str, Any]:
     out_dir = ctx.work_dir / "out"
     results = run_pipeline(ctx.manifest_path(), out_dir, only_approved=ctx.params.get("only_approved"),
                            identification=ctx.params.get("identification"),
-                           progress=ctx.progress, cancel=ctx.cancel, log=ctx.log)
+                           progress=ctx.progress, cancel=ctx.cancel, log=ctx.log, executor=ctx.fanout)
     ctx.check_cancel()
     if results.get("cancelled"):  # the library stopped without a cancel request of ours
         raise FlightIdError("cancelled", "the pipeline stopped before its end and wrote nothing")

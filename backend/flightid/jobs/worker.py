@@ -84,7 +84,8 @@ class _Live:
 
 
 def execute(factory: sessionmaker[Session], store: BlobStore, registry: dict[str, Executor],
-            job_id: int, attempt: int, *, heartbeat_s: float = 1.0, give_up_s: float = 30.0) -> str:
+            job_id: int, attempt: int, *, heartbeat_s: float = 1.0, give_up_s: float = 30.0,
+            fanout: Any = None) -> str:
     """Run one claimed job to its end; returns the final status (``lost`` when another attempt
     owns the job, or its outcome could not be stored within ``give_up_s``)."""
     with read_session(factory) as session:
@@ -120,7 +121,7 @@ def execute(factory: sessionmaker[Session], store: BlobStore, registry: dict[str
     work_dir.mkdir(parents=True, exist_ok=True)
     ctx = JobContext(job_id=job_id, kind=kind, params=params, campaign_id=campaign_id, input_files=inputs,
                      work_dir=work_dir, store=store, factory=factory, progress=progress,
-                     cancel=lambda: live.cancelled, log=log)
+                     cancel=lambda: live.cancelled, log=log, fanout=fanout)
     thread = threading.Thread(target=beat, name=f"heartbeat-{job_id}", daemon=True)
     thread.start()
     executor = registry.get(kind)
@@ -159,25 +160,25 @@ def execute(factory: sessionmaker[Session], store: BlobStore, registry: dict[str
 
 
 def run_one(factory: sessionmaker[Session], store: BlobStore, registry: dict[str, Executor],
-            job_id: int | None = None, worker: str = "inline") -> str | None:
+            job_id: int | None = None, worker: str = "inline", fanout: Any = None) -> str | None:
     """Claim and run one job (``job_id`` or the oldest queued) in this process; None if none."""
     claimed = queue.claim(factory, worker, job_id)
     if claimed is None:
         return None
-    return execute(factory, store, registry, *claimed)
+    return execute(factory, store, registry, *claimed, fanout=fanout)
 
 
-def drain(factory: sessionmaker[Session], store: BlobStore, registry: dict[str, Executor]) -> int:
+def drain(factory: sessionmaker[Session], store: BlobStore, registry: dict[str, Executor], fanout: Any = None) -> int:
     """Run queued jobs in this process until none is left; returns how many ran."""
     n = 0
-    while run_one(factory, store, registry) is not None:
+    while run_one(factory, store, registry, fanout=fanout) is not None:
         n += 1
     return n
 
 
 def worker_main(database_url: str, store: BlobStore, extra_executors: str, stop: Any,
                 poll_s: float = 0.2, heartbeat_s: float = 1.0, stale_after_s: float = 30.0,
-                busy_timeout_s: float = 5.0) -> None:
+                busy_timeout_s: float = 5.0, fanout: Any = None) -> None:
     """Entry point of a worker process: poll the queue until ``stop`` (an Event) is set. A failed
     transaction (or any other error outside a job) is logged and retried after a back-off."""
     engine = make_engine(database_url, busy_timeout_s)
@@ -196,7 +197,8 @@ def worker_main(database_url: str, store: BlobStore, extra_executors: str, stop:
                     last_sweep = time.monotonic()
                 claimed = queue.claim(factory, name)
                 if claimed is not None:
-                    execute(factory, store, registry, *claimed, heartbeat_s=heartbeat_s, give_up_s=stale_after_s)
+                    execute(factory, store, registry, *claimed, heartbeat_s=heartbeat_s, give_up_s=stale_after_s,
+                            fanout=fanout)
                 failures = 0
             except Exception as err:  # noqa: BLE001 - never die of it: the pool would have to replace us
                 failures += 1
@@ -224,12 +226,13 @@ class WorkerPool:
 
     def __init__(self, n: int, database_url: str, store: BlobStore, extra_executors: str = "",
                  heartbeat_s: float = 1.0, stale_after_s: float = 30.0, busy_timeout_s: float = 5.0,
-                 supervise_s: float = SUPERVISE_S) -> None:
+                 supervise_s: float = SUPERVISE_S, fanout: Any = None) -> None:
         self._ctx = multiprocessing.get_context("spawn")
         self._stop = self._ctx.Event()
         self._halt = threading.Event()
         self._args = (database_url, store, extra_executors, self._stop)
-        self._kwargs = {"heartbeat_s": heartbeat_s, "stale_after_s": stale_after_s, "busy_timeout_s": busy_timeout_s}
+        self._kwargs = {"heartbeat_s": heartbeat_s, "stale_after_s": stale_after_s, "busy_timeout_s": busy_timeout_s,
+                        "fanout": fanout}
         self.n, self.supervise_s = n, supervise_s
         self.processes: list[Any] = []
         self.replaced = 0

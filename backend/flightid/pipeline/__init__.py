@@ -96,6 +96,7 @@ from typing import Any
 
 from flightid.io.records import atomic_write
 from flightid.pipeline.common import Cancel, Cancelled, Progress, Run, jsonable
+from flightid.pipeline.fanout import TaskExecutor, make_executor, one_blas_thread
 
 SCHEMA_VERSION: int = 1
 
@@ -117,8 +118,14 @@ def run_pipeline(campaign_path: str | Path, out_dir: str | Path, *,
                  identification: Sequence[Mapping[str, Any]] | None = None,
                  progress: Progress | None = None, cancel: Cancel | None = None,
                  log: Any = None,
-                 read_options: Mapping[str, Mapping[str, str]] | None = None) -> dict[str, Any]:
+                 read_options: Mapping[str, Mapping[str, str]] | None = None,
+                 executor: str | TaskExecutor | None = None) -> dict[str, Any]:
     """Run every stage (module docstring) and write ``out_dir/results.json``; returns the dict.
+
+    ``executor``: where the per-point tasks (stages 5-7 of each test point and axis) run:
+    ``"inline"`` (default, this process), ``"processes"``, ``"dask"`` (a LocalCluster) or an
+    executor of :mod:`flightid.pipeline.fanout` (e.g. ``Dask("tcp://host:8786")``). The results
+    are the same whichever runs them; ``timings_s`` of those stages add up the tasks' times.
 
     ``identification``: ``[[identification]]``-like tables (dicts with the manifest's keys:
     test_point, axis, fixed, eliminated, free, constraints) that replace the manifest's tables
@@ -128,6 +135,16 @@ def run_pipeline(campaign_path: str | Path, out_dir: str | Path, *,
     warnings as they happen. ``read_options`` ``{"mapping": {column: channel}, "units": {column:
     unit}}`` apply to every record under the manifest's own.
     """
+    with one_blas_thread():
+        return _run_pipeline(campaign_path, out_dir, only_approved, identification, progress, cancel, log,
+                             read_options, executor)
+
+
+def _run_pipeline(campaign_path: str | Path, out_dir: str | Path,
+                  only_approved: Sequence[Mapping[str, Any]] | None,
+                  identification: Sequence[Mapping[str, Any]] | None, progress: Progress | None,
+                  cancel: Cancel | None, log: Any, read_options: Mapping[str, Mapping[str, str]] | None,
+                  executor: str | TaskExecutor | None) -> dict[str, Any]:
     from flightid.pipeline import stages
     try:
         run, results = _open(campaign_path, out_dir, progress, cancel, log, identification,
@@ -136,7 +153,7 @@ def run_pipeline(campaign_path: str | Path, out_dir: str | Path, *,
         return {"schema_version": SCHEMA_VERSION, "cancelled": True, "point_models": [],
                 "failures": [], "stitched": None}
     try:
-        stages.run_all(run, results, only_approved)
+        stages.run_all(run, results, only_approved, make_executor(executor))
     except Cancelled:
         results["cancelled"] = True
         results["timings_s"] = dict(run.timings_s)
@@ -162,9 +179,10 @@ def _stage(name: str, campaign_path: str | Path, out_dir: str | Path, progress: 
            cancel: Cancel | None, params: Mapping[str, Any]) -> dict[str, Any]:
     from flightid.pipeline import stages
     try:
-        run, results = _open(campaign_path, out_dir, progress, cancel,
-                             identification=params.get("identification"))
-        stages.run_until(run, results, name, params)
+        with one_blas_thread():
+            run, results = _open(campaign_path, out_dir, progress, cancel,
+                                 identification=params.get("identification"))
+            stages.run_until(run, results, name, params, executor=make_executor(params.get("executor")))
     except Cancelled:
         return {"cancelled": True}
     keys = {"frequency_responses": ("frequency_responses", "checks"),
@@ -195,7 +213,8 @@ def run_identify(manifest_path: str | Path, out_dir: str | Path, *,
                  **params: Any) -> dict[str, Any]:
     """Stages 1-6; returns ``point_models`` (without verification), ``failures``, ``lss``.
     ``params``: ``test_points`` (list) and ``axes`` (list) restrict what is identified;
-    ``identification`` replaces manifest tables as in :func:`run_pipeline`."""
+    ``identification`` replaces manifest tables as in :func:`run_pipeline`, ``executor`` as
+    there too."""
     return _stage("identify", manifest_path, out_dir, progress, cancel, params)
 
 

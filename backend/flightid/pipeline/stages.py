@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import datetime as _dt
+import time
 import traceback
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -18,6 +21,7 @@ from flightid.pipeline.common import Progress, Run, trim_dict, window_mean
 from flightid.pipeline.identification import fit_axis, point_model_dict
 from flightid.pipeline.lss import lss_for_point
 from flightid.pipeline.responses import AxisResponses, axis_responses, responses_dict
+from flightid.pipeline.fanout import Inline, TaskExecutor, one_blas_thread
 from flightid.pipeline.verification import doublets_for, verification_dict
 
 SCHEMA_VERSION = 1
@@ -27,6 +31,8 @@ FRACTION = {"validate": 0.0, "load": 0.02, "checks": 0.08, "lss": 0.2,
             "frequency_responses": 0.22, "identify": 0.32, "verify": 0.7, "stitch": 0.75,
             "write": 0.98}
 AXES = ("longitudinal", "lateral")
+POINT_STAGES = ("frequency_responses", "identify", "verify")
+"""The stages run per test point and axis, as one task each (:func:`run_point`)."""
 
 
 def start_run(campaign_path: Path, out_dir: Path, progress: Progress | None, cancel: Any,
@@ -119,6 +125,149 @@ class _State:
         self.models: dict[str, Any] = {}  # point model id -> PointModelResult
 
 
+@dataclass(frozen=True)
+class PointTask:
+    """The inputs of the per-point stages of one test point and model axis, up to ``last``:
+    a run holding that test point's records only (no callbacks), its trim (None: none
+    measured), sensor corrections (None: no checks ran), LSS result (None: none) and the
+    outputs to fit."""
+
+    run: Run
+    test_point: str
+    axis: str
+    outputs: tuple[str, ...]
+    trim: dict[str, float] | None
+    corrections: SensorCorrections | None
+    lss: dict[str, Any] | None
+    last: str
+
+
+@dataclass
+class PointOutcome:
+    """What :func:`run_point` made: the ``frequency_responses`` entry, the point model (with its
+    verification), the speed derivatives for the LSS result, and per stage the failures, notes
+    and seconds, which the caller merges stage by stage in task order (as a run in one process
+    would have written them)."""
+
+    responses: dict[str, Any] | None = None
+    point_model: dict[str, Any] | None = None
+    speed_derivatives: dict[str, float] | None = None
+    failures: dict[str, list[dict[str, Any]]] = field(default_factory=dict)
+    notes: dict[str, list[str]] = field(default_factory=dict)
+    seconds: dict[str, float] = field(default_factory=dict)
+
+
+def point_run(run: Run, test_point: str) -> Run:
+    """A run with the campaign and the records of ``test_point`` only: a task's input."""
+    names = [n for n, e in run.entries.items() if e.test_point == test_point]
+    return Run(run.campaign, run.out_dir, records={n: run.records[n] for n in names},
+               entries={n: run.entries[n] for n in names})
+
+
+def run_point(task: PointTask) -> PointOutcome:
+    """Frequency responses, identification and verification of one test point and axis (up to
+    ``task.last``). A failure ends the task with the failure recorded, as in a whole run."""
+    with one_blas_thread():
+        return _run_point(task)
+
+
+def _run_point(task: PointTask) -> PointOutcome:
+    run, tp, axis = task.run, task.test_point, task.axis
+    out = PointOutcome()
+    loading = run.campaign.test_points[tp].loading
+    pm_id = f"{tp}/{loading}/{axis}"
+    sink: dict[str, Any] = {"failures": []}
+
+    @contextmanager
+    def stage(name: str) -> Iterator[None]:
+        n_notes, t0 = len(run.messages), time.perf_counter()
+        try:
+            yield
+        finally:
+            out.notes[name] = run.messages[n_notes:]
+            out.failures[name], sink["failures"] = sink["failures"], []
+            out.seconds[name] = time.perf_counter() - t0
+
+    corr = task.corrections or SensorCorrections()
+    with stage("frequency_responses"):
+        try:
+            ar = axis_responses(run, tp, axis, task.outputs)
+        except FlightIdError as err:
+            _failure(sink, run, pm_id, tp, loading, axis, "frequency_responses", err)
+            return out
+        if ar is None:
+            why = run.why_no_sweeps(tp, axis)
+            if why:
+                run.note(why)
+            return out
+        out.responses = responses_dict(run, ar)
+    if task.last == "frequency_responses":
+        return out
+    with stage("identify"):
+        try:
+            if task.trim is None:
+                raise KeyError(tp)
+            result, data, dropped, cfg = fit_axis(run, ar, loading, task.trim, corr,
+                                                  task.lss if axis == "longitudinal" else None)
+        except Exception as err:  # noqa: BLE001 - one model's failure must not stop the others
+            _failure(sink, run, pm_id, tp, loading, axis, "identify", err)
+            return out
+        pm = point_model_dict(run, ar, loading, task.trim, result, data, dropped, cfg, corr)
+        out.point_model = pm
+        if axis == "longitudinal" and task.lss is not None:
+            # Eq. 11 evaluated with the identified derivatives (the constrained values)
+            out.speed_derivatives = {k: result.values[k] for k in ("Xu", "Zu", "Mu") if k in result.values}
+    if task.last == "identify":
+        return out
+    with stage("verify"):
+        try:
+            names = doublets_for(run, tp, loading, axis)
+            pm["verification"] = verification_dict(result.model, run, names, task.corrections)
+        except Exception as err:  # noqa: BLE001
+            _failure(sink, run, pm_id, tp, loading, axis, "verify", err)
+    return out
+
+
+def point_stages(run: Run, results: dict[str, Any], st: "_State", tps: Sequence[str], axes: Sequence[str],
+                 last: str, executor: TaskExecutor | None) -> None:
+    """Stages 5 to ``last`` (at most 7) as one task per test point and axis on ``executor``;
+    the outcomes merged into ``results`` in task order. Progress: "k of n point models"."""
+    from flightid.pipeline.common import LAT_OUTPUTS, LON_OUTPUTS
+    from flightid.pipeline.identification import sensors_from_campaign
+    extra = tuple(sensors_from_campaign(run))
+    tasks = [PointTask(point_run(run, tp), tp, axis,
+                       (LON_OUTPUTS if axis == "longitudinal" else LAT_OUTPUTS) + extra
+                       + (("theta",) if axis == "longitudinal" else ("phi",)),
+                       st.trims.get(tp), st.corrections.get(tp), st.lss.get(tp), last)
+             for tp in tps for axis in axes]
+    what = "point models identified" if last != "frequency_responses" else "frequency responses"
+    first, end = FRACTION["frequency_responses"], FRACTION["verify" if last == "verify" else "stitch"]
+
+    def done(k: int, n: int) -> None:
+        run.report(first + (end - first) * k / n, f"{'identify' if last != 'frequency_responses' else last} "
+                   f"({k} of {n} {what})")
+        run.check_cancel()
+
+    run.check_cancel()
+    run.report(first, "frequency_responses")
+    outcomes = (executor or Inline()).run(run_point, tasks, done)
+    fr: dict[str, Any] = {}
+    for task, o in zip(tasks, outcomes):
+        if o.responses is not None:
+            fr.setdefault(task.test_point, {})[task.axis] = o.responses
+        if o.point_model is not None:
+            results["point_models"].append(o.point_model)
+        if o.speed_derivatives is not None:
+            st.lss[task.test_point]["speed_derivatives"] = o.speed_derivatives
+    for name in POINT_STAGES[:POINT_STAGES.index(last) + 1]:
+        for o in outcomes:
+            for message in o.notes.get(name, []):
+                run.note(message)
+            results["failures"].extend(o.failures.get(name, []))
+        run.timings_s[name] = sum(o.seconds.get(name, 0.0) for o in outcomes)
+    results["frequency_responses"] = fr
+
+
 def _failure(results: dict[str, Any], run: Run, pm_id: str, tp: str, loading: str, axis: str,
              stage: str, err: BaseException) -> None:
     msg = str(err) if isinstance(err, FlightIdError) else f"{type(err).__name__}: {err}"
@@ -140,9 +289,10 @@ def _selected(params: Mapping[str, Any], run: Run) -> tuple[list[str], tuple[str
 
 
 def run_until(run: Run, results: dict[str, Any], last: str, params: Mapping[str, Any],
-              only_approved: Sequence[Mapping[str, Any]] | None = None) -> None:
+              only_approved: Sequence[Mapping[str, Any]] | None = None, executor: TaskExecutor | None = None) -> None:
     """Run the stages up to and including ``last`` (one of :data:`ORDER` or a stage function's
-    name: ``frequency_responses``, ``identify``, ``verify``, ``lss``, ``validate_stitched``)."""
+    name: ``frequency_responses``, ``identify``, ``verify``, ``lss``, ``validate_stitched``);
+    the per-point stages as tasks on ``executor`` (default: in this process)."""
     last = "stitch" if last == "validate_stitched" else last
     stop = ORDER.index(last)
     approved = only_approved if only_approved is not None else params.get("only_approved")
@@ -175,70 +325,7 @@ def run_until(run: Run, results: dict[str, Any], last: str, params: Mapping[str,
                     st.lss[tp] = r
             results["lss"] = st.lss
     if approved is None and stop >= ORDER.index("frequency_responses"):
-        with run.stage("frequency_responses", FRACTION["frequency_responses"]):
-            fr: dict[str, Any] = {}
-            from flightid.pipeline.common import LAT_OUTPUTS, LON_OUTPUTS
-            from flightid.pipeline.identification import sensors_from_campaign
-            extra = list(sensors_from_campaign(run))
-            for tp in tps:
-                for axis in axes:
-                    run.check_cancel()
-                    outs = (LON_OUTPUTS if axis == "longitudinal" else LAT_OUTPUTS) + tuple(
-                        extra) + (("theta",) if axis == "longitudinal" else ("phi",))
-                    try:
-                        ar = axis_responses(run, tp, axis, outs)
-                    except FlightIdError as err:
-                        loading = run.campaign.test_points[tp].loading
-                        _failure(results, run, f"{tp}/{loading}/{axis}", tp, loading, axis,
-                                 "frequency_responses", err)
-                        continue
-                    if ar is None:
-                        why = run.why_no_sweeps(tp, axis)
-                        if why:
-                            run.note(why)
-                        continue
-                    st.responses[(tp, axis)] = ar
-                    fr.setdefault(tp, {})[axis] = responses_dict(run, ar)
-            results["frequency_responses"] = fr
-    if approved is None and stop >= ORDER.index("identify"):
-        with run.stage("identify", FRACTION["identify"]):
-            n = max(1, len(st.responses))
-            for k, ((tp, axis), ar) in enumerate(st.responses.items()):
-                run.check_cancel()
-                run.report(FRACTION["identify"] + (FRACTION["verify"] - FRACTION["identify"])
-                           * k / n, f"identify {tp} {axis}")
-                loading = run.campaign.test_points[tp].loading
-                pm_id = f"{tp}/{loading}/{axis}"
-                try:
-                    result, data, dropped, cfg = fit_axis(
-                        run, ar, loading, st.trims[tp], st.corrections.get(tp, SensorCorrections()),
-                        st.lss.get(tp) if axis == "longitudinal" else None)
-                except Exception as err:  # noqa: BLE001 - one model's failure must not stop the others
-                    _failure(results, run, pm_id, tp, loading, axis, "identify", err)
-                    continue
-                st.models[pm_id] = result
-                results["point_models"].append(point_model_dict(
-                    run, ar, loading, st.trims[tp], result, data, dropped, cfg,
-                    st.corrections.get(tp, SensorCorrections())))
-                if axis == "longitudinal" and tp in st.lss:
-                    # Eq. 11 evaluated with the identified derivatives (the constrained values)
-                    st.lss[tp]["speed_derivatives"] = {
-                        k2: result.values[k2] for k2 in ("Xu", "Zu", "Mu")
-                        if k2 in result.values}
-    if approved is None and stop >= ORDER.index("verify"):
-        with run.stage("verify", FRACTION["verify"]):
-            for pm in results["point_models"]:
-                run.check_cancel()
-                result = st.models.get(pm["id"])
-                if result is None:
-                    continue
-                try:
-                    names = doublets_for(run, pm["test_point"], pm["loading"], pm["axis"])
-                    pm["verification"] = verification_dict(result.model, run, names,
-                                                           st.corrections.get(pm["test_point"]))
-                except Exception as err:  # noqa: BLE001
-                    _failure(results, run, pm["id"], pm["test_point"], pm["loading"], pm["axis"],
-                             "verify", err)
+        point_stages(run, results, st, tps, axes, ORDER[min(stop, ORDER.index("verify"))], executor)
     if approved is not None:
         results["point_models"] = [dict(p) for p in approved]
     if stop >= ORDER.index("stitch"):
@@ -248,7 +335,7 @@ def run_until(run: Run, results: dict[str, Any], last: str, params: Mapping[str,
 
 
 def run_all(run: Run, results: dict[str, Any],
-            only_approved: Sequence[Mapping[str, Any]] | None) -> None:
-    run_until(run, results, "stitch", {}, only_approved)
+            only_approved: Sequence[Mapping[str, Any]] | None, executor: TaskExecutor | None = None) -> None:
+    run_until(run, results, "stitch", {}, only_approved, executor)
     run.report(FRACTION["write"], "write")
 
