@@ -241,9 +241,8 @@ class DaskCluster:
         import os
         import subprocess
         dask = Path(sys.executable).with_name("dask")
-        env = dict(os.environ, DASK_DISTRIBUTED__WORKER__DAEMON="False")
         return subprocess.Popen([str(dask), *args], stdout=(self.log_dir / log).open("wb"),
-                                stderr=subprocess.STDOUT, env=env)
+                                stderr=subprocess.STDOUT, env=dict(os.environ))
 
     def __enter__(self) -> "DaskCluster":
         import time
@@ -265,7 +264,8 @@ class DaskCluster:
 
     def workers(self, client) -> dict[str, int]:
         """Worker address -> pid, as the scheduler knows them."""
-        return {addr: w["pid"] for addr, w in client.scheduler_info()["workers"].items()}
+        import os
+        return client.run(os.getpid)
 
     def __exit__(self, *exc) -> None:
         for p in reversed(self.procs):

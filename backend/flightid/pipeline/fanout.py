@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import warnings
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from contextlib import contextmanager
@@ -127,7 +128,9 @@ class Dask:
     def run(self, fn: Callable[[Task], Any], tasks: Sequence[Task], done: Done) -> list[Any]:
         from distributed import as_completed as dask_completed
 
-        with self.client() as client:
+        with self.client() as client, warnings.catch_warnings():
+            # a task carries its test point's records (tens of MB): by design, they are its input
+            warnings.filterwarnings("ignore", "Sending large graph", UserWarning)
             futures = {client.submit(fn, t, pure=False, retries=self.retries, key=f"point-{k}-{os.urandom(4).hex()}"): k
                        for k, t in enumerate(tasks)}
             return _gather(futures, len(tasks), done, dask_completed, lambda: client.cancel(list(futures)))
