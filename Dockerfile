@@ -10,7 +10,7 @@ ENV PYTHONDONTWRITEBYTECODE=1 \
 
 WORKDIR /app
 COPY . /app
-RUN pip install -c constraints.txt . \
+RUN pip install -c constraints.txt .[postgresql,s3,dask] \
     && mkdir -p /data
 
 VOLUME ["/data"]

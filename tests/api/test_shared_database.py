@@ -75,3 +75,40 @@ def test_two_services_on_one_postgresql_claim_each_job_once(tmp_path, pg_url):
                 s.kill()
     for i, s in enumerate(servers):
         assert "Traceback" not in (tmp_path / f"server{i}.log").read_text()
+
+
+def test_flightid_worker_runs_the_jobs_of_an_api_without_workers(tmp_path, database_url):
+    """The compose cluster's split: an API with ``workers = 0`` and a ``flightid worker`` process
+    on the same database take and finish its jobs; SIGTERM stops the worker cleanly."""
+    import os
+    import sys
+
+    from fastapi.testclient import TestClient
+
+    from apihelpers import EXTRA, HERE
+    from flightid.api.app import create_app
+    from flightid.api.settings import Settings
+
+    settings = Settings(data_dir=tmp_path / "api", workers=0, extra_executors=EXTRA, database_url=database_url)
+    env = dict(os.environ, FLIGHTID_EXTRA_EXECUTORS=EXTRA, FLIGHTID_HEARTBEAT_S="0.2",
+               FLIGHTID_DATABASE_URL=settings.db_url,
+               PYTHONPATH=os.pathsep.join([str(HERE), os.environ.get("PYTHONPATH", "")]))
+    app = create_app(settings)
+    log = tmp_path / "worker.log"
+    with TestClient(app) as client:
+        ids = [client.post("/api/jobs", json={"kind": "count", "params": {"n": n}}).json()["id"] for n in range(3)]
+        worker = subprocess.Popen([sys.executable, "-m", "flightid", "worker", "--data-dir", str(tmp_path / "w"),
+                                   "--workers", "1"], env=env, stdout=log.open("wb"), stderr=subprocess.STDOUT)
+        try:
+            deadline = time.monotonic() + 120
+            while time.monotonic() < deadline:
+                jobs = [client.get(f"/api/jobs/{i}").json() for i in ids]
+                if all(j["status"] == "succeeded" for j in jobs) or worker.poll() is not None:
+                    break
+                time.sleep(0.3)
+        finally:
+            worker.send_signal(signal.SIGTERM)
+            worker.wait(30)
+    app.state.flightid.engine.dispose()
+    assert [j["result"] for j in jobs] == [{"n": n} for n in range(3)], log.read_text()
+    assert worker.returncode == 0 and "Traceback" not in log.read_text(), log.read_text()

@@ -1,6 +1,9 @@
-"""docker-compose.yml validates against the compose specification (offline, check-jsonschema).
+"""docker-compose.yml validates against the compose specification (offline, check-jsonschema),
+with its two profiles: ``embedded`` (the API alone on SQLite) and ``cluster`` (API, worker pool,
+PostgreSQL, Dask scheduler and workers, the file store on a named volume).
 
-No Docker engine on this machine kind: the compose set-up itself is not exercised here.
+No Docker engine on this machine kind: the same cluster topology is started without Docker by
+tests/api/test_cluster.py.
 """
 
 from __future__ import annotations
@@ -40,6 +43,26 @@ def test_compose_names_dockerfile_port_and_volume() -> None:
     assert re.search(r"^\s+- flightid-data:/data$", text, re.M)
     assert re.search(r"^\s+FLIGHTID_DATA_DIR: /data$", text, re.M)
     assert re.search(r"^volumes:\n  flightid-data:", text, re.M)
+
+
+def test_profiles_embedded_and_cluster() -> None:
+    import yaml
+
+    doc = yaml.safe_load((ROOT / "docker-compose.yml").read_text())
+    services = doc["services"]
+    profiles = {name: tuple(s.get("profiles", ())) for name, s in services.items()}
+    assert profiles["api"] == ("embedded",)
+    cluster = {name for name, p in profiles.items() if p == ("cluster",)}
+    assert cluster == {"postgres", "dask-scheduler", "dask-worker", "api-cluster", "worker-pool"}
+    env = services["api-cluster"]["environment"]
+    assert env["FLIGHTID_DATABASE_URL"].startswith("postgresql+psycopg://") and "@postgres:5432/" in env["FLIGHTID_DATABASE_URL"]
+    assert env["FLIGHTID_EXECUTOR"] == "dask" and env["FLIGHTID_SCHEDULER"] == "tcp://dask-scheduler:8786"
+    assert services["worker-pool"]["environment"] == env and services["worker-pool"]["command"][:2] == ["flightid", "worker"]
+    store = env["FLIGHTID_STORE_URL"].removeprefix("file://")
+    for name in ("api-cluster", "worker-pool"):
+        assert f"flightid-store:{store}" in services[name]["volumes"]
+    assert "flightid-store" in doc["volumes"]
+    assert services["dask-worker"]["command"][:3] == ["dask", "worker", env["FLIGHTID_SCHEDULER"]]
 
 
 def test_dockerfile() -> None:

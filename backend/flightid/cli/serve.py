@@ -1,9 +1,11 @@
-"""`flightid serve`: the REST service and its job workers (issue 7)."""
+"""`flightid serve`: the REST service and its job workers (issue 7); `flightid worker`: job
+workers alone, for a worker pool beside the API on a shared PostgreSQL database and file store."""
 
 from __future__ import annotations
 
 import argparse
 import sys
+from typing import Any
 
 from flightid.cli import add_executor_options, command
 
@@ -20,17 +22,56 @@ def _register_serve(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--workers", type=int, default=None, help="job worker processes (default 1; 0 = none)")
     add_executor_options(p)
     p.set_defaults(handler=cmd_serve)
+    p = sub.add_parser("worker", help="run job worker processes only (no API), on the service's database",
+                       description="N job worker processes claiming the jobs of the database (FLIGHTID_DATABASE_URL, "
+                       "shared with the API), reading the file store (FLIGHTID_STORE_URL); until SIGTERM or Ctrl-C.")
+    p.add_argument("--data-dir", default=None, help="job outputs and the store's local cache (default ./flightid-data)")
+    p.add_argument("--workers", type=int, default=None, help="job worker processes (default 1)")
+    add_executor_options(p)
+    p.set_defaults(handler=cmd_worker)
+
+
+def _settings(args: argparse.Namespace, **given: object) -> Any:
+    from flightid.api.settings import Settings
+
+    given |= {"data_dir": args.data_dir, "workers": args.workers, "executor": args.executor,
+              "scheduler": args.scheduler, "executor_workers": args.executor_workers}
+    return Settings(**{k: v for k, v in given.items() if v is not None})
+
+
+def cmd_worker(args: argparse.Namespace) -> int:
+    import signal
+    import threading
+
+    from flightid.api.app import build_state
+    from flightid.jobs.worker import WorkerPool
+    from flightid.pipeline import fanout
+
+    settings = _settings(args)
+    state = build_state(settings)
+    stop = threading.Event()
+    for sig in (signal.SIGTERM, signal.SIGINT):
+        signal.signal(sig, lambda *_: stop.set())
+    with fanout.serving(settings.fanout()) as tasks:
+        pool = WorkerPool(settings.workers, settings.db_url, state.store, settings.extra_executors,
+                          heartbeat_s=settings.heartbeat_s, stale_after_s=settings.stale_after_s,
+                          busy_timeout_s=settings.db_busy_timeout_s, fanout=tasks)
+        state.engine.dispose()  # no connection crosses into the workers
+        pool.start(state.factory)
+        print(f"flightid worker: {settings.workers} job workers on {state.engine.url.render_as_string()}",
+              file=sys.stderr, flush=True)
+        stop.wait()
+        pool.stop(state.factory)
+    state.engine.dispose()
+    return 0
 
 
 def cmd_serve(args: argparse.Namespace) -> int:
     import uvicorn
 
     from flightid.api.app import create_app
-    from flightid.api.settings import Settings
 
-    given = {"host": args.host, "port": args.port, "data_dir": args.data_dir, "workers": args.workers,
-             "executor": args.executor, "scheduler": args.scheduler, "executor_workers": args.executor_workers}
-    settings = Settings(**{k: v for k, v in given.items() if v is not None})
+    settings = _settings(args, host=args.host, port=args.port)
     app = create_app(settings)
     url = f"http://{settings.host}:{settings.port}"
     print(f"flightid serve: dashboard {url}/  API {url}/docs  data {settings.data_dir.resolve()}  "
