@@ -21,6 +21,9 @@ def _register_simulate_campaign(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=0, help="random seed (integer >= 0, default 0)")
     p.add_argument("--quick", action="store_true",
                    help="reduced campaign (TP1, TP3, TP3L; shorter sweeps) as the tests use")
+    p.add_argument("--points", type=int, default=None, metavar="N",
+                   help="N test points on a grid of altitudes (10,000-20,000 ft) and airspeeds (220-380 KIAS), "
+                   "both loadings, one sweep per input each (instead of TP1-TP5 and TP3L), up to 400")
     p.add_argument("--format", choices=("csv", "hdf5"), default="csv", dest="fmt",
                    help="records as one CSV file each (default) or one HDF5 file")
     p.set_defaults(handler=cmd_simulate_campaign)
@@ -35,9 +38,9 @@ def cmd_simulate_campaign(args: argparse.Namespace) -> int:
     if args.seed < 0:
         raise FlightIdError("bad_argument", f"seed must be >= 0, got {args.seed}", field="seed")
     t0 = time.perf_counter()
-    s = generate_campaign(args.out_dir, seed=args.seed, quick=args.quick, fmt=args.fmt)
+    s = generate_campaign(args.out_dir, seed=args.seed, quick=args.quick, fmt=args.fmt, points=args.points)
     total = time.perf_counter() - t0
-    kind = "quick" if args.quick else "full"
+    kind = f"{args.points}-point grid" if args.points is not None else "quick" if args.quick else "full"
     print(f"{kind} campaign, seed {args.seed}: {s.n_records} records, test points "
           f"{', '.join(s.test_points)}")
     print(f"  manifest {s.manifest_path}")

@@ -68,6 +68,7 @@ Condition ids: TP1..TP5, TP3L (identification), V275, V330, V330L (validation), 
 from __future__ import annotations
 
 import json
+import math
 import time
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
@@ -94,6 +95,11 @@ TEST_POINTS: tuple[tuple[str, float, str], ...] = (
     ("TP4", 360.0, "heavy"), ("TP5", 420.0, "heavy"), ("TP3L", 300.0, "light"))
 VALIDATION: tuple[tuple[str, float, str], ...] = (
     ("V275", 275.0, "heavy"), ("V330", 330.0, "heavy"), ("V330L", 330.0, "light"))
+GRID_ALT_FT: tuple[float, float] = (10000.0, 20000.0)
+GRID_KIAS: tuple[float, float] = (220.0, 380.0)
+"""The envelope of a grid campaign (``points``): altitudes and calibrated airspeeds within the
+FCS schedule (qbar 160-490 psf) and below Mach 0.85."""
+MAX_GRID_POINTS: int = 400
 TRIM_SHOTS_KIAS: tuple[float, ...] = tuple(float(k) for k in range(180, 441, 20))
 SCHEDULE_KIAS: tuple[float, ...] = (180.0, 200.0, 225.0, 250.0, 275.0, 300.0, 330.0, 360.0,
                                     390.0, 420.0, 440.0)
@@ -184,15 +190,42 @@ class CampaignSummary:
     timings_s: dict[str, float] = field(default_factory=dict)
 
 
-def plan_campaign(quick: bool = False) -> list[PlannedRecord]:
-    """The records of the campaign (see the module docstring), in a fixed order."""
-    points = [c for c in TEST_POINTS if not quick or c[0] in ("TP1", "TP3", "TP3L")]
+def grid_points(n: int) -> list[tuple[str, float, float, str]]:
+    """``n`` test points (id, alt_ft, kias, loading) on a grid of altitudes and airspeeds over
+    :data:`GRID_ALT_FT` x :data:`GRID_KIAS`, half heavy (``G001``...) and half light
+    (``G001L``...); the heavy one first at each grid node."""
+    if not 1 <= n <= MAX_GRID_POINTS:
+        raise FlightIdError("bad_argument", f"points must be between 1 and {MAX_GRID_POINTS}, got {n}",
+                            field="points")
+    nodes = (n + 1) // 2
+    n_alt = max(1, round(math.sqrt(nodes / 2)))
+    n_kias = -(-nodes // n_alt)
+    alts = np.linspace(*GRID_ALT_FT, n_alt) if n_alt > 1 else np.array([GRID_ALT_FT[1]])
+    speeds = np.linspace(*GRID_KIAS, n_kias) if n_kias > 1 else np.array([300.0])
+    out = []
+    for k, (alt, kias) in enumerate((a, v) for a in alts for v in speeds):
+        if k >= nodes:
+            break
+        for loading, suffix in (("heavy", ""), ("light", "L")):
+            if len(out) < n:
+                out.append((f"G{k + 1:03d}{suffix}", float(round(alt)), float(round(kias)), loading))
+    return out
+
+
+def plan_campaign(quick: bool = False, points: int | None = None) -> list[PlannedRecord]:
+    """The records of the campaign (see the module docstring), in a fixed order; with
+    ``points``, the test points of :func:`grid_points` instead of TP1-TP5 and TP3L, each with
+    one sweep per input (instead of two), and the quick campaign's trim shots and validation."""
+    grid = points is not None
+    quick = quick or grid
+    chosen = grid_points(points) if grid else [(tp, ALT_FT, kias, loading) for tp, kias, loading in TEST_POINTS
+                                               if not quick or tp in ("TP1", "TP3", "TP3L")]
     plan: list[PlannedRecord] = []
-    for tp, kias, loading in points:
-        cond = Condition(tp, ALT_FT, kias, loading, "identification")
+    for tp, alt_ft, kias, loading in chosen:
+        cond = Condition(tp, alt_ft, kias, loading, "identification")
         low = tp.lower()
         for inp, axis in SWEEP_INPUTS.items():
-            for k in (1, 2):
+            for k in (1,) if grid else (1, 2):
                 plan.append(PlannedRecord(f"{low}_sweep_{inp}_{k}", cond, "sweep", axis, inp, k))
         for axis, inp in DOUBLET_INPUTS.items():
             plan.append(PlannedRecord(f"{low}_doublet_{axis}", cond, "doublet", axis, inp))
@@ -381,12 +414,13 @@ def _seed_streams(seed: int, index: int) -> tuple[np.random.Generator, np.random
 
 
 def build_cases(seed: int = 0, quick: bool = False, fcs: FcsConfig = FcsConfig(),
-                sensors: SensorSpec = SensorSpec(), opts: CampaignOptions | None = None
-                ) -> tuple[list[SimCase], list[PlannedRecord], dict[str, Any]]:
+                sensors: SensorSpec = SensorSpec(), opts: CampaignOptions | None = None,
+                points: int | None = None) -> tuple[list[SimCase], list[PlannedRecord], dict[str, Any]]:
     """Trims, linearizations, gains and inputs of every record; returns the simulation cases,
-    the plan and the truth document (without the simulated data)."""
-    opts = opts or CampaignOptions.for_quick(quick)
-    plan = plan_campaign(quick)
+    the plan and the truth document (without the simulated data). ``points``: a grid campaign
+    (:func:`plan_campaign`)."""
+    opts = opts or CampaignOptions.for_quick(quick or points is not None)
+    plan = plan_campaign(quick, points)
     airframes = {name: Airframe(ld) for name, ld in LOADINGS.items()}
     schedule = _schedule(airframes["heavy"], fcs)
     turb: DrydenSpec | None = None if opts.turbulence is None else mil8785c_spec(
@@ -423,7 +457,7 @@ def build_cases(seed: int = 0, quick: bool = False, fcs: FcsConfig = FcsConfig()
                                    "excited_input": rec.excited_input,
                                    "duration_s": float(m.time_s[-1]), **jsonable(m.extra)}
     truth = {
-        "seed": seed, "quick": quick, "alt_ft": ALT_FT,
+        "seed": seed, "quick": quick, "points": points, "alt_ft": ALT_FT,
         "fcs": {"config": asdict(fcs), "schedule": schedule.to_dict()},
         "sensors": {**sensors.to_dict(), "tau_alpha_s": fcs.tau_alpha_s,
                     "tau_beta_s": fcs.tau_beta_s},
@@ -518,15 +552,19 @@ def write_outputs(out_dir: str | Path, results: list[SimResult], plan: list[Plan
 
 
 def generate_campaign(out_dir: str | Path, *, seed: int = 0, quick: bool = False,
-                      fmt: str = "csv") -> CampaignSummary:
+                      fmt: str = "csv", points: int | None = None) -> CampaignSummary:
     """Design, fly and write the synthetic campaign (see the module docstring) into ``out_dir``;
-    deterministic for ``seed``. ``fmt`` is ``csv`` (one file per record) or ``hdf5`` (one file)."""
+    deterministic for ``seed``. ``fmt`` is ``csv`` (one file per record) or ``hdf5`` (one file).
+    ``points``: ``points`` test points on an altitude-airspeed grid, both loadings
+    (:func:`grid_points`), instead of the campaign's own."""
     if fmt not in ("csv", "hdf5"):
         raise FlightIdError("bad_format", f"format {fmt!r} is not csv or hdf5", field="format")
+    if points is not None:
+        grid_points(points)  # a bad count fails before anything is written
     out = _output_dir(out_dir)  # before the simulation, so that a bad folder fails at once
     timings: dict[str, float] = {}
     t0 = time.perf_counter()
-    cases, plan, truth = build_cases(seed, quick)
+    cases, plan, truth = build_cases(seed, quick, points=points)
     timings["design"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     results = simulate_batch(cases)

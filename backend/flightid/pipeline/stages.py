@@ -231,7 +231,9 @@ def _run_point(task: PointTask) -> PointOutcome:
 def point_stages(run: Run, results: dict[str, Any], st: "_State", tps: Sequence[str], axes: Sequence[str],
                  last: str, executor: TaskExecutor | None) -> None:
     """Stages 5 to ``last`` (at most 7) as one task per test point and axis on ``executor``;
-    the outcomes merged into ``results`` in task order. Progress: "k of n point models"."""
+    the outcomes merged into ``results`` in task order. Progress: "k of n point models".
+    Timings: each stage's seconds summed over the tasks, and ``point_tasks_wall`` (s) from the
+    first task submitted to the last result back."""
     from flightid.pipeline.common import LAT_OUTPUTS, LON_OUTPUTS
     from flightid.pipeline.identification import sensors_from_campaign
     extra = tuple(sensors_from_campaign(run))
@@ -250,7 +252,9 @@ def point_stages(run: Run, results: dict[str, Any], st: "_State", tps: Sequence[
 
     run.check_cancel()
     run.report(first, "frequency_responses")
+    t0 = time.perf_counter()
     outcomes = (executor or Inline()).run(run_point, tasks, done)
+    run.timings_s["point_tasks_wall"] = time.perf_counter() - t0
     fr: dict[str, Any] = {}
     for task, o in zip(tasks, outcomes):
         if o.responses is not None:
