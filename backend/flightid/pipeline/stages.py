@@ -243,7 +243,7 @@ def point_stages(run: Run, results: dict[str, Any], st: "_State", tps: Sequence[
                        st.trims.get(tp), st.corrections.get(tp), st.lss.get(tp), last)
              for tp in tps for axis in axes]
     what = "point models identified" if last != "frequency_responses" else "frequency responses"
-    first, end = FRACTION["frequency_responses"], FRACTION["verify" if last == "verify" else "stitch"]
+    first, end = FRACTION["frequency_responses"], FRACTION[ORDER[ORDER.index(last) + 1]]
 
     def done(k: int, n: int) -> None:
         run.report(first + (end - first) * k / n, f"{'identify' if last != 'frequency_responses' else last} "
@@ -253,7 +253,7 @@ def point_stages(run: Run, results: dict[str, Any], st: "_State", tps: Sequence[
     run.check_cancel()
     run.report(first, "frequency_responses")
     t0 = time.perf_counter()
-    outcomes = (executor or Inline()).run(run_point, tasks, done)
+    outcomes = (executor or Inline()).run(run_point, tasks, done) if tasks else []
     run.timings_s["point_tasks_wall"] = time.perf_counter() - t0
     fr: dict[str, Any] = {}
     for task, o in zip(tasks, outcomes):

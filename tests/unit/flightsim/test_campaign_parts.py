@@ -222,8 +222,8 @@ def test_simulate_campaign_command_prints_summary(tmp_path: Path, capsys: pytest
     generate_campaign and the summary with its timings is printed."""
     seen = {}
 
-    def fake(out_dir, *, seed, quick, fmt):  # type: ignore[no-untyped-def]
-        seen.update(out_dir=out_dir, seed=seed, quick=quick, fmt=fmt)
+    def fake(out_dir, *, seed, quick, fmt, points):  # type: ignore[no-untyped-def]
+        seen.update(out_dir=out_dir, seed=seed, quick=quick, fmt=fmt, points=points)
         return CampaignSummary(Path(out_dir), Path(out_dir) / "campaign.toml",
                                Path(out_dir) / "truth.json", ("records.h5",), ("a", "b"),
                                ("TP1", "TP3"), 2, {"design": 1.0, "simulate": 2.0, "write": 0.5})
@@ -231,10 +231,12 @@ def test_simulate_campaign_command_prints_summary(tmp_path: Path, capsys: pytest
     monkeypatch.setattr("flightid.flightsim.campaign.generate_campaign", fake)
     assert main(["simulate-campaign", str(tmp_path), "--seed", "7", "--quick",
                  "--format", "hdf5"]) == 0
-    assert seen == {"out_dir": str(tmp_path), "seed": 7, "quick": True, "fmt": "hdf5"}
+    assert seen == {"out_dir": str(tmp_path), "seed": 7, "quick": True, "fmt": "hdf5", "points": None}
     out = capsys.readouterr().out
     print(out)
     assert "2 records" in out and "simulate 2.0 s" in out and "truth.json" in out
+    assert main(["simulate-campaign", str(tmp_path), "--points", "12"]) == 0
+    assert seen["points"] == 12 and "12-point grid campaign" in capsys.readouterr().out
 
 
 def test_maneuver_building_blocks() -> None:
