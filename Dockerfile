@@ -12,7 +12,7 @@ WORKDIR /app
 COPY . /app
 # The service runs as an unprivileged user that owns only the data directory: the code and the
 # Python environment are root's and read-only to it, so no upload can alter them.
-RUN pip install -c constraints.txt . \
+RUN pip install -c constraints.txt .[postgresql,s3,dask] \
     && groupadd --system --gid 10001 flightid \
     && useradd --system --uid 10001 --gid flightid --home-dir /data --no-create-home --shell /usr/sbin/nologin flightid \
     && mkdir -p /data \

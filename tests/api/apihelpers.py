@@ -139,6 +139,35 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
+def start_serve(data_dir: Path, port: int, log: Path, *, workers: int = 1, env: dict[str, str] | None = None,
+                timeout_s: float = 90.0):
+    """A real ``flightid serve`` subprocess (the test job kinds loaded, heartbeat 0.2 s), polled
+    until ``/api/health`` answers; fails the test when it exits or does not come up."""
+    import os
+    import subprocess
+    import time
+
+    import httpx
+    import pytest
+
+    env = dict(os.environ, FLIGHTID_EXTRA_EXECUTORS=EXTRA, FLIGHTID_HEARTBEAT_S="0.2",
+               PYTHONPATH=os.pathsep.join([str(HERE), os.environ.get("PYTHONPATH", "")]), **(env or {}))
+    proc = subprocess.Popen([sys.executable, "-m", "flightid", "serve", "--port", str(port), "--data-dir",
+                             str(data_dir), "--workers", str(workers)], env=env, stdout=log.open("ab"),
+                            stderr=subprocess.STDOUT)
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if proc.poll() is not None:
+            pytest.fail(f"server exited: {log.read_text()}")
+        try:
+            if httpx.get(f"http://127.0.0.1:{port}/api/health", timeout=1).status_code == 200:
+                return proc
+        except httpx.HTTPError:
+            time.sleep(0.1)
+    proc.kill()
+    pytest.fail(f"server did not start: {log.read_text()}")
+
+
 class LiveServer:
     """``create_app(settings)`` under a real uvicorn on a free port, in a daemon thread (the
     lifespan starts the settings' worker processes); ``base`` is its URL, ``headers`` authenticate
@@ -216,3 +245,55 @@ def engine_fingerprint() -> str:
         if rel.parts[0] not in ("api", "db", "jobs", "cli"):
             h.update(rel.as_posix().encode() + path.read_bytes())
     return h.hexdigest()[:16]
+
+
+class DaskCluster:
+    """``dask scheduler`` and ``n_workers`` ``dask worker`` processes (one thread each, no nanny:
+    a killed worker stays dead) on 127.0.0.1, free ports; ``address`` is the scheduler's."""
+
+    def __init__(self, n_workers: int, log_dir: Path) -> None:
+        self.n_workers, self.log_dir = n_workers, log_dir
+        self.port = free_port()
+        self.address = f"tcp://127.0.0.1:{self.port}"
+        self.procs: list = []
+
+    def _spawn(self, args: list[str], log: str):
+        import os
+        import subprocess
+        dask = Path(sys.executable).with_name("dask")
+        return subprocess.Popen([str(dask), *args], stdout=(self.log_dir / log).open("wb"),
+                                stderr=subprocess.STDOUT, env=dict(os.environ))
+
+    def __enter__(self) -> DaskCluster:
+        import time
+
+        from distributed import Client
+        self.procs.append(self._spawn(["scheduler", "--host", "127.0.0.1", "--port", str(self.port),
+                                       "--no-dashboard"], "scheduler.log"))
+        for i in range(self.n_workers):
+            self.procs.append(self._spawn(["worker", self.address, "--host", "127.0.0.1", "--nthreads", "1",
+                                           "--no-nanny", "--no-dashboard", "--name", f"w{i}"], f"worker{i}.log"))
+        deadline = time.monotonic() + 120
+        with Client(self.address, timeout="60s") as client:
+            while len(client.scheduler_info()["workers"]) < self.n_workers:
+                if time.monotonic() > deadline or any(p.poll() is not None for p in self.procs):
+                    self.__exit__()
+                    raise RuntimeError(f"dask cluster did not start: see {self.log_dir}")
+                time.sleep(0.2)
+        return self
+
+    def workers(self, client) -> dict[str, int]:
+        """Worker address -> pid, as the scheduler knows them."""
+        import os
+        return client.run(os.getpid)
+
+    def __exit__(self, *exc) -> None:
+        for p in reversed(self.procs):
+            if p.poll() is None:
+                p.terminate()
+        for p in self.procs:
+            try:
+                p.wait(15)
+            except Exception:  # noqa: BLE001 - a worker stuck in a task: kill it
+                p.kill()
+                p.wait(5)

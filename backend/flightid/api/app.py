@@ -1,12 +1,16 @@
 """The FastAPI application: ``create_app(settings)`` builds one per process.
 
 Start-up order: data folders, engine, ``alembic upgrade head``, recovery of jobs whose worker
-died with the previous process (one ``flightid serve`` per database), removal of stored files a
-crash left without their row, then (in the lifespan) the worker processes and their supervisor. Run it with ``flightid serve`` or ``uvicorn --factory flightid.api.app:create_app``.
+died with the previous process, removal of stored files a crash left without their row, then (in
+the lifespan) the worker processes and their supervisor. A SQLite database belongs to one
+``flightid serve``: every job left running is re-queued at once. A PostgreSQL database may be
+shared by several services, each with its worker pool: only jobs whose heartbeat is older than
+``stale_after_s`` are re-queued (the others have a live worker elsewhere). Run it with ``flightid serve`` or ``uvicorn --factory flightid.api.app:create_app``.
 """
 
 from __future__ import annotations
 
+import asyncio
 import logging
 import shutil
 from collections.abc import AsyncIterator
@@ -33,19 +37,22 @@ from flightid.db.store import BlobStore, sweep_orphans
 from flightid.jobs import queue
 from flightid.jobs.executors import load_registry
 from flightid.jobs.worker import WorkerPool, drain, run_one
+from flightid.pipeline import fanout
 
 
 def build_state(settings: Settings) -> AppState:
     """Folders, engine, migrations, start-up recovery, and the first admin on a new database."""
     auth.check_settings(settings)
     settings.data_dir.mkdir(parents=True, exist_ok=True)
-    store = BlobStore(settings.data_dir.resolve())
+    store = BlobStore.open(settings.data_dir.resolve(), settings.store_url, settings.store_options)
     shutil.rmtree(store.tmp_dir, ignore_errors=True)  # leftovers of uploads cut off by a crash
     store.tmp_dir.mkdir(parents=True)
+    fanout.check_serving(settings.fanout())
     engine = make_engine(settings.db_url, settings.db_busy_timeout_s)
     upgrade(engine)
     factory = make_sessionmaker(engine)
-    queue.recover(factory)
+    shared = engine.dialect.name != "sqlite"
+    queue.recover(factory, stale_after_s=settings.stale_after_s if shared else None)
     with factory.begin() as session:  # files a crash left without their row
         for sha in sweep_orphans(session, store):
             logging.getLogger("flightid.api").warning("start-up: removed a stored file without its row: %s", sha)
@@ -60,9 +67,11 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     @asynccontextmanager
     async def lifespan(_app: FastAPI) -> AsyncIterator[None]:
-        pool = WorkerPool(settings.workers, settings.db_url, state.store.data_dir, settings.extra_executors,
+        serving = fanout.serving(settings.fanout())
+        state.fanout = await asyncio.to_thread(serving.__enter__)  # a LocalCluster takes seconds to start
+        pool = WorkerPool(settings.workers, settings.db_url, state.store, settings.extra_executors,
                           heartbeat_s=settings.heartbeat_s, stale_after_s=settings.stale_after_s,
-                          busy_timeout_s=settings.db_busy_timeout_s)
+                          busy_timeout_s=settings.db_busy_timeout_s, fanout=state.fanout)
         state.engine.dispose()  # no connection crosses into the workers
         pool.start(state.factory)  # with its supervisor: a dead worker is replaced
         state.pool = pool
@@ -70,6 +79,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             yield
         finally:
             pool.stop(state.factory)
+            await asyncio.to_thread(serving.__exit__, None, None, None)
             state.engine.dispose()
 
     app = FastAPI(title="flightid", version=__version__, lifespan=lifespan, docs_url=None, redoc_url=None,
@@ -106,5 +116,5 @@ def run_queued(app: FastAPI, job_id: int | None = None) -> int:
     (``job_id``) or all of them; returns how many ran."""
     state: AppState = app.state.flightid
     if job_id is not None:
-        return int(run_one(state.factory, state.store, state.registry, job_id) is not None)
-    return drain(state.factory, state.store, state.registry)
+        return int(run_one(state.factory, state.store, state.registry, job_id, fanout=state.fanout) is not None)
+    return drain(state.factory, state.store, state.registry, state.fanout)

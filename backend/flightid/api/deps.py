@@ -33,6 +33,7 @@ class AppState:
     pool: WorkerPool | None = None  # the lifespan's worker processes (None before it starts)
     initial_admin_token: str | None = None
     """The first admin's API token when this start created it (shown once by ``flightid serve``)."""
+    fanout: Any = None  # where pipeline jobs run their per-point tasks (set by the lifespan; None: inline)
 
 
 def get_state(request: Request) -> AppState:

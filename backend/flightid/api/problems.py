@@ -24,8 +24,10 @@ from flightid.errors import FlightIdError, Problem
 
 MEDIA_TYPE = "application/problem+json"
 TYPE_BASE = "urn:flightid:problem:"
-STATUS_OF_CODE = {"file_too_large": 413, "too_many_entries": 413, "not_available": 501}
-"""FlightIdError codes whose HTTP status is not 422 (the input was understood but is unusable)."""
+STATUS_OF_CODE = {"file_too_large": 413, "too_many_entries": 413, "not_available": 501,
+                  "stored_file_corrupt": 500, "stored_file_missing": 500}
+"""FlightIdError codes whose HTTP status is not 422 (the input was understood but is unusable; or
+the service's own file store is damaged: 500)."""
 CODE_OF_STATUS = {400: "bad_request", 404: "not_found", 405: "method_not_allowed", 408: "request_timeout",
                   413: "body_too_large", 429: "rate_limited"}
 """The code of a Starlette/FastAPI HTTPException that carries none of its own."""

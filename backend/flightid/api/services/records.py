@@ -73,7 +73,7 @@ def store_files(session: Session, store: BlobStore, files: list[tuple[Path, str]
 def discard_new(store: BlobStore, created: set[str]) -> None:
     """Remove the blobs a failed upload created (never one stored before it)."""
     for sha in created:
-        store.path(sha).unlink(missing_ok=True)
+        store.delete(sha)
 
 
 def upload_record(state: AppState, session: Session, stream: BinaryIO, filename: str | None, *,
@@ -140,7 +140,7 @@ def _load(path: str, name: str, mapping: tuple[tuple[str, str], ...], units: tup
 def load_stored(state: AppState, row: models.Record) -> Record:
     """The stored record of a ``record`` row, read with the mapping and units of its upload."""
     opts = row.read_options or {}
-    return _load(str(state.store.path(row.file_sha256)), row.name,
+    return _load(str(state.store.read_path(row.file_sha256)), row.name,
                  tuple(sorted((opts.get("mapping") or {}).items())), tuple(sorted((opts.get("units") or {}).items())),
                  state.settings.hdf5_limits)
 
@@ -197,5 +197,5 @@ def delete_record(state: AppState, session: Session, record_id: int) -> None:
         session.delete(session.get(models.File, sha))
     session.commit()
     if remove_file and session.get(models.File, sha) is None:  # under the write lock: no upload re-adds it meanwhile
-        state.store.path(sha).unlink(missing_ok=True)
+        state.store.delete(sha)
     session.rollback()
