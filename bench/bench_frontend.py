@@ -95,7 +95,7 @@ def main() -> int:
     load = os.getloadavg()
     print(f"quick campaign, {args.runs} runs per cell, chromium headless 1280x800, localhost; "
           f"load average {load[0]:.1f} on {os.cpu_count()} CPUs at the end")
-    print(f"{'view':<10}{'CPU':>5}{'profile':>8}{'first paint':>13}{'first plot':>12}{'all drawn':>11}{'plotly kB':>11}  target")
+    print(f"{'view':<10}{'CPU':>5}{'profile':>8}{'first paint':>13}{'first plot':>12}{'all drawn':>11}{'bundle kB':>11}  target")
     med = lambda rs, k: statistics.median(r[k] for r in rs)  # noqa: E731
     for view, rate, cold, warm in rows:
         for label, rs in (("cold", cold), ("warm", warm)):
@@ -103,7 +103,7 @@ def main() -> int:
             verdict = "" if math.isnan(fp) or rate != 1.0 else ("ok" if fp <= TARGET_MS else f"{fp / TARGET_MS:.1f}x")
             print(f"{view:<10}{rate:>4.0f}x{label:>8}{med(rs, 'first_paint_ms'):>11.0f}ms"
                   f"{fp:>10.0f}ms{med(rs, 'done_ms'):>9.0f}ms{med(rs, 'plotly_kb'):>11.0f}  {verdict}")
-    print("(median ms from navigation start; 'first plot' NaN: the view draws none; plotly kB: transferred, 0 when cached)")
+    print("(median ms from navigation start; 'first plot' NaN: the view draws none; bundle kB: size of the Plotly.js body (from cache when warm))")
     return 0
 
 
