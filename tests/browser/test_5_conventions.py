@@ -108,14 +108,20 @@ def test_eigenvalue_maps_labelled_and_coloured_by_mode(page, live):
     tr = api(live, f"/api/dashboard/campaigns/{live.campaign_id}/trends")
     page.open(f"#/campaign/{live.campaign_id}/trends", "trends", timeout_ms=90_000)
     expected = {"longitudinal": {"phugoid", "short period"}, "lateral": {"Dutch roll", "roll", "spiral"}}
+
+    def named(names: set[str], axis: str) -> bool:
+        """Every family present; a pair that splits into real roots at some airspeed is named so
+        (``real root (short period, fast)``), never numbered."""
+        return expected[axis] <= names and all(n in expected[axis] or n.startswith("real root (") for n in names)
     for axis in ("longitudinal", "lateral"):
         modes = tr["eigenvalues"][axis]
-        assert {m["mode"] for m in modes} == expected[axis]
+        assert named({m["mode"] for m in modes}, axis), [m["mode"] for m in modes]
         fig = figure(page, f"plot-eigen-{axis}")
         assert [t["name"] for t in fig["traces"]] == [m["mode"] for m in modes]
         colours = [t["marker"]["color"] for t in fig["traces"]]
         assert len(set(colours)) == len(colours), colours  # one colour per mode
-        assert {a["text"].replace("<b>", "").replace("</b>", "") for a in fig["layout"]["annotations"]} == expected[axis]
+        labels = {a["text"].replace("<b>", "").replace("</b>", "") for a in fig["layout"]["annotations"]}
+        assert labels == {m["mode"] for m in modes}
         for t, m in zip(fig["traces"], modes):  # every root carries its airspeed
             assert t["mode"] == "markers+text" and t["text"] == [f"{k:.0f}" for k in m["kias"]]
         assert_legend_outside(fig, f"plot-eigen-{axis}")
