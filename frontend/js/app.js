@@ -79,7 +79,12 @@ async function route() {
   if (current?.cleanup) current.cleanup();
   current = null;
   delete document.body.dataset.ready;
+  // taken before the first await: a view that forwards (replace) starts a newer route while this
+  // one still runs, and only the newest may render or say it is ready
+  const token = Symbol(parsed?.view);
+  route.token = token;
   const user = await currentUser().catch(() => null);
+  if (route.token !== token) return;
   renderUser(user);
   if (!user && parsed?.view !== 'login') { toLogin(); return; }
   if (user && parsed?.view === 'login') parsed = { view: 'home', params: {} };
@@ -94,8 +99,6 @@ async function route() {
   renderNav(view, params.campaignId || (['upload', 'jobs'].includes(view) ? null : lastCampaign));
   main.replaceChildren(h('p', { class: 'muted' }, 'Loading…'));
   if (PLOT_VIEWS.has(view)) plotlyReady().catch(() => {});  // a failure is reported by the first plot
-  const token = Symbol(view);
-  route.token = token;
   try {
     const mod = await import(`./views/${view}.js`);
     if (route.token !== token) return;
