@@ -4,6 +4,7 @@ LOCKED``), and the workers of both services take part."""
 
 from __future__ import annotations
 
+import re
 import signal
 import subprocess
 import time
@@ -12,7 +13,7 @@ from pathlib import Path
 
 import httpx
 import pytest
-from apihelpers import free_port, start_serve
+from apihelpers import bearer, free_port, start_serve
 from sqlalchemy import create_engine, text
 
 N_JOBS = 20
@@ -39,16 +40,19 @@ def test_two_services_on_one_postgresql_claim_each_job_once(tmp_path, pg_url):
         for f in started:
             f.result()  # the first that did not start fails the test (the others are stopped below)
         bases = [f"http://127.0.0.1:{p}" for p in ports]
+        # whichever start created the admin printed its token once: both services accept it
+        logs = "".join((tmp_path / f"server{i}.log").read_text() for i in range(2))
+        auth = {"Authorization": "Bearer " + re.search(r"fid_[\w-]+", logs).group(0)}
         ids = []
         for k in range(N_JOBS):
-            body = {"kind": "sleep", "params": {"seconds": 0.4, "steps": 2, "k": k}}
-            r = httpx.post(f"{bases[k % 2]}/api/jobs", json=body, timeout=30)
+            body = {"kind": "sleep", "params": {"seconds": 0.4, "steps": 2, "nonce": k}}
+            r = httpx.post(f"{bases[k % 2]}/api/jobs", json=body, headers=auth, timeout=30)
             assert r.status_code == 202, r.text
             ids.append(r.json()["id"])
         assert len(set(ids)) == N_JOBS
         deadline = time.monotonic() + 180
         while time.monotonic() < deadline:
-            jobs = [httpx.get(f"{bases[0]}/api/jobs/{i}", timeout=30).json() for i in ids]
+            jobs = [httpx.get(f"{bases[0]}/api/jobs/{i}", headers=auth, timeout=30).json() for i in ids]
             if all(j["status"] in ("succeeded", "failed", "cancelled") for j in jobs):
                 break
             time.sleep(0.5)
@@ -59,7 +63,7 @@ def test_two_services_on_one_postgresql_claim_each_job_once(tmp_path, pg_url):
             workers = dict(conn.execute(text("SELECT id, worker FROM job")).all())
         engine.dispose()
         by_service = {parent_pid(int(w.rsplit(":", 1)[1])) for w in workers.values()}
-        logs = {i: httpx.get(f"{bases[1]}/api/jobs/{i}/log", timeout=30).text for i in ids}
+        logs = {i: httpx.get(f"{bases[1]}/api/jobs/{i}/log", headers=auth, timeout=30).text for i in ids}
         print({i: (j["status"], j["attempts"], workers[i]) for i, j in zip(ids, jobs)}, by_service)
         assert all(j["status"] == "succeeded" and j["attempts"] == 1 for j in jobs)
         assert all(logs[i].count("started") == 1 and logs[i].count("succeeded") == 1 for i in ids), logs
@@ -94,7 +98,7 @@ def test_flightid_worker_runs_the_jobs_of_an_api_without_workers(tmp_path, datab
                PYTHONPATH=os.pathsep.join([str(HERE), os.environ.get("PYTHONPATH", "")]))
     app = create_app(settings)
     log = tmp_path / "worker.log"
-    with TestClient(app) as client:
+    with TestClient(app, headers=bearer(app.state.flightid.initial_admin_token)) as client:
         ids = [client.post("/api/jobs", json={"kind": "count", "params": {"n": n}}).json()["id"] for n in range(3)]
         worker = subprocess.Popen([sys.executable, "-m", "flightid", "worker", "--data-dir", str(tmp_path / "w"),
                                    "--workers", "1"], env=env, stdout=log.open("wb"), stderr=subprocess.STDOUT)

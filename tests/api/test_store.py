@@ -10,7 +10,7 @@ import uuid
 from pathlib import Path
 
 import pytest
-from apihelpers import EXTRA, MAX_UPLOAD, Service, assert_problem, csv_text, upload_campaign
+from apihelpers import EXTRA, MAX_UPLOAD, Service, assert_problem, bearer, csv_text, upload_campaign
 from fastapi.testclient import TestClient
 
 from flightid.api.app import create_app
@@ -39,13 +39,13 @@ def test_blobs_are_shared_and_checked_on_every_read(tmp_path, store_url):
     here = BlobStore.open(tmp_path / "a", url, options)
     there = BlobStore.open(tmp_path / "b", url, options)  # another machine: its own cache
     content = csv_text(200).encode()
-    sha, size = here.put(scratch_file(here, content))
-    assert (sha, size) == sha256_file(here.path(sha)) and size == len(content)
+    sha, size, created = here.put(scratch_file(here, content))
+    assert created and (sha, size) == sha256_file(here.path(sha)) and size == len(content)
     assert here.remote.exists(sha) and not there.path(sha).exists()
     assert there.read_path(sha).read_bytes() == content  # fetched into its cache
     spawned = pickle.loads(pickle.dumps(here))  # as a worker process gets it
     assert spawned == here and spawned.read_path(sha).read_bytes() == content
-    assert here.put(scratch_file(here, content)) == (sha, size)  # stored once
+    assert here.put(scratch_file(here, content)) == (sha, size, False)  # stored once
 
     # damage the shared blob: a machine without a cached copy refuses it, by name
     fs, _ = here.remote._fs
@@ -90,7 +90,10 @@ def test_a_job_on_another_machine_reads_the_campaign_from_the_shared_store(tmp_p
         settings = Settings(data_dir=tmp_path / name, workers=0, extra_executors=EXTRA, max_upload_bytes=MAX_UPLOAD,
                             database_url=db, store_url=url, store_options=s3_server)
         app = create_app(settings)
-        services.append(Service(app, TestClient(app).__enter__(), settings.data_dir))
+        # the first start on the shared database made the admin: both services take its token
+        token = services[0].app.state.flightid.initial_admin_token if services else \
+            app.state.flightid.initial_admin_token
+        services.append(Service(app, TestClient(app, headers=bearer(token)).__enter__(), settings.data_dir))
     a, b = services
     try:
         campaign = upload_campaign(a.client)
