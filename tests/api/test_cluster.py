@@ -9,6 +9,7 @@ results."""
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import threading
@@ -63,7 +64,10 @@ def test_cluster_topology_without_docker_equals_the_embedded_run(quick_campaign,
         workers = set(cluster.workers(client))
         server = start_serve(tmp_path / "data", port, tmp_path / "server.log", workers=1, env=env)
         try:
-            with httpx.Client(base_url=f"http://127.0.0.1:{port}", timeout=120) as c:
+            # the new database's admin token, printed once by serve
+            token = re.search(r"fid_[\w-]+", (tmp_path / "server.log").read_text()).group(0)
+            with httpx.Client(base_url=f"http://127.0.0.1:{port}", timeout=120,
+                              headers={"Authorization": f"Bearer {token}"}) as c:
                 up = c.post("/api/campaigns/upload",
                             files={"files": ("quick.zip", zip_folder(quick_campaign.parent), "application/zip")})
                 assert up.status_code == 201, up.text
