@@ -231,15 +231,21 @@ def _run_point(task: PointTask) -> PointOutcome:
         if axis == "longitudinal" and task.lss is not None:
             # Eq. 11 evaluated with the identified derivatives (the constrained values)
             out.speed_derivatives = {k: result.values[k] for k in ("Xu", "Zu", "Mu") if k in result.values}
-    if task.last == "identify":
-        return out
+    if task.last != "identify":
+        _verify_point(task, stage, sink, result, pm, pm_id, loading)
+    return out
+
+
+def _verify_point(task: PointTask, stage: Any, sink: dict[str, Any], result: Any, pm: dict[str, Any],
+                  pm_id: str, loading: str) -> None:
+    """VERIFY of one point model on its test point's doublets (either path)."""
+    run, tp, axis = task.run, task.test_point, task.axis
     with stage("verify"):
         try:
             names = doublets_for(run, tp, loading, axis)
             pm["verification"] = verification_dict(result.model, run, names, task.corrections)
         except Exception as err:  # noqa: BLE001
             _failure(sink, run, pm_id, tp, loading, axis, "verify", err)
-    return out
 
 
 def _transient_point(task: PointTask, out: PointOutcome, stage: Any, sink: dict[str, Any], choice: MethodChoice,
@@ -265,14 +271,8 @@ def _transient_point(task: PointTask, out: PointOutcome, stage: Any, sink: dict[
             _failure(sink, run, pm_id, tp, loading, axis, "identify", err)
             return out
         out.point_model = pm
-    if task.last == "identify":
-        return out
-    with stage("verify"):
-        try:
-            names = doublets_for(run, tp, loading, axis)
-            pm["verification"] = verification_dict(result.model, run, names, task.corrections)
-        except Exception as err:  # noqa: BLE001
-            _failure(sink, run, pm_id, tp, loading, axis, "verify", err)
+    if task.last != "identify":
+        _verify_point(task, stage, sink, result, pm, pm_id, loading)
     return out
 
 

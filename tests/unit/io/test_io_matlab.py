@@ -9,6 +9,7 @@ import h5py
 import numpy as np
 import pytest
 import scipy.io
+from test_io_campaign import MANIFEST  # the campaign of the manifest tests
 
 from flightid.errors import FlightIdError
 from flightid.io.campaign import load_campaign
@@ -87,25 +88,7 @@ def test_mat_errors_name_the_file_and_channel(tmp_path: Path) -> None:
 
 def test_a_campaign_lists_a_mat_record(tmp_path: Path) -> None:
     scipy.io.savemat(tmp_path / "r.mat", {"t": T, **DATA, "units": FILE_UNITS})
-    (tmp_path / "campaign.toml").write_text("""
-[aircraft]
-wing_area_ft2 = 300.0
-span_ft = 30.0
-chord_ft = 11.32
-[[loading]]
-name = "heavy"
-weight_lb = 27387
-xcg_in = 324.9
-zcg_in = 93.2
-ixx_slugft2 = 10773.3
-iyy_slugft2 = 73354.0
-izz_slugft2 = 91638.0
-ixz_slugft2 = 228.7
-[[test_point]]
-id = "TP3"
-alt_ft = 20000
-kias = 300
-loading = "heavy"
+    (tmp_path / "campaign.toml").write_text(MANIFEST.split("[[record]]")[0] + """
 [[record]]
 file = "r.mat"
 test_point = "TP3"
