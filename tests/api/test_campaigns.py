@@ -158,3 +158,69 @@ def test_campaign_size_limits(tmp_path):
                        413, "file_too_large")
         assert svc.count("campaign") == 1 and svc.tmp_leftovers() == []
     app.state.flightid.engine.dispose()
+
+
+def test_every_problem_of_an_upload_in_one_answer(service):
+    """Missing files, an unreadable record and a record without a channel its maneuver needs
+    are all reported at once, with the true count and no server path."""
+    files = campaign_files()
+    names = [manifest_text([f"records/gone_{i}.csv" for i in range(5)] + list(files)[1:])]
+    broken = dict(files, **{"campaign.toml": names[0],
+                            "records/tp3_doublet_2.csv": "time [s],q [deg/s]\n0.0,1.0\n0.0,2.0\n0.1,3\n"})
+    lacking = csv_text(400, name="tp3_doublet_1").splitlines()
+    header = next(line for line in lacking if line.startswith("time")).split(",")
+    drop = header.index("de [deg]")
+    broken["records/tp3_doublet_1.csv"] = "\n".join(
+        line if line.startswith("#") else ",".join(v for j, v in enumerate(line.split(",")) if j != drop)
+        for line in lacking) + "\n"
+    r = service.client.post("/api/campaigns/upload", files={"files": ("c.zip", campaign_zip(broken))})
+    body = assert_problem(r, 422, "missing_file")
+    codes = [p["code"] for p in body["problems"]]
+    assert codes.count("missing_file") == 5 and "time_not_increasing" in codes and "missing_channel" in codes
+    assert body["count"] == len(body["problems"]) == 7
+    assert body["detail"].startswith("7 problems: 5 x missing_file (records/gone_0.csv, records/gone_1.csv, "
+                                     "records/gone_2.csv and 2 more)")
+    assert str(service.data_dir) not in r.text and "/tmp/" not in r.text
+    assert service.count("campaign") == 0 and service.stored_files() == [] and service.tmp_leftovers() == []
+
+
+def test_a_record_uploaded_on_its_own_joins_a_test_point_and_the_next_job(service):
+    campaign = upload_campaign(service.client)
+    first = service.client.post("/api/jobs", json={"kind": "validate", "campaign_id": campaign["id"]}).json()
+    up = service.client.post("/api/records", files={"file": ("flight 12 pitch.csv", csv_text(800, name="f12_pitch"))})
+    assert up.status_code == 201, up.text
+    rec = up.json()["records"][0]
+    assert rec["campaign_id"] is None and rec["path"] is None
+    url = f"/api/campaigns/{campaign['id']}/records"
+    # refused, nothing changes: a test point the manifest does not have, a record lacking a channel
+    body = assert_problem(service.client.post(url, json={"record_id": rec["id"], "test_point": "TP9",
+                                                         "maneuver": "doublet", "axis": "pitch"}), 422, "unknown_test_point")
+    assert body["field"] == "test_point"
+    body = assert_problem(service.client.post(url, json={"record_id": rec["id"], "test_point": "TP3",
+                                                         "maneuver": "doublet", "axis": "pitch", "excited_input": "dt"}),
+                          422, "missing_channel")
+    assert body["channel"] == "dt"
+    assert_problem(service.client.post(url, json={"record_id": rec["id"], "test_point": "TP3", "maneuver": "loop",
+                                                  "axis": "pitch"}), 422, "invalid_request")
+    assert service.client.get(f"/api/campaigns/{campaign['id']}").json()["files"] == campaign["files"]
+
+    r = service.client.post(url, json={"record_id": rec["id"], "test_point": "TP3", "maneuver": "doublet",
+                                       "axis": "pitch", "excited_input": "de"})
+    assert r.status_code == 200, r.text
+    detail = r.json()
+    attached = next(x for x in detail["records"] if x["id"] == rec["id"])
+    assert attached["path"].startswith("records/attached/") and attached["path"].endswith("-flight 12 pitch.csv")
+    assert attached["test_point"] == "TP3" and attached["maneuver"] == "doublet"
+    assert detail["files"][attached["path"]] == rec["file_sha256"]
+    assert detail["manifest_sha256"] != campaign["manifest_sha256"] and detail["test_points"][0]["n_records"] == 3
+    manifest = (service.data_dir / "files").rglob(detail["manifest_sha256"][2:])
+    text = next(p for p in manifest if p.is_file()).read_text()
+    assert attached["path"] in text and 'name = "f12_pitch"' in text
+    assert_problem(service.client.post(url, json={"record_id": rec["id"], "test_point": "TP3", "maneuver": "doublet",
+                                                  "axis": "pitch"}), 409, "already_attached")
+    # the next job reads the new manifest and the attached record; the earlier one is not reused
+    job = service.client.post("/api/jobs", json={"kind": "validate", "campaign_id": campaign["id"]}).json()
+    assert job["id"] != first["id"] and job["input_hashes"] == detail["files"]
+    service.drain()
+    done = service.client.get(f"/api/jobs/{job['id']}").json()
+    assert done["status"] == "succeeded" and done["result"] == {"ok": True, "problems": []}

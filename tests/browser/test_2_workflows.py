@@ -108,3 +108,40 @@ def test_stale_page_gets_412_and_is_told(page, live):
         c.post(f"/api/point-models/{pm['id']}/review", headers={"If-Match": etag},
                json={"decision": "accept", "note": "ok after all"}).raise_for_status()
     assert [e for e in page.errors if "status of 412" not in e] == []
+
+
+def test_a_record_uploaded_alone_is_attached_to_a_test_point_in_the_ui(page, live):
+    """A record outside any manifest is marked so, and the attach form puts it into the
+    campaign's manifest (the next pipeline job's inputs), refusing first what does not fit."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "api"))
+    from apihelpers import campaign_files, campaign_zip, csv_text
+
+    with live.client() as c:
+        r = c.post("/api/campaigns/upload", files={"files": ("small.zip", campaign_zip(campaign_files(1), "small"))},
+                   data={"name": "attach demo"})
+        assert r.status_code == 201, r.text
+        campaign = r.json()
+        r = c.post("/api/records", files={"file": ("loose pitch.csv", csv_text(600, name="loose_pitch"))})
+        assert r.status_code == 201, r.text
+        rec = r.json()["records"][0]
+    page.open(f"#/campaign/{campaign['id']}/records/{rec['id']}", "records")
+    assert page.page.locator("#loose-record-list a", has_text="loose_pitch").count() == 1
+    page.page.wait_for_selector("#attach-panel")
+    page.page.select_option("#attach-maneuver", "doublet")
+    page.page.select_option("#attach-axis", "pitch")
+    page.page.fill("#attach-excited-input", "dt")  # not in the record: refused, nothing changes
+    page.page.click("#attach-record")
+    page.page.wait_for_selector("#attach-status .problem:has-text('missing_channel')", timeout=20_000)
+    page.page.fill("#attach-excited-input", "de")
+    page.page.click("#attach-record")
+    page.page.wait_for_selector("#attach-ok", timeout=20_000)
+    page.wait_view("records")
+    assert "TP3" in page.page.locator("#attach-ok").text_content()
+    with live.client() as c:
+        detail = c.get(f"/api/campaigns/{campaign['id']}").json()
+    path = next(x["path"] for x in detail["records"] if x["id"] == rec["id"])
+    assert path.startswith("records/attached/") and detail["files"][path] == rec["file_sha256"]
+    assert [e for e in page.errors if "status of 422" not in e] == []

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import logging
 import re
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from http import HTTPStatus
 from pathlib import Path
 from typing import Any
@@ -100,8 +100,27 @@ def _hide_in(value: Any, hide: Callable[[str], str]) -> Any:
 
 def from_flightid_error(err: FlightIdError, hide: Callable[[str], str] | None = None) -> JSONResponse:
     status = STATUS_OF_CODE.get(err.code, 422)
-    detail = err.problem.message if len(err.problems) == 1 else f"{len(err.problems)} problems: {err}"
-    return problem(status, err.code, detail, problems=err.problems, hide=hide)
+    detail = err.problem.message if len(err.problems) == 1 else summarize(err.problems)
+    return problem(status, err.code, detail, problems=err.problems, hide=hide, count=len(err.problems))
+
+
+def summarize(problems: Sequence[Problem], shown: int = 3) -> str:
+    """One line for many problems: the true count, then per code how many and where the first
+    ``shown`` are ("113 x missing_file (records/a.csv, records/b.csv, records/c.csv and 110
+    more)"), so a campaign with every file missing reads as one finding, not a page of them.
+    The full list stays in the document's ``problems``."""
+    by_code: dict[str, list[Problem]] = {}
+    for p in problems:
+        by_code.setdefault(p.code, []).append(p)
+    parts = []
+    for code, group in by_code.items():
+        if len(group) == 1:
+            parts.append(str(group[0]))
+            continue
+        places = [p.file or p.field or p.channel or "?" for p in group]
+        more = f" and {len(group) - shown} more" if len(group) > shown else ""
+        parts.append(f"{len(group)} x {code} ({', '.join(places[:shown])}{more})")
+    return f"{len(problems)} problems: " + "; ".join(parts)
 
 
 def install(app: FastAPI, data_dir: Path, busy_retry_after_s: int = 2) -> None:

@@ -57,6 +57,7 @@ class ProblemOut(BaseModel):
     channel: str | None = None
     field: str | None = None
     problems: list[dict[str, Any]] | None = Field(None, description="every problem when there are several")
+    count: int | None = Field(None, description="how many problems the input has (all found in one pass)")
 
 
 def check_json_value(value: Any, field: str, max_depth: int = MAX_JSON_DEPTH) -> None:
@@ -78,6 +79,27 @@ def check_json_value(value: Any, field: str, max_depth: int = MAX_JSON_DEPTH) ->
 
 class CampaignCreate(In):
     name: str = Field(min_length=1, max_length=200)
+
+
+class RecordAttach(In):
+    """A stored record put into a campaign's manifest, so the next pipeline job uses it."""
+
+    record_id: int = Field(ge=1, le=MAX_ID, description="a record uploaded with POST /api/records")
+    test_point: str = Field(min_length=1, max_length=100, description="a test point of the manifest")
+    maneuver: str = Field(max_length=20, description="the maneuver vocabulary of docs/formats.md")
+    axis: str = Field(max_length=20, description="pitch, roll, yaw, throttle, flaperon or none")
+    excited_input: str | None = Field(None, max_length=20, description="the surface or reference excited "
+                                      "(sweeps need it): de, da, dr, ...")
+    validation: bool = Field(False, description="a validation record of the stitched model (docs/formats.md)")
+
+    @field_validator("maneuver", "axis")
+    @classmethod
+    def _known(cls, value: str, info: Any) -> str:
+        from flightid.io.records import AXES, MANEUVERS
+        known = MANEUVERS if info.field_name == "maneuver" else AXES
+        if value not in known:
+            raise ValueError(f"{value!r} is not one of {', '.join(known)}")
+        return value
 
 
 class FileOut(Out):

@@ -598,12 +598,8 @@ def load_campaign(path: str | os.PathLike[str], *, check_files: bool = True,
     return campaign
 
 
-def _record_problems(campaign: Campaign, index: int, entry: RecordEntry) -> list[Problem]:
-    """Read one record and check it has the channels its maneuver needs."""
-    try:
-        record = campaign.load_record(entry)
-    except FlightIdError as err:
-        return err.problems
+def _channel_problems(index: int, entry: RecordEntry, record: Record) -> list[Problem]:
+    """The channels the maneuver of ``entry`` needs that ``record`` lacks."""
     where = f"record[{index}]"
     need = list(REQUIRED_CHANNELS[entry.maneuver].get(entry.axis, ()))
     excited = entry.excited_input or record.metadata.get("excited_input")
@@ -618,6 +614,46 @@ def _record_problems(campaign: Campaign, index: int, entry: RecordEntry) -> list
                     field=where) for ch in dict.fromkeys(need) if ch not in record]
 
 
+def check_records(campaign: Campaign, *, limits: Hdf5Limits | None = None
+                  ) -> tuple[dict[int, Record], list[Problem]]:
+    r"""Read every record of ``campaign`` once and judge it: the records that are usable, by
+    their position in ``campaign.records`` (from 1), and the problems of all the others at once
+    (file missing or outside the manifest's folder, unreadable, a channel its maneuver needs
+    absent), so one pass reports everything (docs/formats.md).
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from flightid.io.campaign import check_records, load_campaign
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> _ = (d / "campaign.toml").write_text(
+    ...     '[aircraft]\nname = "x"\nwing_area_ft2 = 300\nspan_ft = 30\nchord_ft = 11\n'
+    ...     '[[loading]]\nname = "heavy"\nweight_lb = 20000\n'
+    ...     'xcg_in = 300\nzcg_in = 0\nixx_slugft2 = 1\niyy_slugft2 = 1\nizz_slugft2 = 1\nixz_slugft2 = 0\n'
+    ...     '[[test_point]]\nid = "TP1"\nalt_ft = 1000\nkias = 200\nloading = "heavy"\n'
+    ...     '[[record]]\nfile = "a.csv"\ntest_point = "TP1"\nmaneuver = "doublet"\naxis = "pitch"\n')
+    >>> records, problems = check_records(load_campaign(d / "campaign.toml", check_files=False))
+    >>> records, [str(p.code) for p in problems]
+    ({}, ['missing_file'])
+    """
+    records: dict[int, Record] = {}
+    problems = campaign.missing_files()
+    absent = {p.field for p in problems}
+    for i, entry in enumerate(campaign.records, 1):
+        if f"record[{i}].file" in absent:
+            continue
+        try:
+            record = campaign.load_record(entry, limits=limits)
+        except FlightIdError as err:
+            problems += err.problems
+            continue
+        lacking = _channel_problems(i, entry, record)
+        problems += lacking
+        if not lacking:
+            records[i] = record
+    return records, problems
+
+
 def validate_campaign(path: str | os.PathLike[str], *, mapping: Mapping[str, str] | None = None,
                       units: Mapping[str, str] | None = None) -> list[Problem]:
     """Every problem of a campaign at once: manifest, files, unreadable records, channels.
@@ -625,13 +661,13 @@ def validate_campaign(path: str | os.PathLike[str], *, mapping: Mapping[str, str
     campaign, problems = _read_manifest(Path(path), mapping, units)
     if campaign is None:
         return problems
-    missing = campaign.missing_files()
-    problems += missing
-    absent = {p.field for p in missing}
-    for i, entry in enumerate(campaign.records, 1):
-        if f"record[{i}].file" not in absent:
-            problems += _record_problems(campaign, i, entry)
-    return problems
+    return problems + check_records(campaign)[1]
+
+
+def read_manifest(path: str | os.PathLike[str]) -> tuple[Campaign | None, list[Problem]]:
+    """The manifest at ``path`` without its record files, and every problem of the manifest
+    itself (None when it cannot be read at all); :func:`load_campaign` raises them instead."""
+    return _read_manifest(Path(path))
 
 
 # --- writing -----------------------------------------------------------------------------------

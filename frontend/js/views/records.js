@@ -1,6 +1,6 @@
 // View 3, record browser: stacked time histories of one record with linked zoom (Figs. 4, 14).
-import { get } from '../api.js';
-import { fmt, h } from '../dom.js';
+import { ApiError, can, currentUser, get, request } from '../api.js';
+import { fmt, h, problemBox } from '../dom.js';
 import { PALETTE, plot, stackedLayout, yref } from '../plots.js';
 
 // Panels in the order of the paper's time-history figures; channels not listed go to "Other".
@@ -31,21 +31,32 @@ export function panelsOf(channels) {
 // angles, accelerations); the picker adds any other channel.
 const DEFAULT = /^(dlon|dlat|dped|de|da|dr|p|q|r|alpha|beta|ax|ay|az)$/;
 
-export async function render(root, { campaignId, recordId, tp, ch }) {
-  const records = await get(`/api/records?campaign_id=${campaignId}&limit=1000`);
+export async function render(root, { campaignId, recordId, tp, ch, attached }) {
+  const [records, everything, user] = await Promise.all([get(`/api/records?campaign_id=${campaignId}&limit=1000`),
+    get('/api/records?limit=1000'), currentUser()]);
+  // records uploaded on their own (no campaign) can be attached here too
+  const loose = everything.filter(r => r.campaign_id === null);
   const shown = tp ? records.filter(r => r.test_point === tp) : records;
-  const rec = records.find(r => r.id === recordId) || shown[0];
+  const rec = records.find(r => r.id === recordId) || loose.find(r => r.id === recordId) || shown[0];
   const q = tp ? `?tp=${encodeURIComponent(tp)}` : '';
+  const item = r => h('li', {}, h('a', {
+    href: `#/campaign/${campaignId}/records/${r.id}${q}`, 'aria-current': rec && r.id === rec.id ? 'true' : null,
+  }, h('span', {}, r.name), h('span', { class: 'muted' }, `${r.test_point || ''} ${r.maneuver || ''}`),
+  r.path === null ? h('span', { class: 'badge pending', title: 'not in the manifest: the pipeline does not use it' }, 'not in manifest') : null));
   root.append(h('h1', { id: 'title-records' }, 'Record browser'),
     h('div', { class: 'row' },
       h('nav', { class: 'side', 'aria-label': 'Records' },
         tp ? h('p', {}, `Test point ${tp} · `, h('a', { href: `#/campaign/${campaignId}/records${rec ? '/' + rec.id : ''}` }, 'all records')) : null,
-        h('ul', { class: 'list', id: 'record-list' }, shown.map(r => h('li', {}, h('a', {
-          href: `#/campaign/${campaignId}/records/${r.id}${q}`, 'aria-current': rec && r.id === rec.id ? 'true' : null,
-        }, h('span', {}, r.name), h('span', { class: 'muted' }, `${r.test_point || ''} ${r.maneuver || ''}`)))))),
+        h('ul', { class: 'list', id: 'record-list' }, shown.map(item)),
+        loose.length ? h('h2', { class: 'small' }, 'Records in no campaign') : null,
+        loose.length ? h('ul', { class: 'list', id: 'loose-record-list' }, loose.map(item)) : null),
       h('div', { class: 'grow', id: 'record-main' })));
   const main = root.querySelector('#record-main');
   if (!rec) { main.append(h('p', {}, 'No records in this campaign yet.')); return; }
+  if (rec.path === null && can(user, 'engineer')) main.append(await attachPanel(campaignId, rec));
+  if (attached && rec.path !== null) {
+    main.append(h('div', { class: 'success', id: 'attach-ok' }, `Attached to ${rec.test_point} as ${rec.path}: the next pipeline job uses it.`));
+  }
   const all = Object.keys(rec.channels);
   const chosen = ch ? ch.split(',').filter(c => all.includes(c)) : all.filter(c => DEFAULT.test(c));
   const names = chosen.length ? chosen : all.slice(0, 6);
@@ -75,4 +86,45 @@ export async function render(root, { campaignId, recordId, tp, ch }) {
       hovertemplate: `${name}: %{y:.4g} ${ch.unit}<br>t = %{x:.2f} s<extra></extra>` });
   }));
   await plot(document.getElementById('plot-timehistory'), traces, layout, `record-${rec.name}`);
+}
+
+// A record outside the manifest is never read by a pipeline job: this puts it into the
+// campaign's manifest as a record of one of its test points (POST /api/campaigns/{id}/records).
+const MANEUVERS = ['doublet', '3211', 'multistep', 'pulse', 'sweep', 'multisine', 'lss', 'shss', 'trim', 'other'];
+const AXES = ['pitch', 'roll', 'yaw', 'throttle', 'flaperon', 'none'];
+
+async function attachPanel(campaignId, rec) {
+  const campaign = await get(`/api/campaigns/${campaignId}`);
+  const meta = rec.metadata || {};
+  const select = (id, label, values, chosen) => h('select', { id, 'aria-label': label },
+    values.map(v => h('option', { value: v, selected: v === chosen ? true : null }, v)));
+  const tpSel = select('attach-test-point', 'test point', campaign.test_points.map(t => t.id), rec.test_point || meta.test_point);
+  const man = select('attach-maneuver', 'maneuver', MANEUVERS, rec.maneuver || meta.maneuver);
+  const ax = select('attach-axis', 'axis', AXES, rec.axis || meta.axis);
+  const excited = h('input', { id: 'attach-excited-input', value: meta.excited_input || '', placeholder: 'de, da, dr…', 'aria-label': 'excited input', size: 8 });
+  const validation = h('input', { type: 'checkbox', id: 'attach-validation' });
+  const button = h('button', { id: 'attach-record' }, 'Attach to test point');
+  const status = h('div', { id: 'attach-status', 'aria-live': 'polite' });
+  button.addEventListener('click', async () => {
+    button.disabled = true;
+    status.replaceChildren(h('p', {}, 'Checking the record against the manifest…'));
+    const body = { record_id: rec.id, test_point: tpSel.value, maneuver: man.value, axis: ax.value, validation: validation.checked };
+    if (excited.value.trim()) body.excited_input = excited.value.trim();
+    try {
+      await request(`/api/campaigns/${campaignId}/records`, { method: 'POST', json: body });
+      location.hash = `#/campaign/${campaignId}/records/${rec.id}?attached=1`;
+    } catch (err) {
+      if (!(err instanceof ApiError)) throw err;
+      status.replaceChildren(problemBox(err, 'Not attached'));
+      button.disabled = false;
+    }
+  });
+  return h('div', { class: 'panel', id: 'attach-panel' },
+    h('h2', {}, 'Not in the manifest'),
+    h('p', {}, rec.campaign_id === null ? 'This record belongs to no campaign. ' : '',
+      'Pipeline jobs read only the records of the campaign\'s manifest. Attach this one to a test point and the next pipeline job uses it.'),
+    campaign.test_points.length ? h('div', { class: 'toolbar' }, h('label', {}, 'Test point ', tpSel), h('label', {}, 'Maneuver ', man),
+      h('label', {}, 'Axis ', ax), h('label', {}, 'Excited input ', excited), h('label', {}, validation, ' validation record'), button)
+      : h('p', { class: 'muted' }, 'This campaign has no manifest with test points yet: upload the campaign first.'),
+    status);
 }

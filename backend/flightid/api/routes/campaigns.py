@@ -8,12 +8,13 @@ from fastapi import APIRouter, File, Form, Request, UploadFile
 
 from flightid.api.deps import IdempotencyKey, ReadDb, State, WriteDb
 from flightid.api.params import IdPath
-from flightid.api.problems import ApiError
+from flightid.api.problems import ApiError, responses
 from flightid.api.schemas import (
     CampaignCreate,
     CampaignDetail,
     CampaignOut,
     CampaignUploadOut,
+    RecordAttach,
 )
 from flightid.api.services import campaigns as svc
 from flightid.api.services.idempotency import respond
@@ -58,3 +59,11 @@ def list_campaigns(db: ReadDb) -> list[CampaignOut]:
 def get_campaign(campaign_id: IdPath, db: ReadDb) -> CampaignDetail:
     """The overview: test points with records and point-model review status, records, jobs."""
     return svc.campaign_detail(db, campaign_id)
+
+
+@router.post("/{campaign_id:int}/records", response_model=CampaignDetail, responses=responses(404, 409, 422))
+def attach_record(campaign_id: IdPath, body: RecordAttach, state: State, db: WriteDb) -> CampaignDetail:
+    """Put a stored record (POST /api/records) into the campaign's manifest as a record of a
+    test point; the next pipeline job uses it. Refused (nothing changes) when the test point is
+    not the manifest's or the record lacks a channel its maneuver needs."""
+    return svc.attach_record(state, db, campaign_id, body)

@@ -23,6 +23,7 @@ from flightid.api.schemas import (
     CampaignDetail,
     CampaignOut,
     CampaignUploadOut,
+    RecordAttach,
     TestPointOverview,
 )
 from flightid.api.services.jobs import job_out
@@ -38,7 +39,8 @@ from flightid.db import models
 from flightid.db.session import read_session
 from flightid.db.store import sha256_file
 from flightid.errors import FlightIdError
-from flightid.io.campaign import Campaign, load_campaign
+from flightid.io.campaign import Campaign, RecordEntry, check_records, read_manifest, write_campaign
+from flightid.io.paths import safe_name
 from flightid.io.records import Hdf5Limits, open_hdf5, sniff_format
 
 MANIFEST = "campaign.toml"
@@ -160,9 +162,12 @@ def upload_campaign(state: AppState, session: Session, parts: Sequence[tuple[str
         manifest = _find_manifest(root) or _embedded_manifest(root, uploaded, limits)
         if manifest is None:
             raise FlightIdError("missing_manifest", f"no {MANIFEST} among the uploaded files")
-        campaign = load_campaign(manifest, check_files=False)
+        campaign, problems = read_manifest(manifest)
+        if campaign is None:
+            raise FlightIdError.from_problems(problems)
         campaign.located = _locate(campaign, uploaded)
-        if problems := campaign.missing_files():
+        readable, record_problems = check_records(campaign, limits=limits)
+        if problems := problems + record_problems:  # every problem of the upload in one answer
             raise FlightIdError.from_problems(problems)
         rel_files = {manifest.relative_to(campaign.root).as_posix(): manifest}
         rel_files |= {entry.file: campaign.record_path(entry) for entry in campaign.records}
@@ -172,7 +177,7 @@ def upload_campaign(state: AppState, session: Session, parts: Sequence[tuple[str
             same = _stored(reader, wanted)
         if same is not None:
             return 200, same
-        loaded = [(entry, campaign.load_record(entry, limits=limits)) for entry in campaign.records]
+        loaded = [(entry, readable[i]) for i, entry in enumerate(campaign.records, 1)]
         summary = _summary(campaign) | {"manifest": manifest.relative_to(campaign.root).as_posix()}
         paths = {p.resolve(): p for p in rel_files.values()}
         media = [(p, "application/toml" if p == manifest else MEDIA_TYPES[sniff_format(p)]) for p in paths.values()]
@@ -229,3 +234,73 @@ def campaign_detail(session: Session, campaign_id: int) -> CampaignDetail:
     return CampaignDetail(**base.model_dump(), aircraft=summary.get("aircraft", {}), loadings=summary.get("loadings", []),
                           test_points=list(tps.values()), records=[record_out(r) for r in records],
                           jobs=[job_out(j) for j in jobs], review_counts=dict(Counter(p.status for p in newest.values())))
+
+
+ATTACHED = "records/attached"
+"""Where an attached record's file goes in the campaign's folder."""
+
+
+def attach_record(state: AppState, session: Session, campaign_id: int, body: RecordAttach) -> CampaignDetail:
+    """Put a stored record into the campaign's manifest as a record of ``body.test_point``, so
+    the next pipeline job reads it: a new manifest version (its own blob; the old one stays for
+    the jobs that used it) and the record's file among the campaign's files under
+    ``records/attached/``. Checked as an upload is, before anything changes: the test point is
+    the manifest's, the record has the channels its maneuver needs (422 naming them); a record
+    of another campaign, or one already in this manifest, is a 409."""
+    row = session.scalar(select(models.Campaign).where(models.Campaign.id == campaign_id).with_for_update())
+    if row is None:
+        raise ApiError(404, "not_found", f"campaign {campaign_id} does not exist")
+    rec = session.get(models.Record, body.record_id)
+    if rec is None:
+        raise ApiError(404, "not_found", f"record {body.record_id} does not exist", field="record_id")
+    if rec.campaign_id not in (None, campaign_id):
+        raise ApiError(409, "record_in_other_campaign", f"record {rec.id} belongs to campaign {rec.campaign_id}",
+                       field="record_id")
+    if rec.campaign_id == campaign_id and rec.path is not None:
+        raise ApiError(409, "already_attached", f"record {rec.id} is already the manifest's {rec.path!r}",
+                       field="record_id")
+    files = dict(row.files or {})
+    manifest_rel = (row.summary or {}).get("manifest")
+    if not manifest_rel or manifest_rel not in files:
+        raise ApiError(409, "no_manifest", f"campaign {campaign_id} has no manifest: upload the campaign "
+                       "(campaign.toml with its records) first", field="campaign_id")
+    file_row = session.get(models.File, rec.file_sha256)
+    original = PurePosixPath((file_row.original_name if file_row else None) or f"{rec.name}.csv").name
+    rel = f"{ATTACHED}/{rec.file_sha256[:12]}-{safe_name(original, field='record_id')}"
+    options = rec.read_options or {}
+    entry = RecordEntry(file=rel, test_point=body.test_point, maneuver=body.maneuver, axis=body.axis,
+                        excited_input=body.excited_input, name=rec.name,
+                        mapping=options.get("mapping") or None, units=options.get("units") or None,
+                        extra={"validation": True} if body.validation else {})
+    with scratch(state.store) as tmp:
+        folder = state.store.materialize({manifest_rel: files[manifest_rel], rel: rec.file_sha256}, tmp / "c")
+        campaign, problems = read_manifest(folder / manifest_rel)
+        if campaign is None or problems:
+            raise ApiError(409, "bad_manifest", f"the stored manifest of campaign {campaign_id} does not read")
+        if body.test_point not in campaign.test_points:
+            raise ApiError(422, "unknown_test_point", f"test point {body.test_point!r} is not in the manifest "
+                           f"(it has {', '.join(campaign.test_points)})", field="test_point")
+        if any(e.file == rel and e.name == rec.name for e in campaign.records):
+            raise ApiError(409, "already_attached", f"record {rec.id} is already in the manifest as {rel!r}",
+                           field="record_id")
+        _, problems = check_records(dataclasses.replace(campaign, records=[entry]),
+                                    limits=state.settings.hdf5_limits)
+        if problems:
+            raise FlightIdError.from_problems(problems)
+        campaign.records.append(entry)
+        manifest = write_campaign(campaign, folder / manifest_rel)
+        hashes, created = store_files(session, state.store, [(manifest, "application/toml")])
+        try:
+            session.flush()  # the new manifest's file row before the campaign refers to it
+            files |= {manifest_rel: hashes[manifest], rel: rec.file_sha256}
+            row.files, row.manifest_sha256 = files, hashes[manifest]
+            row.summary = _summary(campaign) | {"manifest": manifest_rel}
+            meta = dict(rec.meta or {}) | campaign.entry_metadata(entry)
+            rec.campaign_id, rec.path, rec.meta = campaign_id, rel, meta
+            rec.test_point, rec.maneuver, rec.axis = body.test_point, body.maneuver, body.axis
+            session.commit()
+        except BaseException:
+            session.rollback()
+            discard_new(state.store, created)
+            raise
+    return campaign_detail(session, campaign_id)
