@@ -68,6 +68,21 @@ def test_validate_ok(campaign: Path, capsys: pytest.CaptureFixture[str]) -> None
     assert out.count("\n") == 1 and "valid: 1 records, 1 test points, 1 loadings" in out
 
 
+def test_validate_reads_each_record_once(campaign: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from flightid.io.campaign import Campaign
+
+    reads: list[str] = []
+    original = Campaign.load_record
+
+    def counted(self, entry, **kw):
+        reads.append(entry.file)
+        return original(self, entry, **kw)
+
+    monkeypatch.setattr(Campaign, "load_record", counted)
+    assert main(["validate", str(campaign)]) == 0
+    assert len(reads) == len(set(reads)) == 1
+
+
 def test_validate_problems(campaign: Path, capsys: pytest.CaptureFixture[str]) -> None:
     campaign.write_text(MANIFEST.replace('loading = "heavy"', 'loading = "nope"')
                         + '\n[[record]]\nfile = "gone.csv"\nmaneuver = "trim"\n')

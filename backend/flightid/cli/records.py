@@ -79,19 +79,20 @@ def _register_validate(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
-    from flightid.io.campaign import load_campaign, validate_campaign
+    from flightid.io.campaign import check_records, read_manifest
     from flightid.io.records import record_warnings
 
     opts = read_options(args)
-    problems = validate_campaign(args.campaign, mapping=opts["mapping"], units=opts["units"])
-    if problems:
+    c, problems = read_manifest(args.campaign, mapping=opts["mapping"], units=opts["units"])
+    records, record_problems = check_records(c) if c is not None else ({}, [])
+    problems += record_problems  # every record is read once, for its problems and its warnings
+    if problems or c is None:
         for problem in problems:
             print(f"flightid validate: {problem}", file=sys.stderr)
         print(f"flightid validate: {args.campaign}: {len(problems)} problem(s)", file=sys.stderr)
         return 2
-    c = load_campaign(args.campaign, mapping=opts["mapping"], units=opts["units"])
-    for entry in c.records:
-        for warning in record_warnings(c.load_record(entry)):
+    for record in records.values():
+        for warning in record_warnings(record):
             print(f"flightid validate: warning: {warning}", file=sys.stderr)
     print(f"{args.campaign}: valid: {len(c.records)} records, {len(c.test_points)} test points, "
           f"{len(c.loadings)} loadings, {len(c.identification)} identification specs")

@@ -664,10 +664,12 @@ def validate_campaign(path: str | os.PathLike[str], *, mapping: Mapping[str, str
     return problems + check_records(campaign)[1]
 
 
-def read_manifest(path: str | os.PathLike[str]) -> tuple[Campaign | None, list[Problem]]:
+def read_manifest(path: str | os.PathLike[str], *, mapping: Mapping[str, str] | None = None,
+                  units: Mapping[str, str] | None = None) -> tuple[Campaign | None, list[Problem]]:
     """The manifest at ``path`` without its record files, and every problem of the manifest
-    itself (None when it cannot be read at all); :func:`load_campaign` raises them instead."""
-    return _read_manifest(Path(path))
+    itself (None when it cannot be read at all); :func:`load_campaign` raises them instead.
+    ``mapping`` and ``units`` as in :func:`load_campaign`."""
+    return _read_manifest(Path(path), mapping, units)
 
 
 # --- writing -----------------------------------------------------------------------------------
