@@ -66,6 +66,45 @@ class Loading:
 
 F16_GEOMETRY = Geometry()
 
+
+@dataclass(frozen=True)
+class Envelope:
+    """The flight envelope an aircraft may be flown in, as its flight manual states it: the
+    slowest and fastest calibrated airspeed (kt), the Mach limit, the ceiling and the ground
+    level (ft, pressure altitude). Drawn with the test points on the campaign overview, as the
+    paper's Fig. 5 does for the VISTA with the VSS engaged (Mach 0.9 / 440 KCAS).
+
+    Examples
+    --------
+    >>> from flightid.aircraft import F16_VSS_ENVELOPE
+    >>> alt_ft, mach_low, mach_high = F16_VSS_ENVELOPE.boundary(n=3)
+    >>> [round(float(a)) for a in alt_ft], [round(float(m), 3) for m in mach_high]
+    ([2300, 26150, 50000], [0.691, 0.9, 0.9])
+    """
+
+    kcas_max: float
+    mach_max: float
+    ceiling_ft: float
+    kcas_min: float | None = None
+    ground_ft: float = 0.0
+
+    def boundary(self, n: int = 41) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """``(alt_ft, mach_low, mach_high)`` at ``n`` altitudes from the ground to the ceiling:
+        the slow side is the minimum airspeed (Mach 0 when none is given), the fast side the
+        lower of the airspeed and the Mach limit (ISA, calibrated = indicated airspeed)."""
+        from flightid.physics.atmosphere import kias_to_vtas, mach
+
+        alt_ft = np.linspace(self.ground_ft, self.ceiling_ft, n)
+        high = np.minimum(mach(kias_to_vtas(self.kcas_max, alt_ft), alt_ft), self.mach_max)
+        low = (np.zeros(n) if self.kcas_min is None
+               else np.minimum(mach(kias_to_vtas(self.kcas_min, alt_ft), alt_ft), high))
+        return alt_ft, np.asarray(low, dtype=float), np.asarray(high, dtype=float)
+
+
+F16_VSS_ENVELOPE = Envelope(kcas_max=440.0, mach_max=0.9, ceiling_ft=50000.0, kcas_min=150.0, ground_ft=2300.0)
+"""The synthetic VISTA's envelope with the VSS engaged (paper Fig. 5: Mach 0.9 / 440 KCAS; the
+ground is Edwards AFB at 2,300 ft; the 150 KCAS slow side and 50,000 ft ceiling are assumed)."""
+
 # Table 4 of the paper (300 KIAS, 20 kft); inertias converted from lb*ft^2.
 HEAVY = Loading(
     name="heavy",

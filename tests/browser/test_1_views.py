@@ -66,8 +66,10 @@ def test_overview(page, live):
     labels = {"accepted": "accepted", "provisional": "in review (provisional)", "rejected": "rejected",
               "none": "no point model"}
     boundary = [f"airspeed range covered ({ov['boundary']['kias'][0]:.3g}-{ov['boundary']['kias'][1]:.3g} KIAS)"]
+    boundary += ["flight envelope (440 KCAS / Mach 0.9, 50,000 ft)"]
     info = check_plot(page, "plot-envelope", [labels[t["status"]] for t in ov["envelope"]] + boundary
-                      + [f"{c['kind']}s" for c in ov["conditions"]], {"Mach number (-)", "Pressure altitude (ft)"})
+                      + [f"{c['kind']}s" for c in ov["conditions"]] + ["ground level (2,300 ft)"],
+                      {"Mach number (-)", "Pressure altitude (ft)"})
     assert {c["kind"] for c in ov["conditions"]} == {"trim shot", "validation doublet"}
     assert sum(len(t["test_points"]) for t in ov["envelope"]) == len(ov["test_points"]) == 3
     rows = page.page.locator("#test-point-table tbody tr")

@@ -43,6 +43,22 @@ def test_overview_envelope_has_trim_shots_validation_points_and_the_covered_rang
     trace = page.page.evaluate("""() => document.getElementById('plot-envelope').data
         .find(t => t.name.startsWith('airspeed range covered'))""")
     assert trace["fill"] == "toself" and len(trace["x"]) == 2 * len(ov["boundary"]["alt_ft"]) + 1
+    # the aircraft's envelope of the manifest (Fig. 5's outline): 440 KCAS up to where Mach 0.9
+    # takes over, from the ground (Edwards, 2,300 ft) to the ceiling
+    from flightid.physics.atmosphere import kias_to_vtas, mach
+
+    env = ov["flight_envelope"]
+    assert env["limits"] == {"kcas_max": 440.0, "mach_max": 0.9, "ceiling_ft": 50000.0, "kcas_min": 150.0,
+                             "ground_ft": 2300.0}
+    outline = page.page.evaluate("""() => document.getElementById('plot-envelope').data
+        .find(t => t.name.startsWith('flight envelope'))""")
+    n = len(env["alt_ft"])
+    assert len(outline["x"]) == 2 * n + 1 and outline["x"][0] == outline["x"][-1]
+    assert env["alt_ft"][0] == 2300.0 and env["alt_ft"][-1] == 50000.0 and max(env["mach_high"]) == 0.9
+    # the payload carries 6 significant digits
+    assert abs(env["mach_high"][0] - float(mach(kias_to_vtas(440.0, 2300.0), 2300.0))) < 1e-6
+    assert all(lo < hi for lo, hi in zip(env["mach_low"], env["mach_high"]))
+    assert all(m <= 0.9 for m in outline["x"])
     assert page.errors == []
 
 

@@ -513,7 +513,8 @@ def write_outputs(out_dir: str | Path, results: list[SimResult], plan: list[Plan
                   cases: list[SimCase], truth: dict[str, Any], seed: int, fmt: str
                   ) -> tuple[Path, Path, list[str]]:
     """Records, manifest and truth.json into ``out_dir`` (created when missing)."""
-    from flightid.io.campaign import RecordEntry, TestPoint, write_campaign
+    from flightid.aircraft import F16_VSS_ENVELOPE
+    from flightid.io.campaign import Aircraft, RecordEntry, TestPoint, write_campaign
     from flightid.io.records import Record, atomic_write, write_csv, write_hdf5
 
     out_dir = _output_dir(out_dir)
@@ -549,7 +550,8 @@ def write_outputs(out_dir: str | Path, results: list[SimResult], plan: list[Plan
                                           rec.condition.kias, rec.condition.loading)
               for rec in plan if rec.condition.role == "identification"}
     used = sorted({rec.condition.loading for rec in plan})
-    manifest = write_campaign(out_dir / "campaign.toml", aircraft=F16_GEOMETRY,
+    manifest = write_campaign(out_dir / "campaign.toml",
+                              aircraft=Aircraft(F16_GEOMETRY.name, F16_GEOMETRY, F16_VSS_ENVELOPE),
                               loadings=[LOADINGS[n] for n in used],
                               test_points=list(points.values()), records=entries)
     truth_path = out_dir / "truth.json"

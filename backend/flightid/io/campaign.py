@@ -30,6 +30,7 @@ so a manifest cannot make anyone read, say, ``/etc/passwd``.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import re
@@ -42,7 +43,7 @@ from typing import Any
 import tomli_w
 
 from flightid import units as U
-from flightid.aircraft import Geometry, Loading
+from flightid.aircraft import Envelope, Geometry, Loading
 from flightid.conventions import LBFT2_TO_SLUGFT2
 from flightid.errors import FlightIdError, Problem
 from flightid.io.paths import inside, safe_name
@@ -78,7 +79,8 @@ REQUIRED_CHANNELS: dict[str, dict[str, tuple[str, ...]]] = {
 }
 """Channels a record needs, by maneuver and axis; a sweep also needs its ``excited_input``."""
 
-_AIRCRAFT_KEYS = {"name", "wing_area_ft2", "span_ft", "chord_ft", "xref_in", "zref_in"}
+_AIRCRAFT_KEYS = {"name", "wing_area_ft2", "span_ft", "chord_ft", "xref_in", "zref_in", "envelope"}
+_ENVELOPE_KEYS = {"kcas_min", "kcas_max", "mach_max", "ceiling_ft", "ground_ft"}
 _INERTIAS = ("ixx", "iyy", "izz", "ixz")
 _LOADING_KEYS = ({"name", "weight_lb", "xcg_in", "zcg_in", "fuel_lb"}
                  | {f"{i}_slugft2" for i in _INERTIAS} | {f"{i}_lbft2" for i in _INERTIAS})
@@ -91,10 +93,12 @@ _CONSTRAINT_KEYS = {"parameter", "from", "equation", "note"}
 
 @dataclass(frozen=True)
 class Aircraft:
-    """The aircraft of a campaign: its name and reference geometry."""
+    """The aircraft of a campaign: its name, reference geometry and, when the manifest gives
+    one (``[aircraft.envelope]``), its flight envelope."""
 
     name: str
     geometry: Geometry
+    envelope: Envelope | None = None
 
 
 @dataclass(frozen=True)
@@ -337,7 +341,27 @@ def _parse_aircraft(p: _Parser, doc: Mapping[str, Any]) -> Aircraft | None:
     if any(v is None for v in dims.values()):
         return None
     given = {k: v for k, v in refs.items() if v is not None}
-    return Aircraft(name, Geometry(name=name, **dims, **given))  # type: ignore[arg-type]
+    envelope = _parse_envelope(p, t["envelope"]) if "envelope" in t else None
+    return Aircraft(name, Geometry(name=name, **dims, **given), envelope)  # type: ignore[arg-type]
+
+
+def _parse_envelope(p: _Parser, value: Any) -> Envelope | None:
+    where = "aircraft.envelope"
+    t = p.table(value, where)
+    p.unknown(t, _ENVELOPE_KEYS, where)
+    got = {k: p.number(t, k, where, positive=True, required=k in ("kcas_max", "mach_max", "ceiling_ft"))
+           for k in ("kcas_min", "kcas_max", "mach_max", "ceiling_ft")}
+    ground = p.number(t, "ground_ft", where, required=False)
+    if got["kcas_max"] is None or got["mach_max"] is None or got["ceiling_ft"] is None:
+        return None
+    if got["kcas_min"] is not None and got["kcas_min"] >= got["kcas_max"]:
+        p.add(Code.BAD_VALUE, "kcas_min must be below kcas_max", f"{where}.kcas_min")
+        return None
+    if ground is not None and ground >= got["ceiling_ft"]:
+        p.add(Code.BAD_VALUE, "ground_ft must be below ceiling_ft", f"{where}.ground_ft")
+        return None
+    return Envelope(kcas_max=got["kcas_max"], mach_max=got["mach_max"], ceiling_ft=got["ceiling_ft"],
+                    kcas_min=got["kcas_min"], ground_ft=ground or 0.0)
 
 
 def _parse_loading(p: _Parser, t: Mapping[str, Any], where: str) -> Loading | None:
@@ -708,9 +732,11 @@ def write_campaign(target: Campaign | str | os.PathLike[str],
                             field="aircraft")
     geo = aircraft.geometry if isinstance(aircraft, Aircraft) else aircraft
     name = aircraft.name if isinstance(aircraft, Aircraft) else geo.name
+    env = aircraft.envelope if isinstance(aircraft, Aircraft) else None
     doc: dict[str, Any] = {
         "aircraft": {"name": name, "wing_area_ft2": geo.wing_area_ft2, "span_ft": geo.span_ft,
-                     "chord_ft": geo.chord_ft, "xref_in": geo.xref_in, "zref_in": geo.zref_in},
+                     "chord_ft": geo.chord_ft, "xref_in": geo.xref_in, "zref_in": geo.zref_in,
+                     **({"envelope": _drop_none(dataclasses.asdict(env))} if env is not None else {})},
         "loading": [_drop_none({"name": ld.name, "weight_lb": ld.weight_lb, "xcg_in": ld.xcg_in,
                                 "zcg_in": ld.zcg_in, "ixx_slugft2": ld.ixx_slugft2,
                                 "iyy_slugft2": ld.iyy_slugft2, "izz_slugft2": ld.izz_slugft2,

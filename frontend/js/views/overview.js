@@ -54,8 +54,9 @@ export async function render(root, { campaignId }, { navigate }) {
     hovertemplate: '%{text}<br>Mach %{x:.3f}<br>%{y:.0f} ft<br>%{customdata[0]} KIAS, %{customdata[1]} loading<extra>' + LABEL[t.status] + '</extra>',
   }));
   data.push(...conditionTraces(ov));
-  const machs = [...ov.test_points.map(p => p.mach), ...ov.conditions.flatMap(c => c.mach)].filter(Number.isFinite);
-  const alts = [...ov.test_points.map(p => p.alt_ft), ...ov.conditions.flatMap(c => c.alt_ft)].filter(Number.isFinite);
+  const env = ov.flight_envelope || { mach_high: [], alt_ft: [] };
+  const machs = [...ov.test_points.map(p => p.mach), ...ov.conditions.flatMap(c => c.mach), ...env.mach_high].filter(Number.isFinite);
+  const alts = [...ov.test_points.map(p => p.alt_ft), ...ov.conditions.flatMap(c => c.alt_ft), ...env.alt_ft].filter(Number.isFinite);
   const span = (v, pad, step) => [Math.floor((Math.min(...v) - pad) / step) * step, Math.ceil((Math.max(...v) + pad) / step) * step];
   await plot(document.getElementById('plot-envelope'), data, {
     height: 380,
@@ -68,14 +69,25 @@ export async function render(root, { campaignId }, { navigate }) {
   }, `envelope-campaign-${campaignId}`);
 }
 
-// Trim shots and validation doublets at their condition, and the constant-KIAS lines of the
-// slowest and fastest condition flown (the range the stitched tables cover; the manifest gives no
-// aircraft envelope).
+// Trim shots and validation doublets at their condition, the aircraft's flight envelope when the
+// manifest gives one, and the constant-KIAS lines of the slowest and fastest condition flown (the
+// range the stitched tables cover).
 const CONDITION_STYLE = { 'trim shot': { symbol: 'triangle-down', color: '#17becf' }, 'validation doublet': { symbol: 'star', color: '#9467bd' } };
 export function conditionTraces(ov) {
   const out = ov.conditions.map(c => ({ type: 'scatter', mode: 'markers', name: `${c.kind}s`, x: c.mach, y: c.alt_ft, text: c.records,
     hovertemplate: '%{text}<br>Mach %{x:.3f}<br>%{y:.0f} ft<extra>' + c.kind + '</extra>',
     marker: { size: 11, color: (CONDITION_STYLE[c.kind] || {}).color, symbol: (CONDITION_STYLE[c.kind] || {}).symbol, line: { width: 1, color: '#333' } } }));
+  const e = ov.flight_envelope;
+  if (e) {  // the aircraft's envelope of the manifest (Fig. 5's outline), and its ground level
+    const l = e.limits;
+    out.unshift({ type: 'scatter', mode: 'lines', name: `flight envelope (${l.kcas_max} KCAS / Mach ${l.mach_max}, ${l.ceiling_ft.toLocaleString('en-US')} ft)`,
+      x: [...e.mach_low, ...[...e.mach_high].reverse(), e.mach_low[0]], y: [...e.alt_ft, ...[...e.alt_ft].reverse(), e.alt_ft[0]],
+      line: { color: '#222', width: 2 }, hoverinfo: 'skip' });
+    if (l.ground_ft) {
+      out.push({ type: 'scatter', mode: 'lines', name: `ground level (${l.ground_ft.toLocaleString('en-US')} ft)`, x: [0, 1.2], y: [l.ground_ft, l.ground_ft],
+        line: { color: '#8c564b', width: 1, dash: 'dot' }, hoverinfo: 'skip' });
+    }
+  }
   const b = ov.boundary;
   if (b) {
     out.unshift({ type: 'scatter', mode: 'lines', name: `airspeed range covered (${fmt(b.kias[0], 3)}-${fmt(b.kias[1], 3)} KIAS)`,

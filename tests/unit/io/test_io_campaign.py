@@ -303,6 +303,25 @@ def test_write_campaign_round_trip(tmp_path: Path) -> None:
     assert exc.value.code == Code.UNKNOWN_LOADING and not (tmp_path / "bad.toml").exists()
 
 
+def test_aircraft_envelope_round_trip_and_checks(tmp_path: Path) -> None:
+    from flightid.aircraft import F16_VSS_ENVELOPE
+
+    root = tmp_path / "e"
+    make_campaign(root)
+    out = write_campaign(root / "campaign.toml", aircraft=Aircraft("VISTA", Geometry(), F16_VSS_ENVELOPE),
+                         loadings=[HEAVY], test_points=[TestPoint("TP3", 20000.0, 300.0, "heavy")],
+                         records=[RecordEntry("tp3_long_sweep_1.csv", "TP3", "sweep", "pitch", "dlon")])
+    assert "[aircraft.envelope]" in out.read_text()
+    assert load_campaign(out).aircraft.envelope == F16_VSS_ENVELOPE
+    text = MANIFEST.replace('chord_ft = 11.32', 'chord_ft = 11.32\n[aircraft.envelope]\nkcas_min = 500\n'
+                            'kcas_max = 440\nmach_max = -1\nground_ft = 2300\nspeed = 1')
+    (root / "bad.toml").write_text(text)
+    with pytest.raises(FlightIdError) as exc:
+        load_campaign(root / "bad.toml", check_files=False)
+    fields = {p.field for p in exc.value.problems}
+    assert {"aircraft.envelope.speed", "aircraft.envelope.mach_max", "aircraft.envelope.ceiling_ft"} <= fields
+
+
 def test_hdf5_entry_needs_a_name_and_extra_tables_are_kept(tmp_path: Path) -> None:
     text = MANIFEST.replace('name = "tp3_lat_sweep_1"\n', "") + '\n[notes]\nflown_by = "sim"\n'
     path = make_campaign(tmp_path / "c", text)

@@ -70,7 +70,9 @@ def create_campaign(session: Session, name: str) -> CampaignOut:
 def _summary(campaign: Campaign) -> dict[str, Any]:
     def plain(x: Any) -> Any:
         return dataclasses.asdict(x) if dataclasses.is_dataclass(x) and not isinstance(x, type) else x
-    return {"aircraft": {"name": campaign.aircraft.name, "geometry": plain(campaign.aircraft.geometry)},
+    envelope = campaign.aircraft.envelope
+    return {"aircraft": {"name": campaign.aircraft.name, "geometry": plain(campaign.aircraft.geometry),
+                         "envelope": plain(envelope) if envelope is not None else None},
             "loadings": [plain(v) | {"name": k} if isinstance(plain(v), dict) else {"name": k}
                          for k, v in campaign.loadings.items()],
             "test_points": [plain(tp) for tp in campaign.test_points.values()]}

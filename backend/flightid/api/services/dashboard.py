@@ -19,6 +19,7 @@ from sqlalchemy import select
 from sqlalchemy.orm import Session, defer
 
 from flightid import units as U
+from flightid.aircraft import Envelope
 from flightid.api.deps import AppState
 from flightid.api.problems import ApiError
 from flightid.api.services.campaigns import get_campaign
@@ -143,6 +144,7 @@ def overview(session: Session, campaign_id: int) -> dict[str, Any]:
                          "aircraft": summary.get("aircraft", {}), "loadings": summary.get("loadings", [])},
             "test_points": list(points.values()), "envelope": traces, "conditions": conditions,
             "boundary": _covered_boundary([e for e in points.values() if e["kias"] is not None], conditions),
+            "flight_envelope": _flight_envelope((summary.get("aircraft") or {}).get("envelope")),
             "review_counts": {s: counts.get(s, 0) for s in ("provisional", "accepted", "rejected")},
             "has_results": results is not None}
 
@@ -165,14 +167,14 @@ def _flown_conditions(results: dict[str, Any] | None) -> list[dict[str, Any]]:
 
 
 BOUNDARY_ALT_FT = (0.0, 50000.0)
-"""Altitudes the covered-airspeed boundary is drawn over (the manifest gives no aircraft envelope)."""
+"""Altitudes the covered-airspeed boundary is drawn over."""
 
 
 def _covered_boundary(points: list[dict[str, Any]], conditions: list[dict[str, Any]]) -> dict[str, Any] | None:
     """The lines of constant indicated airspeed at the slowest and the fastest condition flown
     (test points, trim shots, validation doublets), in Mach over altitude: the airspeed range
-    the stitched tables cover (outside it their end values are held). The manifest carries no
-    aircraft flight envelope, so this is the boundary of the data, not of the aircraft."""
+    the stitched tables cover (outside it their end values are held): the boundary of the
+    data, not of the aircraft (that is :func:`_flight_envelope`, when the manifest gives it)."""
     kias = [p["kias"] for p in points] + [k for c in conditions for k in c["kias"]]
     if not kias:
         return None
@@ -180,6 +182,17 @@ def _covered_boundary(points: list[dict[str, Any]], conditions: list[dict[str, A
     lo, hi = min(kias), max(kias)
     return {"kias": [lo, hi], "alt_ft": alts, "mach_low": [mach_of(lo, a) for a in alts],
             "mach_high": [mach_of(hi, a) for a in alts]}
+
+
+def _flight_envelope(given: dict[str, Any] | None) -> dict[str, Any] | None:
+    """The aircraft's envelope of the manifest (``[aircraft.envelope]``) as Mach over altitude,
+    its limits named; None when the manifest gives none."""
+    if not given:
+        return None
+    env = Envelope(**{k: v for k, v in given.items() if k in Envelope.__dataclass_fields__})
+    alt_ft, low, high = env.boundary()
+    return {"alt_ft": alt_ft.tolist(), "mach_low": low.tolist(), "mach_high": high.tolist(),
+            "limits": {k: getattr(env, k) for k in Envelope.__dataclass_fields__}}
 
 
 # --- upload preview ----------------------------------------------------------------------------
