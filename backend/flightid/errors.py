@@ -43,8 +43,33 @@ class Problem:
 class FlightIdError(Exception):
     """Bad input or an impossible request. Carries one or more :class:`Problem` entries.
 
-    The service maps it to an RFC 9457 problem document (HTTP 4xx); the command line prints it to
-    stderr and exits with status 2. Never raised for programming errors.
+    The service maps it to an RFC 9457 problem document (HTTP 4xx, docs/api.md "Problem
+    documents"); the command line prints it to stderr and exits with status 2. Never raised for
+    programming errors. Several problems found at once: :meth:`from_problems`.
+
+    Parameters
+    ----------
+    code : str
+        Machine-readable code (``missing_channel``, ``bad_manifest``, ...).
+    message : str
+        What is wrong, for a person.
+    **where
+        Where: ``file``, ``row``, ``column``, ``channel``, ``field`` (:class:`Problem`).
+
+    Returns
+    -------
+    FlightIdError
+        ``code`` and ``problem`` are those of the first problem, ``problems`` all of them.
+
+    Examples
+    --------
+    >>> import flightid as fid
+    >>> err = fid.FlightIdError("missing_channel", "no pitch rate", file="flight.csv",
+    ...                         channel="q")
+    >>> err.code, err.problem.where()
+    ('missing_channel', "file flight.csv, channel 'q'")
+    >>> str(err)
+    "[missing_channel] file flight.csv, channel 'q': no pitch rate"
     """
 
     def __init__(self, code: str, message: str, **where: Any) -> None:

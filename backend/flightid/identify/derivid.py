@@ -353,13 +353,67 @@ def fit_point_model(structure: ModelStructure, responses: Iterable[Any],
                     min_coherence: float = cifer.MIN_COHERENCE,
                     bands: Mapping[tuple[str, str], tuple[float, float]] | None = None,
                     max_nfev: int = 4000) -> PointModelResult:
-    """Fit ``structure`` to ``responses`` (docs/method.md §8.2-8.5).
+    """Fit ``structure`` to frequency responses: a DERIVID-style point model (docs/method.md §8.2-8.5).
 
-    Give either ``parameters`` or ``start`` values with a manifest-like ``config`` (see
-    :func:`~flightid.identify.structures.parameter_set`). ``n_starts`` starts: the given one,
-    then deterministic perturbations of every free start value by up to +-``start_spread``
-    (relative; absolute in scaled units for zero starts); the lowest J_total is kept. ``bands``
-    overrides the fit band of individual (output, input) responses.
+    Minimizes the CIFER cost (magnitude and phase errors weighted by coherence, on each
+    response's coherent band) over the free parameters, then gives Cramer-Rao bounds,
+    insensitivities, costs, modes and the guideline flags.
+
+    Parameters
+    ----------
+    structure : ModelStructure
+        E.g. :func:`~flightid.identify.structures.longitudinal_structure`.
+    responses : iterable
+        Frequency responses: :class:`ResponseData`, :class:`~flightid.spectral.response.
+        FrequencyResponse` or anything :func:`as_response` accepts.
+    parameters : ParameterSet, optional
+        Start values and status of every parameter; else ``start`` with ``config``.
+    start : mapping of str to float, optional
+        Start values (missing ones: 0).
+    config : mapping, optional
+        Manifest-like ``fixed``, ``eliminated``, ``free``, ``constraints``
+        (:func:`~flightid.identify.structures.parameter_set`).
+    n_starts : int, default 3
+        Starts: the given one, then deterministic perturbations of every free start value by up
+        to +-``start_spread`` (relative; absolute in scaled units for zero starts); the lowest
+        J_total is kept.
+    start_spread : float, default 0.3
+        See ``n_starts``.
+    n_omega : int
+        Frequencies of the fit grid per response.
+    min_coherence : float
+        Coherence below which a frequency is left out of a response's band.
+    bands : mapping of (str, str) to (float, float), optional
+        Fit band (rad/s) of individual (output, input) responses.
+    max_nfev : int, default 4000
+        Cost evaluations per start.
+
+    Returns
+    -------
+    PointModelResult
+        Estimates with bounds (``parameters``, ``values``, :meth:`PointModelResult.estimate`),
+        ``j_ave`` and the per-response costs, the model, its modes and ``flags``.
+
+    Examples
+    --------
+    Exact responses of the paper's Table 2 short period; five parameters from a start 20-40 %
+    off:
+
+    >>> import numpy as np
+    >>> import flightid as fid
+    >>> from flightid.identify.derivid import model_responses
+    >>> from flightid.identify.structures import TABLE2_LONGITUDINAL, TABLE2_TRIM
+    >>> s = fid.longitudinal_structure(TABLE2_TRIM, inputs=("de",), outputs=("q", "az"))
+    >>> truth = {k: TABLE2_LONGITUDINAL.get(k, 0.0) for k in s.parameter_names}
+    >>> data = model_responses(s.build(truth), np.geomspace(0.3, 12.0, 20),
+    ...                        [("q", "de"), ("az", "de")], coherence=0.95)
+    >>> start = {**truth, "Zw": -0.5, "Mq": -0.4, "Zde": -2.0, "Mde": -0.2}
+    >>> result = fid.fit_point_model(s, data, start=start,
+    ...                              config={"free": ["Zw", "Mw", "Mq", "Zde", "Mde"]})
+    >>> {k: round(result.values[k], 4) for k in ("Zw", "Mq", "Zde", "Mde")}
+    {'Zw': -0.6184, 'Mq': -0.5354, 'Zde': -1.746, 'Mde': -0.1638}
+    >>> result.j_ave < 1e-12
+    True
     """
     ps = parameters if parameters is not None else parameter_set(structure, start, config)
     fit = _prepare(structure, responses, n_omega, min_coherence, bands)
@@ -529,16 +583,52 @@ def determine_structure(structure: ModelStructure, responses: Iterable[Any],
                         max_steps: int = 50,
                         fix_instead: Mapping[str, float] | None = None,
                         keep: Iterable[str] = ()) -> PointModelResult:
-    """Iterative elimination of docs/method.md §8.6; the returned result carries the step ``log``.
+    """Structure determination: fit, then eliminate parameters one at a time (docs/method.md §8.6).
 
     Each pass eliminates the free parameter with the largest I% above 10 %, or if none, the
     largest CR% above 20 %, and re-fits from the current values. If J_ave rises by more than
     ``max_rise_relative`` (relative) or ``max_rise_absolute``, the parameter is restored and
     marked "keep" (never a candidate again). Ends when no candidate is left.
 
-    ``fix_instead`` {name: value}: parameters physics needs (e.g. a vane's Pade delay) are fixed
-    at that value instead of eliminated when they fail a guideline, with the same J_ave test.
-    ``keep``: parameters never offered for elimination (e.g. those a constraint equation needs).
+    Parameters
+    ----------
+    structure, responses, parameters, start, config, n_starts, n_omega, min_coherence, bands
+        As for :func:`fit_point_model`.
+    max_rise_relative : float, default 0.05
+        Relative rise of J_ave that restores an eliminated parameter.
+    max_rise_absolute : float, default 2.0
+        Absolute rise of J_ave that restores an eliminated parameter.
+    max_steps : int, default 50
+        Passes at most.
+    fix_instead : mapping of str to float, optional
+        Parameters physics needs (e.g. a vane's Pade delay), fixed at that value instead of
+        eliminated when they fail a guideline, with the same J_ave test.
+    keep : iterable of str
+        Parameters never offered for elimination (e.g. those a constraint equation needs).
+
+    Returns
+    -------
+    PointModelResult
+        The final fit; its ``log`` lists every step (parameter, action, reason, J_ave before
+        and after).
+
+    Examples
+    --------
+    Mw and Xde are zero in the truth; started free, both are eliminated and Xw is kept:
+
+    >>> import numpy as np
+    >>> import flightid as fid
+    >>> from flightid.identify.derivid import model_responses
+    >>> from flightid.identify.structures import TABLE2_LONGITUDINAL, TABLE2_TRIM
+    >>> s = fid.longitudinal_structure(TABLE2_TRIM, inputs=("de",), outputs=("q", "az"))
+    >>> truth = {k: TABLE2_LONGITUDINAL.get(k, 0.0) for k in s.parameter_names}
+    >>> data = model_responses(s.build(truth), np.geomspace(0.3, 12.0, 20),
+    ...                        [("q", "de"), ("az", "de")], coherence=0.95)
+    >>> start = {**truth, "Zw": -0.5, "Mq": -0.4, "Zde": -2.0, "Mde": -0.2}
+    >>> result = fid.determine_structure(s, data, start=start, config={
+    ...     "free": ["Zw", "Mw", "Mq", "Zde", "Mde", "Xw", "Xde"]})
+    >>> [(step.parameter, step.action) for step in result.log]
+    [('Mw', 'eliminated'), ('Xde', 'eliminated'), ('Xw', 'restored (keep)')]
     """
     ps = parameters if parameters is not None else parameter_set(structure, start, config)
     fit = _prepare(structure, responses, n_omega, min_coherence, bands)

@@ -78,9 +78,49 @@ def transient_record(name: str, time_s: ArrayLike, channels: Mapping[str, ArrayL
                      inputs: Sequence[str], outputs: Sequence[str], *, maneuver: str = "other",
                      trim: Mapping[str, float] | None = None, trim_s: float = TRIM_S
                      ) -> TransientRecord:
-    """A :class:`TransientRecord` from logged ``channels``: each minus its trim value (the
-    ``trim`` given, else the mean of the first ``trim_s``). Raises when the record is too short
-    to hold a trim segment and a response (less than ``2 trim_s``) or not uniformly sampled."""
+    """A record for the transient path (docs/method.md §T1): channels as perturbations from trim.
+
+    Each channel minus its trim value: the ``trim`` given, else the mean of the first ``trim_s``
+    seconds; time starts at 0.
+
+    Parameters
+    ----------
+    name : str
+        For messages.
+    time_s : array of float, shape (n,)
+        Uniform time base (s).
+    channels : mapping of str to array of float, shape (n,)
+        Logged channels (record units).
+    inputs, outputs : sequence of str
+        The channels that are model inputs and outputs.
+    maneuver : str, default "other"
+        docs/formats.md vocabulary (``doublet``, ``3211``, ...).
+    trim : mapping of str to float, optional
+        Trim values to subtract; the others are taken from the record's start.
+    trim_s : float
+        Length (s) of the trim segment at the start.
+
+    Returns
+    -------
+    TransientRecord
+        ``inputs`` and ``outputs`` as perturbations, ``trim`` the values subtracted.
+
+    Raises
+    ------
+    FlightIdError
+        ``record_too_short`` (less than ``2 trim_s``), ``time_not_uniform``,
+        ``missing_channel``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import flightid as fid
+    >>> t = np.arange(0.0, 4.0, 0.02)
+    >>> de = np.where(t >= 2.0, -1.5, -0.5)  # trim -0.5 deg, a step of -1 deg at 2 s
+    >>> rec = fid.transient_record("step", t, {"de": de, "q": np.zeros(t.size)}, ["de"], ["q"])
+    >>> rec.trim, float(rec.inputs["de"][-1])
+    ({'de': -0.5, 'q': 0.0}, -1.0)
+    """
     t = np.asarray(time_s, dtype=float)
     if t.size < 3 or np.any(np.diff(t) <= 0):
         raise FlightIdError("time_not_uniform", f"record {name!r}: time must be increasing with "

@@ -630,8 +630,55 @@ def transient_fit(structure: ModelStructure, records: Sequence[TransientRecord],
                   config: Mapping[str, Any] | None = None,
                   validation: Sequence[TransientRecord] = (),
                   time_domain: bool = True) -> tuple[PointModelResult, PointModelResult | None]:
-    """The transient path of T8: T3, then (``time_domain``) T4 started from T3's estimates.
-    Returns (T3 result, T4 result or None)."""
+    """The transient path (docs/method.md §T8): Fourier-transform, then time-domain output error.
+
+    Point models from doublets, 3-2-1-1s and other short maneuvers, where frequency responses
+    are too poor: T3 (:func:`fourier_output_error`), then, with ``time_domain``, T4
+    (:func:`output_error`) started from T3's estimates.
+
+    Parameters
+    ----------
+    structure : ModelStructure
+        Eq. 7/8 or any other structure.
+    records : sequence of TransientRecord
+        Perturbation records of one test point (:func:`flightid.identify.fourier.
+        transient_record`), inputs taken as linear between samples.
+    parameters, start, config
+        The parameter status as for :func:`flightid.identify.derivid.fit_point_model`.
+    validation : sequence of TransientRecord
+        Records not used in the fit, for the prediction diagnostic.
+    time_domain : bool, default True
+        Also run T4.
+
+    Returns
+    -------
+    tuple of (PointModelResult, PointModelResult or None)
+        The T3 result and the T4 result (``None`` without ``time_domain``).
+
+    Examples
+    --------
+    A 2 s sine pulse of elevator through the Table 2 short period, four derivatives from a
+    start 20-40 % off:
+
+    >>> import numpy as np
+    >>> from scipy import signal
+    >>> import flightid as fid
+    >>> from flightid.identify.structures import TABLE2_LONGITUDINAL, TABLE2_TRIM
+    >>> s = fid.longitudinal_structure(TABLE2_TRIM, inputs=("de",), outputs=("q", "az"))
+    >>> truth = {k: TABLE2_LONGITUDINAL.get(k, 0.0) for k in s.parameter_names}
+    >>> t = np.arange(0.0, 12.0, 0.02)
+    >>> de = np.where((t >= 2.0) & (t < 4.0), np.sin(np.pi * (t - 2.0)), 0.0)
+    >>> _, y, _ = signal.lsim(s.build(truth).augmented_abcd(), de[:, None], t)
+    >>> rec = fid.transient_record("pulse", t, {"de": de, "q": y[:, 0], "az": y[:, 1]},
+    ...                            ["de"], ["q", "az"], maneuver="doublet")
+    >>> start = {**truth, "Zw": -0.5, "Mq": -0.4, "Zde": -2.0, "Mde": -0.2}
+    >>> t3, t4 = fid.transient_fit(s, [rec], start=start,
+    ...                            config={"free": ["Zw", "Mq", "Zde", "Mde"]})
+    >>> t3.method, t4.method
+    ('fourier_output_error', 'output_error')
+    >>> {k: round(t4.values[k], 4) for k in ("Zw", "Mq", "Zde", "Mde")}
+    {'Zw': -0.6184, 'Mq': -0.5354, 'Zde': -1.746, 'Mde': -0.1638}
+    """
     r3 = fourier_output_error(structure, records, parameters, start=start, config=config,
                               validation=validation)
     if not time_domain:

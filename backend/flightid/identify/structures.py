@@ -288,8 +288,39 @@ def _unique(names: Iterable[str], what: str) -> tuple[str, ...]:
 def longitudinal_structure(trim: Any, inputs: Sequence[str] = ("de", "df", "dT"),
                            outputs: Sequence[str] = LONGITUDINAL_OUTPUTS,
                            sensors: Mapping[str, Sensor] | None = None) -> ModelStructure:
-    """Eq. 7: states (u, w, q, theta), derivatives Xu..Mq and X/Z/M of each input, input delays
-    ``tau_<input>``, a Pade delay ``tau_<output>`` on each alpha-kind output."""
+    """The longitudinal model structure of Eq. 7 (docs/method.md §8.1).
+
+    States (u, w, q, theta); parameters: the derivatives Xu..Mq, X/Z/M of each input, an input
+    delay ``tau_<input>`` per input and a Pade delay ``tau_<output>`` on each alpha-kind output.
+    The kinematic terms (gravity, trim velocities) and the sensor equations are fixed by the trim.
+
+    Parameters
+    ----------
+    trim : ReferenceTrim or mapping or object
+        The reference trim: ``U0_ftps``, ``W0_ftps``, ``Theta0_rad`` (or what
+        :func:`reference_trim` accepts: ``vtas_ftps``, ``alpha_deg``, ``theta_deg``).
+    inputs : sequence of str, default ("de", "df", "dT")
+        The surfaces and thrust the model is driven by.
+    outputs : sequence of str
+        Measured outputs (q, alpha, ax, az, udot, wdot, theta, or names of ``sensors``).
+    sensors : mapping of str to Sensor, optional
+        Extra outputs: a sensor kind at a position off the centre of gravity (ft).
+
+    Returns
+    -------
+    ModelStructure
+        The structure; :meth:`ModelStructure.build` makes a state-space model from values.
+
+    Examples
+    --------
+    >>> import flightid as fid
+    >>> from flightid.identify.structures import TABLE2_TRIM
+    >>> s = fid.longitudinal_structure(TABLE2_TRIM, inputs=("de",), outputs=("q", "az"))
+    >>> s.states, s.parameter_names[:9]
+    (('u', 'w', 'q', 'theta'), ('Xu', 'Xw', 'Xq', 'Zu', 'Zw', 'Zq', 'Mu', 'Mw', 'Mq'))
+    >>> s.parameter_names[9:]
+    ('Xde', 'Zde', 'Mde', 'tau_de')
+    """
     t = reference_trim(trim)
     inputs, outputs = _unique(inputs, "inputs"), _unique(outputs, "outputs")
     U0, W0, th, V0 = t.U0_ftps, t.W0_ftps, t.Theta0_rad, t.V0_ftps

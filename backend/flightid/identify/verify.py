@@ -46,11 +46,47 @@ class VerificationResult:
 
 def verify(model: StateSpaceModel, time_s: ArrayLike, inputs: Mapping[str, ArrayLike],
            outputs: Mapping[str, ArrayLike], estimate_bias: bool = True) -> VerificationResult:
-    """Simulate ``model`` with the measured ``inputs`` and compare with the measured ``outputs``.
+    """Time-domain verification: simulate ``model`` with measured inputs, compare outputs (docs/method.md §9).
 
-    ``inputs`` must hold every model input (perturbations from trim, input units); ``outputs``
-    any subset of the model outputs (perturbations, output units); the others are ignored.
-    With ``estimate_bias`` the biases and shifts are fitted, else they are zero.
+    The point model is flown with the ``inputs`` of a record not used in the fit (a doublet,
+    say); the fit is J_rms, the RMS error over all outputs, with an input bias per input and a
+    shift per output estimated by least squares.
+
+    Parameters
+    ----------
+    model : StateSpaceModel
+        The identified model (``PointModelResult.model``).
+    time_s : array of float, shape (n,)
+        Uniform time base (s).
+    inputs : mapping of str to array of float, shape (n,)
+        Every model input: perturbations from trim, input units.
+    outputs : mapping of str to array of float, shape (n,)
+        Any subset of the model outputs: perturbations, output units; others are ignored.
+    estimate_bias : bool, default True
+        Fit the input biases and output shifts; else they are zero.
+
+    Returns
+    -------
+    VerificationResult
+        ``jrms``, ``rms_per_output``, ``input_bias``, ``output_shift`` and the ``simulated``
+        outputs.
+
+    Examples
+    --------
+    A doublet measured through the model itself with an elevator offset of 0.1 deg: the bias is
+    found and J_rms is zero.
+
+    >>> import numpy as np
+    >>> import flightid as fid
+    >>> from flightid.identify.structures import TABLE2_LONGITUDINAL, TABLE2_TRIM
+    >>> s = fid.longitudinal_structure(TABLE2_TRIM, inputs=("de",), outputs=("q", "az"))
+    >>> model = s.build({k: TABLE2_LONGITUDINAL.get(k, 0.0) for k in s.parameter_names})
+    >>> t = np.arange(0.0, 10.0, 0.02)
+    >>> de = np.where((t >= 1.0) & (t < 2.0), 1.0, 0.0) - np.where((t >= 2.0) & (t < 3.0), 1.0, 0.0)
+    >>> y = model.simulate(t, {"de": de})
+    >>> v = fid.verify(model, t, {"de": de + 0.1}, {"q": y[:, 0], "az": y[:, 1]})
+    >>> v.jrms < 1e-9, round(v.input_bias["de"], 6)
+    (True, -0.1)
     """
     t = np.asarray(time_s, dtype=float)
     names = [o for o in model.outputs if o in outputs]

@@ -148,10 +148,53 @@ class IdentificationSpec:
 
 @dataclass
 class Campaign:
-    """A loaded manifest; ``root`` is its directory, record files are relative to it.
+    """A loaded campaign manifest (docs/formats.md §7); record files are relative to ``root``.
 
-    ``located`` maps a record ``file`` to where it really is when that is not ``root / file``
-    (an upload whose files lost their folders); the caller vouches for those paths.
+    Made by :func:`load_campaign`; records are read on demand (:meth:`load_record`).
+
+    Parameters
+    ----------
+    path : Path
+        The manifest file.
+    root : Path
+        Its directory.
+    aircraft : Aircraft
+        Name and reference geometry.
+    loadings : dict of str to Loading
+        Loading name -> weight, centre of gravity and inertias.
+    test_points : dict of str to TestPoint
+        Test point id -> altitude, airspeed and loading flown.
+    records : list of RecordEntry
+        The ``[[record]]`` tables in file order.
+    identification : list of IdentificationSpec, optional
+        The ``[[identification]]`` tables: structure choices per test point and axis.
+    extra : dict, optional
+        Other top-level tables, kept as read.
+    located : dict of str to Path, optional
+        Record ``file`` -> where it really is when that is not ``root / file`` (an upload whose
+        files lost their folders); the caller vouches for those paths.
+
+    Returns
+    -------
+    Campaign
+        The campaign; :meth:`records_for` selects records, :meth:`load_record` reads one.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> import flightid as fid
+    >>> from flightid.aircraft import HEAVY, Geometry
+    >>> from flightid.io.campaign import RecordEntry, TestPoint, write_campaign
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> _ = (d / "tp1_trim.csv").write_text("time [s],vtas [ft/s]\\n0.0,600.0\\n0.1,600.2\\n")
+    >>> manifest = write_campaign(d / "campaign.toml", aircraft=Geometry(), loadings=[HEAVY],
+    ...     test_points=[TestPoint("TP1", 20000.0, 300.0, "heavy")],
+    ...     records=[RecordEntry("tp1_trim.csv", "TP1", "trim")])
+    >>> campaign = fid.load_campaign(manifest)
+    >>> [e.file for e in campaign.records_for(test_point="TP1", maneuver="trim")]
+    ['tp1_trim.csv']
+    >>> campaign.load_record(campaign.records[0]).metadata["test_point"]
+    'TP1'
     """
 
     path: Path
@@ -583,12 +626,51 @@ def _parse_manifest(path: Path) -> tuple[Campaign | None, list[Problem]]:
 def load_campaign(path: str | os.PathLike[str], *, check_files: bool = True,
                   mapping: Mapping[str, str] | None = None,
                   units: Mapping[str, str] | None = None) -> Campaign:
-    """Load ``campaign.toml``; every problem of the manifest is raised at once.
+    """Load a campaign manifest ``campaign.toml`` (docs/formats.md §7); every problem at once.
 
-    ``check_files`` also checks that each record file exists (it does not read them; see
-    :func:`validate_campaign`). ``mapping`` ({file column: channel}) and ``units`` ({column or
-    channel: unit}) apply to every record; a record's own ``mapping`` and ``units`` in the
-    manifest win.
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The manifest.
+    check_files : bool, default True
+        Also check that each record file exists (without reading it; :func:`validate_campaign`
+        reads them).
+    mapping : dict of str to str, optional
+        {file column: channel} for every record; a record's own ``mapping`` wins.
+    units : dict of str to str, optional
+        {column or channel: unit} for every record; a record's own ``units`` win.
+
+    Returns
+    -------
+    Campaign
+        The loaded manifest.
+
+    Raises
+    ------
+    FlightIdError
+        Carrying every problem of the manifest, each naming the file and field
+        (e.g. ``record[3].file``).
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> import flightid as fid
+    >>> from flightid.aircraft import HEAVY, Geometry
+    >>> from flightid.io.campaign import RecordEntry, TestPoint, write_campaign
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> _ = (d / "tp1_trim.csv").write_text("time [s],vtas [ft/s]\\n0.0,600.0\\n0.1,600.2\\n")
+    >>> manifest = write_campaign(d / "campaign.toml", aircraft=Geometry(), loadings=[HEAVY],
+    ...     test_points=[TestPoint("TP1", 20000.0, 300.0, "heavy")],
+    ...     records=[RecordEntry("tp1_trim.csv", "TP1", "trim")])
+    >>> campaign = fid.load_campaign(manifest)
+    >>> campaign.test_points["TP1"].kias, campaign.loadings["heavy"].weight_lb
+    (300.0, 27387.0)
+    >>> _ = manifest.write_text(manifest.read_text().replace('"trim"', '"loop"'))
+    >>> try:
+    ...     fid.load_campaign(manifest)
+    ... except fid.FlightIdError as err:
+    ...     print(err.problem.field)
+    record[1].maneuver
     """
     campaign, problems = _read_manifest(Path(path), mapping, units)
     if campaign is not None and check_files:
@@ -621,7 +703,39 @@ def _record_problems(campaign: Campaign, index: int, entry: RecordEntry) -> list
 def validate_campaign(path: str | os.PathLike[str], *, mapping: Mapping[str, str] | None = None,
                       units: Mapping[str, str] | None = None) -> list[Problem]:
     """Every problem of a campaign at once: manifest, files, unreadable records, channels.
-    ``mapping`` and ``units`` as in :func:`load_campaign`."""
+
+    Unlike :func:`load_campaign` it reads every record and checks that it has the channels its
+    maneuver needs (docs/formats.md §6); it returns the problems instead of raising them.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The manifest.
+    mapping, units : dict of str to str, optional
+        As in :func:`load_campaign`.
+
+    Returns
+    -------
+    list of Problem
+        Empty when the campaign is valid; each problem names its code, file and field.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> import flightid as fid
+    >>> from flightid.aircraft import HEAVY, Geometry
+    >>> from flightid.io.campaign import RecordEntry, TestPoint, write_campaign
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> _ = (d / "tp1_trim.csv").write_text("time [s],vtas [ft/s]\\n0.0,600.0\\n0.1,600.2\\n")
+    >>> manifest = write_campaign(d / "campaign.toml", aircraft=Geometry(), loadings=[HEAVY],
+    ...     test_points=[TestPoint("TP1", 20000.0, 300.0, "heavy")],
+    ...     records=[RecordEntry("tp1_trim.csv", "TP1", "trim")])
+    >>> fid.validate_campaign(manifest)
+    []
+    >>> (d / "tp1_trim.csv").unlink()
+    >>> [(str(p.code), p.field) for p in fid.validate_campaign(manifest)]
+    [('missing_file', 'record[1].file')]
+    """
     campaign, problems = _read_manifest(Path(path), mapping, units)
     if campaign is None:
         return problems

@@ -104,14 +104,42 @@ class Code(StrEnum):
 
 @dataclass(eq=False)  # arrays: compare records channel by channel, not with ==
 class Record:
-    """One flight record on a uniform time base, channels in engine units.
+    """One flight record on a uniform time base, channels in engine units (docs/formats.md §2-4).
 
-    ``time_s`` (s) strictly increasing and uniform within ``JITTER_TOL`` of the mean step;
-    ``channels`` canonical name -> float64 1-D array of the same length; ``units`` channel ->
-    engine unit (``flightid.units.CHANNEL_UNITS``); ``metadata`` test_point, maneuver, axis,
-    excited_input, loading and any other ``key: value`` (``None`` values are dropped). The
-    constructor validates all of it and raises :class:`FlightIdError`; use :meth:`create` to
-    convert other units first. ``record["q"]`` is a channel, ``record["time"]`` the time base.
+    The constructor validates everything and raises :class:`~flightid.errors.FlightIdError`
+    naming the record and channel; :meth:`create` converts other units (``rps``, ``g``, ``%``)
+    first. ``record["q"]`` is a channel, ``record["time"]`` the time base.
+
+    Parameters
+    ----------
+    name : str
+        The record's name (messages, manifests, the service).
+    time_s : array of float, shape (n,)
+        Time (s), strictly increasing and uniform within ``JITTER_TOL`` of the mean step.
+    channels : dict of str to array of float, shape (n,)
+        Canonical channel name (docs/formats.md §2) -> samples in engine units.
+    units : dict of str to str
+        Channel -> engine unit (``flightid.units.CHANNEL_UNITS``).
+    metadata : dict of str to str, optional
+        ``test_point``, ``maneuver``, ``axis``, ``excited_input``, ``loading`` and any other
+        ``key: value``; ``None`` values are dropped.
+
+    Returns
+    -------
+    Record
+        The validated record; ``n_samples``, ``dt_s``, ``duration_s`` describe its time base.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import flightid as fid
+    >>> t = np.arange(0.0, 2.0, 0.02)
+    >>> rec = fid.Record.create("doublet", t, {"q": 0.1 * np.sin(t)}, {"q": "rps"},
+    ...                         {"maneuver": "doublet", "axis": "pitch"})
+    >>> rec.units["q"], round(rec.dt_s, 3), rec.n_samples
+    ('deg/s', 0.02, 100)
+    >>> round(float(rec["q"][50]), 4)  # 0.1 rad/s * sin(1 s), in deg/s
+    4.8213
     """
 
     name: str
@@ -335,12 +363,42 @@ def sniff_format(path: str | os.PathLike[str]) -> str:
 
 def read_records(path: str | os.PathLike[str], *, limits: Hdf5Limits | None = None,
                  **kw: Any) -> list[Record]:
-    """All records of a CSV, HDF5 or MAT file, told apart by content (:func:`sniff_format`), not
-    by extension.
+    """All records of a CSV, HDF5 or MAT file, told apart by content, not by extension.
 
-    Keyword arguments go to :func:`read_csv`, :func:`read_hdf5` (``limits`` to the latter only)
-    or :func:`flightid.io.matlab.read_mat`. A file named ``.h5``/``.hdf5`` without the signature
-    is ``not_hdf5``.
+    The format is sniffed (:func:`sniff_format`) and the file read by :func:`read_csv`,
+    :func:`read_hdf5` or :func:`flightid.io.matlab.read_mat` (docs/formats.md §4-5); every
+    channel is converted into engine units. A file named ``.h5``/``.hdf5`` without the HDF5
+    signature is ``not_hdf5``.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The record file.
+    limits : Hdf5Limits, optional
+        Bounds on what an HDF5 file may declare (sizes, depth, links); HDF5 only.
+    **kw
+        Passed to the reader: ``mapping`` ({file column: channel}), ``units`` ({column or
+        channel: unit}), ``name``, ``metadata``, ``max_bytes``.
+
+    Returns
+    -------
+    list of Record
+        One record for a CSV or MAT file, every record for an HDF5 file.
+
+    Examples
+    --------
+    A recorder CSV with its own column names and units, mapped onto canonical channels:
+
+    >>> import tempfile, pathlib
+    >>> import flightid as fid
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> _ = (d / "flight.csv").write_text("Time (sec),QB (rps),AZ_CG (g)\\n"
+    ...                                    "0.00,0.010,-1.0\\n0.02,0.012,-1.1\\n0.04,0.011,-1.0\\n")
+    >>> [rec] = fid.read_records(d / "flight.csv", mapping={"QB": "q", "AZ_CG": "az"})
+    >>> sorted(rec.channels), rec.units["q"], rec.units["az"]
+    (['az', 'q'], 'deg/s', 'ft/s^2')
+    >>> round(float(rec["az"][1]), 3)
+    -35.391
     """
     path = Path(path)
     fmt = sniff_format(path)

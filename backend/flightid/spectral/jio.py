@@ -60,8 +60,58 @@ def jio_responses(
 ) -> dict[tuple[str, str], FrequencyResponse]:
     """Bare-airframe responses (output, surface) -> FrequencyResponse by JIO (docs/method.md §5.1-5.2).
 
-    ``spectra``: the window spectral matrices of one flowpath (or several flowpaths' records
-    together) holding references, surfaces and outputs.
+    The Joint Input/Output method for data flown with the flight control system engaged:
+    T_yu = T_yr T_ur^-1 from the responses of outputs and surfaces to the references (signals
+    outside the loop), each a composite of the windows of ``spectra`` (docs/method.md §4).
+
+    Parameters
+    ----------
+    spectra : sequence of SpectralMatrix
+        The window spectral matrices (:func:`flightid.spectral.spectra.spectral_matrices`) of one
+        flowpath, or of several flowpaths' records together, holding references, surfaces and
+        outputs.
+    references : sequence of str
+        Signals outside the loop (pilot inceptors, injections); at least as many as surfaces.
+    surfaces : sequence of str
+        The inputs of the bare airframe (de, df, da, ...).
+    outputs : sequence of str
+        The aircraft responses (q, alpha, az, ...).
+    coherence_method : {"error-propagation", "product", "multiple"}
+        How the coherence of T is formed (docs/method.md §5.2).
+    cond_max : float
+        Condition number of T_ur above which a frequency is ``flagged``.
+    units : dict of str to str, optional
+        Channel units, copied into the responses.
+    p : float
+        Exponent of the composite's window weighting.
+
+    Returns
+    -------
+    dict of (str, str) to FrequencyResponse
+        ``{(output, surface): response}`` with ``method = "jio"``.
+
+    Examples
+    --------
+    A stable plant y' = -y + u + d flown under feedback u = r - 2 y with a disturbance d: the
+    surface u is correlated with d, JIO through the reference r still finds 1/(s + 1).
+
+    >>> import numpy as np
+    >>> import flightid as fid
+    >>> from flightid.spectral.spectra import spectral_matrices
+    >>> dt, n = 0.02, 10000
+    >>> rng = np.random.default_rng(0)
+    >>> r, d = rng.standard_normal(n), 0.3 * rng.standard_normal(n)
+    >>> y, u = np.zeros(n), np.zeros(n)
+    >>> for k in range(n - 1):
+    ...     u[k] = r[k] - 2.0 * y[k]
+    ...     y[k + 1] = y[k] + dt * (-y[k] + u[k] + d[k])
+    >>> u[-1] = r[-1] - 2.0 * y[-1]
+    >>> spectra = spectral_matrices([{"r": r, "u": u, "y": y}], dt, [20.0, 40.0],
+    ...                             channels=["r", "u", "y"], band_radps=(0.3, 10.0))
+    >>> T = fid.jio_responses(spectra, ["r"], ["u"], ["y"])[("y", "u")]
+    >>> one = T.at([1.0])  # truth: -3.0 dB, -45 deg
+    >>> T.method, abs(float(one.mag_db[0]) + 3.0) < 1.0, abs(float(one.phase_deg[0]) + 45.0) < 3.0
+    ('jio', True, True)
     """
     if coherence_method not in COHERENCE_METHODS:
         raise FlightIdError("bad_coherence_method",

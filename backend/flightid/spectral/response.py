@@ -27,6 +27,52 @@ class FrequencyResponse:
     composite. ``flagged``: frequencies where the inversion behind the estimate is ill-conditioned.
     ``window_responses``: optionally, the window-wise responses the composite was made of (same
     method, each on its own valid band), for plots of windows against the composite.
+
+    Parameters
+    ----------
+    freq_radps : array of float, shape (n,)
+        Frequency grid (rad/s), increasing.
+    response : array of complex, shape (n,)
+        The response output/input (output unit per input unit).
+    coherence : array of float, shape (n,)
+        Coherence of the estimate, 0-1 (ordinary, partial or the JIO coherence).
+    random_error : array of float, shape (n,)
+        Normalized random error of the magnitude (docs/method.md §2.7).
+    input, output : str
+        Channel names of the input and output.
+    method : {"direct", "conditioned", "jio"}, default "direct"
+        How the response was estimated.
+    windows_s : tuple of float, optional
+        Window lengths (s) behind the estimate.
+    input_unit, output_unit : str, optional
+        Units of the input and output channels.
+    coherence_method : str, default "ordinary"
+        Which coherence ``coherence`` is.
+    conditioned_on : tuple of str, optional
+        Inputs removed (``conditioned``) or references used (``jio``).
+    flagged : array of bool, shape (n,), optional
+        Frequencies of an ill-conditioned inversion; default all False.
+    window_responses : tuple of FrequencyResponse, optional
+        The window-wise responses of a composite.
+
+    Returns
+    -------
+    FrequencyResponse
+        Frozen; ``mag_db``, ``phase_deg`` and :meth:`at` give Bode views.
+
+    Examples
+    --------
+    The exact response of 1/(s + 1):
+
+    >>> import numpy as np
+    >>> import flightid as fid
+    >>> w = np.geomspace(0.1, 10.0, 41)  # 1 rad/s is a grid point
+    >>> H = fid.FrequencyResponse(freq_radps=w, response=1.0 / (1j * w + 1.0),
+    ...                           coherence=np.ones(w.size), random_error=np.zeros(w.size),
+    ...                           input="de", output="q")
+    >>> one = H.at([1.0])
+    >>> round(float(one.mag_db[0]), 2), round(float(one.phase_deg[0]), 1)
+    (-3.01, -45.0)
     """
 
     freq_radps: NDArray[np.float64]

@@ -138,9 +138,48 @@ class _Run:
 
 
 class StitchedModel:
-    """A runnable stitched model built from :class:`StitchTables` (see the module docstring).
+    """A runnable stitched full-envelope model built from :class:`StitchTables` (docs/method.md §11).
 
-    ``tau_f_s``: airspeed look-up filter time constant (s, 11.5).
+    It trims (:meth:`trim`), linearizes (:meth:`linearize`) and simulates (:meth:`simulate`)
+    anywhere in the tables' airspeed range, at any loading and altitude (module docstring).
+
+    Parameters
+    ----------
+    tables : StitchTables
+        From :func:`flightid.stitch.tables.build_tables`.
+    tau_f_s : float, default 1.0
+        Time constant (s) of the airspeed look-up filter (docs/method.md §11.5).
+
+    Returns
+    -------
+    StitchedModel
+        The model.
+
+    Examples
+    --------
+    Three exact anchors at 250, 330 and 420 KIAS: between them the stitched model trims within
+    0.05 deg of the truth and linearizes to the anchor at 330 KIAS.
+
+    >>> import flightid as fid
+    >>> from flightid.aircraft import HEAVY
+    >>> from flightid.flightsim.airframe import Airframe
+    >>> from flightid.stitch.baseline import PointModel
+    >>> truth = Airframe(HEAVY)  # the synthetic airframe: exact point models and trims
+    >>> anchors = [PointModel.from_linear_airframe(truth.linearize(truth.trim(20000.0, kias)),
+    ...                                            f"TP{i}")
+    ...            for i, kias in enumerate((250.0, 330.0, 420.0), 1)]
+    >>> shots = [{"kias": kias, "alt_ft": 20000.0, "loading": HEAVY,
+    ...           **{k: getattr(trim, k) for k in ("alpha_deg", "theta_deg", "de_deg",
+    ...                                            "df_deg", "thrust_lbf")}}
+    ...          for kias in (240.0, 270.0, 300.0, 330.0, 360.0, 390.0, 420.0)
+    ...          for trim in [truth.trim(20000.0, kias)]]
+    >>> model = fid.StitchedModel(fid.build_tables(anchors, HEAVY, trim_shots=shots))
+    >>> trim = model.trim(kias=300.0, alt_ft=20000.0)
+    >>> bool(abs(trim.alpha_deg - truth.trim(20000.0, 300.0).alpha_deg) < 0.05)
+    True
+    >>> lin = model.linearize(model.trim(kias=330.0, alt_ft=20000.0))
+    >>> bool(abs(lin.longitudinal["Mq"] / anchors[1].longitudinal["Mq"] - 1.0) < 1e-3)
+    True
     """
 
     def __init__(self, tables: StitchTables, tau_f_s: float = 1.0) -> None:

@@ -460,6 +460,58 @@ def build_tables(point_models: Sequence[PointModel], reference: Loading,
     Raises FlightIdError ``stitch_refused`` naming the point models when an axis has no anchor
     (``expected_points``: the campaign's ``"TP/loading"`` points, named in the reason) or the
     longitudinal anchors cannot trim.
+
+    Parameters
+    ----------
+    point_models : sequence of PointModel
+        The anchors (:class:`flightid.stitch.baseline.PointModel`), at one or more loadings.
+    reference : Loading
+        The loading the tables are baselined to.
+    ref_alt_ft : float, optional
+        Reference altitude (ft); default the anchors' altitude.
+    trim_shots : sequence of mapping
+        Measured trim points at constant altitude (see above).
+    lss_offsets_kt : sequence of float
+        Airspeed offsets (kt) of each anchor's repurposed LSS trim grid (docs/method.md §11).
+    trim_degree : int, default 3
+        Degree of the trim spline in the trim variable.
+    trim_step_kt : float, default 2.0
+        Airspeed step (kt) of the trim table.
+    smooth_order : int, optional
+        Smoothing of the derivative tables between anchors.
+    trim_variable : str, default "inverse_square"
+        Abscissa of the trim fit (:func:`trim_abscissa`).
+    trim_gradients : bool, default True
+        Fit the anchors' trim gradients too.
+    expected_points : sequence of str
+        The campaign's ``"TP/loading"`` points, for the refusal message.
+
+    Returns
+    -------
+    StitchTables
+        Derivative tables over airspeed at the anchors, trim tables on the fine grid and
+        ``provenance`` of every cell.
+
+    Examples
+    --------
+    >>> import flightid as fid
+    >>> from flightid.aircraft import HEAVY
+    >>> from flightid.flightsim.airframe import Airframe
+    >>> from flightid.stitch.baseline import PointModel
+    >>> truth = Airframe(HEAVY)  # the synthetic airframe: exact point models and trims
+    >>> anchors = [PointModel.from_linear_airframe(truth.linearize(truth.trim(20000.0, kias)),
+    ...                                            f"TP{i}")
+    ...            for i, kias in enumerate((250.0, 330.0, 420.0), 1)]
+    >>> shots = [{"kias": kias, "alt_ft": 20000.0, "loading": HEAVY,
+    ...           **{k: getattr(trim, k) for k in ("alpha_deg", "theta_deg", "de_deg",
+    ...                                            "df_deg", "thrust_lbf")}}
+    ...          for kias in (240.0, 270.0, 300.0, 330.0, 360.0, 390.0, 420.0)
+    ...          for trim in [truth.trim(20000.0, kias)]]
+    >>> tables = fid.build_tables(anchors, HEAVY, trim_shots=shots)
+    >>> tables.anchor_names, tables.ref_alt_ft
+    (('TP1', 'TP2', 'TP3'), 20000.0)
+    >>> [cell["longitudinal"]["status"] for cell in tables.provenance["cells"]]
+    ['anchor', 'anchor', 'anchor']
     """
     if not point_models:
         raise FlightIdError("stitch.no_point_models", "no point models to stitch",
