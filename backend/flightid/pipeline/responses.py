@@ -1,7 +1,7 @@
 """Pipeline stage: bare-airframe frequency responses per test point and axis (docs/method.md §2-5).
 
 All sweeps of one test point that excite an axis are one flowpath (their spectra are pooled, so
-every reference has power). The method (:func:`choose_method`): ``jio`` (T_yu = T_yr T_ur^-1 with
+every reference has power). The method (:func:`choose_response_method`): ``jio`` (T_yu = T_yr T_ur^-1 with
 the pilot inceptors and injected excitations as references) when there are as many references
 as surfaces, else ``conditioned`` (MISO) or ``direct`` (SISO); the correlation report's
 recommendation (:mod:`flightid.checks.correlation`) is kept in the reason. Sweeps start and end
@@ -51,8 +51,8 @@ class AxisResponses:
     """Largest band-average composite coherence between the surfaces (pooled sweeps)."""
 
 
-def choose_method(recommendation: str | None, reason: str, surfaces: Sequence[str],
-                  references: Sequence[str]) -> tuple[str, str]:
+def choose_response_method(recommendation: str | None, reason: str, surfaces: Sequence[str],
+                           references: Sequence[str]) -> tuple[str, str]:
     """(method, reason). Closed loop with at least as many references as surfaces: JIO, whatever
     the correlation rule (:func:`flightid.spectral.conditioning.recommend_method`) says, because
     only JIO is unbiased by what the loop feeds back (turbulence, the vane noise the FCS sees):
@@ -95,7 +95,7 @@ def axis_responses(run: Run, test_point: str, axis: str, outputs: Sequence[str]
         rec, _, why = recommend_method(top, bool(refs))
     else:
         rec, why = None, "one surface"
-    method, reason = choose_method(rec, why, surf, refs)
+    method, reason = choose_response_method(rec, why, surf, refs)
     fr = responses_from_spectra(spectra, surf, outs, references=refs if method == "jio" else (),
                                 method=method)
     return AxisResponses(test_point, axis, tuple(surf), tuple(refs), tuple(outs), method, reason,

@@ -424,8 +424,8 @@ def _per_mass_units() -> dict[str, str]:
 
 # --- validation (Fig. 25) -----------------------------------------------------------------------
 
-def validate_campaign(model: StitchedModel, campaign: Campaign,
-                      progress: Progress | None = None) -> dict[str, Any]:
+def fly_validation_records(model: StitchedModel, campaign: Campaign,
+                           progress: Progress | None = None) -> dict[str, Any]:
     """Every ``validation = true`` record of the manifest flown through the stitched model."""
     out: dict[str, Any] = {}
     for i, entry in enumerate(campaign.records):
@@ -702,7 +702,7 @@ def stitch_campaign(point_models: Sequence[Mapping[str, Any]], campaign: Campaig
                            "alpha_measured_deg": d.values["alpha_deg"],
                            "alpha_stitched_deg": st.alpha_deg,
                            "de_measured_deg": d.values["de_deg"], "de_stitched_deg": st.de_deg})
-    validation = validate_campaign(model, campaign, progress)
+    validation = fly_validation_records(model, campaign, progress)
     bad_j = [n for n, v in validation.items() if not math.isfinite(v["jrms"])]
     if bad_j:
         raise refused(f"the stitched model diverges in the validation records {', '.join(bad_j)}")
@@ -771,4 +771,4 @@ __all__ = ["ANCHOR_TOLERANCE", "JRMS_RISE_LIMIT", "StitchResult", "TrimDatum",
            "check_stitchable", "regression_check", "scaling_check",
            "campaign_trends", "campaign_trim_data", "export_all", "inertia_ratios",
            "stitch_campaign", "steady_point", "table_figures", "truth_point_models",
-           "validate_campaign"]
+           "fly_validation_records"]
