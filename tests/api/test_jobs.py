@@ -6,13 +6,11 @@ from __future__ import annotations
 import threading
 import time
 
-import pytest
 from apihelpers import EXTRA, assert_problem, bearer, campaign_files, upload_campaign
 from fastapi.testclient import TestClient
 
 from flightid.api.app import create_app
 from flightid.api.settings import Settings
-from flightid.errors import FlightIdError
 from flightid.jobs import queue
 
 
@@ -147,16 +145,45 @@ def test_identification_override_is_checked_when_the_job_is_posted(service):
     assert service.client.get("/api/jobs").json() == []
 
 
-def test_stage_kinds_call_the_pipeline_stage_functions(service):
-    """Each single-stage kind is a call of ``flightid.pipeline.run_<kind>`` (listed by /api/health);
-    a library function missing in a version fails the job ``not_available``, never a made-up result."""
-    from flightid.jobs.executors import library
+def test_stage_kinds_call_the_pipeline_stage_functions(service, monkeypatch, tmp_path):
+    """Each single-stage kind (listed by /api/health) calls ``flightid.pipeline.run_<kind>`` by
+    import, with the job's parameters as keywords."""
+    from types import SimpleNamespace
+
+    import flightid.pipeline
+    from flightid.jobs.executors import STAGE_KINDS, load_registry
     kinds = service.client.get("/api/health").json()["job_kinds"]
-    for kind in ("frequency_responses", "identify", "verify", "lss", "validate_stitched"):
-        assert kind in kinds and callable(library(f"flightid.pipeline:run_{kind}"))
-    with pytest.raises(FlightIdError) as err:
-        library("flightid.pipeline:run_nothing")
-    assert err.value.code == "not_available" and "not available in this version" in str(err.value)
+    registry = load_registry()
+    for kind in STAGE_KINDS:
+        calls: list = []
+
+        def fake(path, out, calls=calls, **kw):
+            calls.append((path, out, kw))
+            return {"ran": True}
+        monkeypatch.setattr(flightid.pipeline, f"run_{kind}", fake)
+        ctx = SimpleNamespace(params={"axes": ["lateral"]}, work_dir=tmp_path, progress=None,
+                              cancel=None, manifest_path=lambda: tmp_path / "campaign.toml",
+                              check_cancel=lambda: None)
+        assert kind in kinds and registry[kind].run(ctx) == {"ran": True}
+        (path, out, kw), = calls
+        assert path == tmp_path / "campaign.toml" and out == tmp_path / "out"
+        assert kw == {"progress": None, "cancel": None, "axes": ["lateral"]}
+
+
+def test_params_are_checked_against_the_kinds_model_when_the_job_is_posted(service):
+    """Each built-in kind types its parameters (flightid.jobs.params): a value of the wrong type
+    is refused at once with 422, one problem per bad value, each naming its field."""
+    campaign = upload_campaign(service.client)
+    body = assert_problem(post_job(service.client, kind="identify", campaign_id=campaign["id"],
+                                   params={"axes": ["pitch"], "test_points": "TP3"}), 422, "bad_param")
+    assert {q["field"] for q in body["problems"]} == {"params.axes[0]", "params.test_points"}, body
+    body = assert_problem(post_job(service.client, kind="stitch", campaign_id=campaign["id"]), 422,
+                          "invalid_point_model_ids")
+    assert body["field"] == "params.point_model_ids"
+    body = assert_problem(post_job(service.client, kind="pipeline", campaign_id=campaign["id"],
+                                   params={"only_approved": "all"}), 422, "invalid_point_model_ids")
+    assert body["field"] == "params.only_approved"
+    assert service.client.get("/api/jobs").json() == []
 
 
 def test_claim_is_atomic_under_concurrent_workers(service):

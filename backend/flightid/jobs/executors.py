@@ -2,8 +2,9 @@
 
 An executor receives a :class:`JobContext` and returns a JSON-able result dict; its optional
 ``persist`` step stores derived rows (point models, stitched models) in the same transaction that
-marks the job succeeded. Library functions are imported when the job runs; a function missing in
-this version fails the job with code ``not_available`` (never a made-up result).
+marks the job succeeded. Each kind calls the engine by import, inside the executor so a worker
+starts without loading the engine, and declares its parameters as a pydantic model
+(:mod:`flightid.jobs.params`) that ``POST /jobs`` checks.
 
 More kinds can be added without editing this file: the setting ``FLIGHTID_EXTRA_EXECUTORS``
 (``module:attribute``, comma separated) names mappings ``{kind: callable or Executor}`` (or
@@ -18,6 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from pydantic import BaseModel
 from sqlalchemy import select
 from sqlalchemy.orm import Session, sessionmaker
 
@@ -25,6 +27,7 @@ from flightid.db import models
 from flightid.db.session import read_session
 from flightid.db.store import BlobStore, store_point_models, store_stitched
 from flightid.errors import FlightIdError
+from flightid.jobs.params import PipelineParams, StageParams, StitchParams, ValidateParams
 
 Progress = Callable[[float, str], None]
 
@@ -70,7 +73,8 @@ class JobContext:
 @dataclass(frozen=True)
 class Executor:
     """``check_params(params)`` (optional) raises FlightIdError for parameters the job could not
-    use, so the service refuses the job (422) instead of queueing it to fail; ``params`` names
+    use, so the service refuses the job (422) instead of queueing it to fail; ``params_model``
+    (a :class:`flightid.jobs.params.JobParams`) types them, checked the same way; ``params`` names
     the parameters the kind takes (others are refused; None: not declared, any name passes).
     ``approved_param`` names the parameter that lists point models to stitch: the service
     accepts only ids of accepted point models of the job's campaign there, and the job stitches
@@ -83,35 +87,17 @@ class Executor:
     check_params: Callable[[Mapping[str, Any]], None] | None = None
     approved_param: str | None = "only_approved"
     params: frozenset[str] | None = None
-
-
-def library(target: str) -> Callable[..., Any]:
-    """Import ``module:function`` of the engine, or fail the job with ``not_available``."""
-    module_name, _, attr = target.partition(":")
-    try:
-        fn = getattr(importlib.import_module(module_name), attr)
-    except (ImportError, AttributeError):
-        raise FlightIdError("not_available", f"{target} is not available in this version") from None
-    return fn
+    params_model: type[BaseModel] | None = None
 
 
 # --- built-in kinds ----------------------------------------------------------------------------
 
 def run_validate(ctx: JobContext) -> dict[str, Any]:
-    validate_campaign = library("flightid.io.campaign:validate_campaign")
+    from flightid.io.campaign import validate_campaign
+
     ctx.progress(0.1, "validating campaign")
     problems = validate_campaign(ctx.manifest_path())
     return {"ok": not problems, "problems": [p.as_dict() for p in problems]}
-
-
-def check_identification_param(params: Mapping[str, Any]) -> None:
-    """An ``identification`` parameter (tables with the keys of the manifest's
-    ``[[identification]]``, replacing its tables of the same test point and axis) must parse
-    as the manifest's do; its test point names are checked against the campaign when the job
-    runs."""
-    if "identification" in params:
-        library("flightid.io.campaign:identification_specs")(params["identification"], None,
-                                                             prefix="params.")
 
 
 def approved_point_models(ctx: JobContext, ids: list[int]) -> list[dict[str, Any]]:
@@ -136,7 +122,8 @@ def with_approved(ctx: JobContext) -> dict[str, Any]:
 
 
 def run_pipeline_job(ctx: JobContext) -> dict[str, Any]:
-    run_pipeline = library("flightid.pipeline:run_pipeline")
+    from flightid.pipeline import run_pipeline
+
     out_dir = ctx.work_dir / "out"
     results = run_pipeline(ctx.manifest_path(), out_dir, only_approved=with_approved(ctx).get("only_approved"),
                            identification=ctx.params.get("identification"),
@@ -198,7 +185,9 @@ def _all_anchor_baseline(session: Session, pms: list[models.PointModel]) -> dict
 def run_stitch(ctx: JobContext) -> dict[str, Any]:
     """Stitch from the accepted point models named in ``params.point_model_ids``; refused
     (``stitch_refused``, before any record is read) when they cannot make a correct model."""
-    run_pipeline = library("flightid.pipeline:run_pipeline")
+    from flightid.pipeline import run_pipeline
+    from flightid.pipeline.stitching import preflight
+
     ids = list(ctx.params.get("point_model_ids", []))
     approved = approved_point_models(ctx, ids)
     with read_session(ctx.factory) as session:
@@ -206,9 +195,9 @@ def run_stitch(ctx: JobContext) -> dict[str, Any]:
         baseline = _all_anchor_baseline(session, list(pms))
     ctx.progress(0.02, "stitch preflight")
     try:
-        library("flightid.pipeline.stitching:preflight")(ctx.manifest_path(), approved)
+        preflight(ctx.manifest_path(), approved)
     except FlightIdError as err:
-        if err.code in ("stitch_refused", "not_available"):
+        if err.code == "stitch_refused":
             raise
         raise FlightIdError("stitch_failed", f"no stitched model: {err}") from None
     out_dir = ctx.work_dir / "out"
@@ -231,11 +220,25 @@ def persist_stitch(session: Session, job: models.Job, result: dict[str, Any]) ->
             "exports": result.get("exports") or {}}
 
 
-def stage_executor(target: str) -> Callable[[JobContext], dict[str, Any]]:
-    """A single pipeline stage ``target`` = ``module:function`` called as
-    ``fn(manifest_path, out_dir, progress=, cancel=, **params) -> dict`` once the library has it."""
+def stage_function(kind: str) -> Callable[..., dict[str, Any]]:
+    """The pipeline function of a single-stage kind: ``flightid.pipeline.run_<kind>``."""
+    from flightid import pipeline
+
+    functions: dict[str, Callable[..., dict[str, Any]]] = {
+        "frequency_responses": pipeline.run_frequency_responses, "identify": pipeline.run_identify,
+        "verify": pipeline.run_verify, "lss": pipeline.run_lss,
+        "validate_stitched": pipeline.run_validate_stitched}
+    return functions[kind]
+
+
+STAGE_KINDS = ("frequency_responses", "identify", "verify", "lss", "validate_stitched")
+
+
+def stage_executor(kind: str) -> Callable[[JobContext], dict[str, Any]]:
+    """A single pipeline stage called as ``flightid.pipeline.run_<kind>(manifest_path, out_dir,
+    progress=, cancel=, **params) -> dict``."""
     def run(ctx: JobContext) -> dict[str, Any]:
-        fn = library(target)
+        fn = stage_function(kind)
         result = fn(ctx.manifest_path(), ctx.work_dir / "out", progress=ctx.progress, cancel=ctx.cancel,
                     **with_approved(ctx))
         ctx.check_cancel()
@@ -244,19 +247,18 @@ def stage_executor(target: str) -> Callable[[JobContext], dict[str, Any]]:
 
 
 REGISTRY: dict[str, Executor] = {
-    "validate": Executor(run_validate, description="validate_campaign on the stored campaign", params=frozenset()),
+    "validate": Executor(run_validate, description="validate_campaign on the stored campaign",
+                         params=frozenset(ValidateParams.model_fields), params_model=ValidateParams),
     "pipeline": Executor(run_pipeline_job, persist_pipeline,
                          description="the whole campaign pipeline; stores point models (provisional)",
-                         check_params=check_identification_param,
-                         params=frozenset({"only_approved", "identification"})),
+                         params=frozenset(PipelineParams.model_fields), params_model=PipelineParams),
     "stitch": Executor(run_stitch, persist_stitch, description="stitched model from accepted point models",
-                       approved_param="point_model_ids", params=frozenset({"point_model_ids", "etags"})),
+                       approved_param="point_model_ids", params=frozenset(StitchParams.model_fields),
+                       params_model=StitchParams),
 }
-for _kind in ("frequency_responses", "identify", "verify", "lss", "validate_stitched"):
-    REGISTRY[_kind] = Executor(stage_executor(f"flightid.pipeline:run_{_kind}"),
-                               description=f"flightid.pipeline.run_{_kind} (when available)",
-                               check_params=check_identification_param,
-                               params=frozenset({"identification", "test_points", "axes", "only_approved"}))
+for _kind in STAGE_KINDS:
+    REGISTRY[_kind] = Executor(stage_executor(_kind), description=f"flightid.pipeline.run_{_kind}",
+                               params=frozenset(StageParams.model_fields), params_model=StageParams)
 
 
 def _as_executor(value: Any) -> Executor:

@@ -14,6 +14,7 @@ from flightid.api.schemas import JobCreate, JobOut
 from flightid.api.services.point_models import check_accepted
 from flightid.db import models
 from flightid.jobs import queue
+from flightid.jobs.params import check_params
 
 
 def job_out(job: models.Job, reused: bool = False) -> JobOut:
@@ -51,8 +52,10 @@ def create_job(state: AppState, session: Session, body: JobCreate, user: Princip
     if unknown:
         raise ApiError(422, "unknown_param", f"a {body.kind} job takes no parameter {unknown[0]!r} "
                        f"(it takes {sorted(executor.params or ()) or 'none'})", field=f"params.{unknown[0]}")
+    if executor.params_model is not None:
+        check_params(executor.params_model, body.params)  # FlightIdError -> 422 naming the field
     if executor.check_params is not None:
-        executor.check_params(body.params)  # FlightIdError -> 422 naming the field
+        executor.check_params(body.params)
     inputs: dict[str, str] = {}
     if body.campaign_id is not None:
         campaign = session.get(models.Campaign, body.campaign_id)

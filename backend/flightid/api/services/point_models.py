@@ -18,6 +18,7 @@ from flightid.api.schemas import (
 )
 from flightid.db import models
 from flightid.db.store import etag_of
+from flightid.jobs.params import point_model_ids
 
 STATUS_OF_DECISION = {"accept": "accepted", "reject": "rejected"}
 
@@ -82,18 +83,10 @@ def list_point_models(session: Session, campaign_id: int | None, test_point: str
     return [point_model_out(pm) for pm in rows]
 
 
-MAX_ID = 2**63 - 1
-
-
 def check_accepted(session: Session, campaign_id: int | None, ids: Any, field: str) -> list[int]:
     """``ids`` as a job parameter naming point models to stitch: a non-empty list of distinct ids
     of accepted point models of ``campaign_id``, else 422 naming the field and the first bad id."""
-    if (not isinstance(ids, list) or not ids
-            or not all(isinstance(i, int) and not isinstance(i, bool) and 0 < i <= MAX_ID for i in ids)):
-        raise ApiError(422, "invalid_point_model_ids", f"{field} must be a non-empty list of ids of accepted point "
-                       "models (GET /api/point-models?status=accepted), not point-model documents", field=field)
-    if len(set(ids)) != len(ids):
-        raise ApiError(422, "invalid_point_model_ids", f"{field} names a point model twice", field=field)
+    point_model_ids(ids, field)
     if campaign_id is None:
         raise ApiError(422, "missing_campaign", f"{field} needs the campaign_id of its point models", field="campaign_id")
     found = {pm.id: pm for pm in session.scalars(summaries().where(models.PointModel.id.in_(ids)))}
