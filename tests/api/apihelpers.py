@@ -16,6 +16,8 @@ from fastapi.testclient import TestClient
 
 from flightid.api.app import run_queued
 from flightid.api.auth.accounts import ensure_user_token
+from manifests import MANIFEST as MANIFEST  # re-exported: the API tests import it from here
+from manifests import manifest, record_table
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
@@ -71,35 +73,9 @@ def csv_text(n: int = 1000, dt_s: float = 0.02, *, name: str = "tp3_doublet_1", 
     return "\n".join(lines) + "\n"
 
 
-MANIFEST = """\
-[aircraft]
-name = "NF-16D VISTA (synthetic)"
-wing_area_ft2 = 300.0
-span_ft = 30.0
-chord_ft = 11.32
-
-[[loading]]
-name = "heavy"
-weight_lb = 27387
-xcg_in = 324.9
-zcg_in = 93.2
-ixx_slugft2 = 10773.0
-iyy_slugft2 = 73353.0
-izz_slugft2 = 91638.0
-ixz_slugft2 = 228.7
-
-[[test_point]]
-id = "TP3"
-alt_ft = 20000
-kias = 300
-loading = "heavy"
-"""
-
-
 def manifest_text(files: list[str]) -> str:
-    entries = "".join(f'\n[[record]]\nfile = "{f}"\ntest_point = "TP3"\nmaneuver = "doublet"\naxis = "pitch"\n'
-                      f'excited_input = "de"\n' for f in files)
-    return MANIFEST + entries
+    return manifest(*(record_table(f, test_point="TP3", maneuver="doublet", axis="pitch", excited_input="de")
+                      for f in files))
 
 
 def campaign_files(n_records: int = 2, n_samples: int = 1000) -> dict[str, str]:

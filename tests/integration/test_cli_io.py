@@ -12,38 +12,12 @@ import pytest
 
 from flightid.cli import main
 from flightid.io.records import Record, write_csv, write_hdf5
+from manifests import manifest, record_table
 
 ROOT = Path(__file__).resolve().parents[2]
 
-MANIFEST = """
-[aircraft]
-wing_area_ft2 = 300.0
-span_ft = 30.0
-chord_ft = 11.32
-
-[[loading]]
-name = "heavy"
-weight_lb = 27387
-xcg_in = 324.9
-zcg_in = 93.2
-ixx_slugft2 = 10773.3
-iyy_slugft2 = 73354.0
-izz_slugft2 = 91638.0
-ixz_slugft2 = 228.7
-
-[[test_point]]
-id = "TP3"
-alt_ft = 20000
-kias = 300
-loading = "heavy"
-
-[[record]]
-file = "tp3_long_sweep_1.csv"
-test_point = "TP3"
-maneuver = "sweep"
-axis = "pitch"
-excited_input = "dlon"
-"""
+MANIFEST = manifest(record_table("tp3_long_sweep_1.csv", test_point="TP3", maneuver="sweep", axis="pitch",
+                                excited_input="dlon"))
 
 
 def sweep() -> Record:

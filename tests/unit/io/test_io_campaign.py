@@ -21,14 +21,11 @@ from flightid.io.campaign import (
     write_campaign,
 )
 from flightid.io.records import Code, Record, write_csv, write_hdf5
+from manifests import AIRCRAFT, TP3
 
-MANIFEST = """
-[aircraft]
-name = "NF-16D VISTA (synthetic)"
-wing_area_ft2 = 300.0
-span_ft = 30.0
-chord_ft = 11.32
-
+# the shared head (tests/manifests.py) with this file's loadings: the heavy one in lb*ft^2 (the
+# reader converts), a second one (light) for the records that name it
+MANIFEST = AIRCRAFT + """
 [[loading]]
 name = "heavy"
 weight_lb = 27387
@@ -49,13 +46,7 @@ ixx_slugft2 = 8728.0
 iyy_slugft2 = 71554.0
 izz_slugft2 = 78253.0
 ixz_slugft2 = 184.0
-
-[[test_point]]
-id = "TP3"
-alt_ft = 20000
-kias = 300
-loading = "heavy"
-
+""" + TP3 + """
 [[record]]
 file = "tp3_long_sweep_1.csv"
 test_point = "TP3"

@@ -14,6 +14,8 @@ from flightid.errors import FlightIdError
 from flightid.io.campaign import RecordEntry, load_campaign, validate_campaign, write_campaign
 from flightid.io.paths import inside, safe_name
 from flightid.io.records import Code, Hdf5Limits, Record, file_columns, read_hdf5, read_records, write_hdf5
+from manifests import AIRCRAFT, record_table
+from manifests import manifest as manifest_text
 
 SAFE = {"a.csv": "a.csv", "records/a.csv": "records/a.csv", "./records//a.csv": "records/a.csv",
         "records\\a.csv": "records/a.csv", "a..b.csv": "a..b.csv", "..a.csv": "..a.csv",
@@ -53,17 +55,9 @@ def test_inside_resolves_symlinks(tmp_path):
 
 # --- the manifest ------------------------------------------------------------------------------
 
-HEAD = """
-[aircraft]
-wing_area_ft2 = 300.0
-span_ft = 30.0
-chord_ft = 11.32
-"""
-
-
 def manifest(root: Path, *files: str) -> Path:
     root.mkdir(parents=True, exist_ok=True)
-    text = HEAD + "".join(f'\n[[record]]\nfile = "{f}"\nmaneuver = "other"\n' for f in files)
+    text = manifest_text(*(record_table(f, maneuver="other") for f in files), head=AIRCRAFT)
     (root / "campaign.toml").write_text(text)
     return root / "campaign.toml"
 
