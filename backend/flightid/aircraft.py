@@ -66,6 +66,60 @@ class Loading:
 
 F16_GEOMETRY = Geometry()
 
+
+@dataclass(frozen=True, kw_only=True)
+class Trim:
+    """A trimmed flight: the condition, the loading and the trim values (docs/method.md §11).
+
+    The one trim type of the engine. A model that trims adds its own trim state: the synthetic
+    airframe (:class:`flightid.flightsim.airframe.AirframeTrim`: Mach, dynamic pressure, throttle,
+    its 14 states) and the stitched model (:class:`flightid.stitch.model.StitchedTrim`: its 13
+    states); code that needs only the condition and the trim values takes a ``Trim``.
+
+    Parameters
+    ----------
+    alt_ft, kias, vtas_ftps : float
+        Altitude (ft), indicated (kt) and true airspeed (ft/s).
+    alpha_deg, theta_deg, gamma_deg, phi_deg : float
+        Angle of attack, pitch attitude, flight-path angle and bank (deg); ``phi_deg`` 0 for a
+        wings-level trim.
+    de_deg, df_deg, da_deg, dh_deg, dr_deg : float
+        Trim surfaces (deg).
+    thrust_lbf : float
+        Trim thrust (lbf).
+    loading : Loading
+        The loading flown.
+
+    Returns
+    -------
+    Trim
+        Frozen; keyword-only construction.
+
+    Examples
+    --------
+    >>> from flightid.aircraft import HEAVY, Trim
+    >>> trim = Trim(alt_ft=20000.0, kias=300.0, vtas_ftps=675.3, alpha_deg=4.2, theta_deg=4.2,
+    ...             gamma_deg=0.0, de_deg=-1.1, df_deg=0.0, da_deg=0.0, dh_deg=0.0, dr_deg=0.0,
+    ...             thrust_lbf=2825.0, loading=HEAVY)
+    >>> trim.phi_deg, trim.loading.name
+    (0.0, 'heavy')
+    """
+
+    alt_ft: float
+    kias: float
+    vtas_ftps: float
+    alpha_deg: float
+    theta_deg: float
+    gamma_deg: float
+    de_deg: float
+    df_deg: float
+    da_deg: float
+    dh_deg: float
+    dr_deg: float
+    thrust_lbf: float
+    loading: Loading
+    phi_deg: float = 0.0
+
 # Table 4 of the paper (300 KIAS, 20 kft); inertias converted from lb*ft^2.
 HEAVY = Loading(
     name="heavy",

@@ -109,3 +109,11 @@ def test_examples_run(name: str) -> None:
     results = runner.summarize(verbose=False)
     assert results.attempted > 0, f"{name}: no examples"
     assert results.failed == 0, "".join(out)
+
+
+@pytest.mark.parametrize("module", ["flightid.aircraft", "flightid.interpolation", "flightid.jobs.params"])
+def test_module_examples_run(module: str) -> None:
+    """Examples of the shared helpers outside the namespace run too."""
+    results = doctest.testmod(importlib.import_module(module),
+                              optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
+    assert results.attempted > 0 and results.failed == 0

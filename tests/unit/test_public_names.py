@@ -54,3 +54,18 @@ def test_no_two_public_functions_share_a_name() -> None:
 def test_no_two_public_classes_share_a_name() -> None:
     dups = {n: ms for n, ms in _public("class").items() if len(ms) > 1}
     assert dups == {}
+
+
+NOT_A_TRIM = {"ReferenceTrim": "the reference a perturbation model is written about (U0, W0, Theta0): "
+                               "derived from a trim, in body axes and rad"}
+
+
+def test_one_trim_type() -> None:
+    """Every engine class that is a trim is a flightid.aircraft.Trim (the synthetic airframe's and
+    the stitched model's add their own model state)."""
+    from flightid.aircraft import Trim
+
+    trims = {n: ms for n, ms in _public("class").items() if n.endswith("Trim") and n not in NOT_A_TRIM}
+    assert set(trims) == {"Trim", "AirframeTrim", "StitchedTrim"}
+    for name, (module,) in trims.items():
+        assert issubclass(getattr(importlib.import_module(module), name), Trim), name

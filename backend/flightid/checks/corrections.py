@@ -26,6 +26,8 @@ from typing import Any
 
 import numpy as np
 
+from flightid.interpolation import delayed
+
 CHECK_J_MAX: float = 50.0
 LAG_SIGNIFICANCE: float = 1.5
 """A gyro lag is removed when it exceeds this many Cramer-Rao bounds (rate-gyro skews of 10-20
@@ -67,7 +69,7 @@ class SensorCorrections:
         t, x = np.asarray(time_s, dtype=float), np.asarray(x, dtype=float)
         lag = self.lag_s.get(output, 0.0)
         if lag:
-            x = np.interp(t + lag, t, x)
+            x = delayed(t, x, -lag)
         return x / self.scale.get(output, 1.0)
 
 

@@ -15,10 +15,10 @@ from flightid.flightsim.airframe import (
                                          RIGID_INPUT_NAMES,
                                          STATE_NAMES,
                                          Airframe,
+                                         AirframeTrim,
                                          LinearAirframe,
-                                         Trim,
 )
 
 __all__ = ["AeroParams", "Airframe", "CONTROL_NAMES", "LAT_INPUTS", "LAT_OUTPUTS", "LAT_STATES",
            "LON_INPUTS", "LON_OUTPUTS", "LON_STATES", "LinearAirframe", "MACH_MAX",
-           "RIGID_INPUT_NAMES", "STATE_NAMES", "Trim"]
+           "RIGID_INPUT_NAMES", "STATE_NAMES", "AirframeTrim"]

@@ -20,14 +20,14 @@ deg; thrust lbf).
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import least_squares
 
-from flightid.aircraft import F16_GEOMETRY, HEAVY, Geometry, Loading
+from flightid.aircraft import F16_GEOMETRY, HEAVY, Geometry, Loading, Trim
 from flightid.conventions import DEG, G_FTPS2
 from flightid.errors import FlightIdError
 from flightid.flightsim.aero import AeroCoefficients, AeroParams, aero_coefficients, thrust_gain_lbf_per_deg
@@ -59,31 +59,24 @@ _STATE_SCALE = np.array([1e3, 1e3, 1e3, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1e4, 1e4, 
 _CONTROL_SCALE = np.array([10.0, 10.0, 10.0, 10.0, 10.0, 10.0])
 
 
-@dataclass(frozen=True)
-class Trim:
-    """A trimmed straight flight (wings level, no sideslip). Angles in deg, speeds ft/s or kt,
-    qbar lbf/ft^2, thrust lbf; ``x0`` (14, :data:`STATE_NAMES`) and ``controls0`` (6,
+_TRIM_JSON_KEYS = ("alt_ft", "kias", "vtas_ftps", "mach", "qbar_psf", "alpha_deg", "theta_deg",
+                   "gamma_deg", "de_deg", "df_deg", "da_deg", "dh_deg", "dr_deg", "throttle_deg",
+                   "thrust_lbf", "u0_ftps", "w0_ftps", "residual_max")
+
+
+@dataclass(frozen=True, kw_only=True)
+class AirframeTrim(Trim):
+    """A trimmed straight flight of the synthetic airframe (wings level, no sideslip): a
+    :class:`~flightid.aircraft.Trim` with Mach, ``qbar_psf`` (lbf/ft^2), the throttle (deg), the
+    trim body velocities (ft/s), ``x0`` (14, :data:`STATE_NAMES`) and ``controls0`` (6,
     :data:`CONTROL_NAMES`) in engine units; ``residual_max`` = largest |acceleration| left
     (ft/s^2, rad/s^2, lbf/s^2)."""
 
-    alt_ft: float
-    kias: float
-    vtas_ftps: float
     mach: float
     qbar_psf: float
-    alpha_deg: float
-    theta_deg: float
-    gamma_deg: float
-    de_deg: float
-    df_deg: float
-    da_deg: float
-    dh_deg: float
-    dr_deg: float
     throttle_deg: float
-    thrust_lbf: float
     u0_ftps: float
     w0_ftps: float
-    loading: Loading
     x0: NDArray[np.float64] = field(repr=False)
     controls0: NDArray[np.float64] = field(repr=False)
     residual_max: float = 0.0
@@ -91,7 +84,7 @@ class Trim:
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready: the scalars above, the loading name and weight (lb), x0 and controls0
         by name."""
-        d = {k: v for k, v in asdict(self).items() if k not in ("loading", "x0", "controls0")}
+        d: dict[str, Any] = {k: getattr(self, k) for k in _TRIM_JSON_KEYS}
         d["loading"] = self.loading.name
         d["weight_lb"] = self.loading.weight_lb
         d["x0"] = dict(zip(STATE_NAMES, map(float, self.x0)))
@@ -116,7 +109,7 @@ class LinearAirframe:
     pdot and rdot), because Eq. 8 has no inertia-coupling matrix.
     """
 
-    trim: Trim
+    trim: AirframeTrim
     A: NDArray[np.float64]
     B: NDArray[np.float64]
     A_rigid: NDArray[np.float64]
@@ -396,7 +389,7 @@ class Airframe:
 
     def trim(self, alt_ft: float, kias: float | None = None, *, vtas_ftps: float | None = None,
              gamma_deg: float = 0.0, throttle_deg: float | None = None,
-             df_deg: float = 0.0) -> Trim:
+             df_deg: float = 0.0) -> AirframeTrim:
         """Wings-level, zero-sideslip trim at ``alt_ft`` and ``kias`` (or ``vtas_ftps``).
 
         Default: flight-path angle ``gamma_deg`` given (level), solve alpha, de and thrust
@@ -455,7 +448,7 @@ class Airframe:
                                 f"(residual {res:.3g})", field="kias")
         alpha = float(np.arctan(x0[2] / x0[0]))
         gamma = float(x0[7] - alpha)
-        return Trim(alt_ft=float(alt_ft), kias=float(vtas_to_kias(vtas, alt_ft)),
+        return AirframeTrim(alt_ft=float(alt_ft), kias=float(vtas_to_kias(vtas, alt_ft)),
                     vtas_ftps=vtas, mach=float(vtas / atm.speed_of_sound_ftps),
                     qbar_psf=qs / self.geometry.wing_area_ft2, alpha_deg=alpha / DEG,
                     theta_deg=float(x0[7]) / DEG, gamma_deg=gamma / DEG, de_deg=float(u0[0]),
@@ -493,7 +486,7 @@ class Airframe:
                                 "(central or complex)", field="method")
         return jac[:, :n], jac[:, n:]
 
-    def linearize(self, trim: Trim, step: float | None = None,
+    def linearize(self, trim: AirframeTrim, step: float | None = None,
                   method: str = "central") -> LinearAirframe:
         """Exact linearization about ``trim`` in the forms of Eqs. 7 and 8 (see
         :class:`LinearAirframe`)."""

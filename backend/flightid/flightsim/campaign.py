@@ -45,7 +45,7 @@ or one HDF5 file ``records.h5``), and ``truth.json``::
     pilot:      PilotGains of the LSS/SHSS pilot loops
     conditions: {condition id: {id, role (identification | validation | trim), alt_ft, kias,
                 loading,
-                trim: Trim.to_dict() (alpha_deg, theta_deg, de_deg, throttle_deg, thrust_lbf,
+                trim: AirframeTrim.to_dict() (alpha_deg, theta_deg, de_deg, throttle_deg, thrust_lbf,
                       u0_ftps, w0_ftps, vtas_ftps, mach, qbar_psf, residual_max, x0, controls0..),
                 longitudinal: Eq. 7 derivatives Xu Xw Xq Zu Zw Zq Mu Mw Mq Xde Xdf Xdt Zde Zdf
                       Zdt Mde Mdf Mdt (u, w ft/s; q rad/s; theta rad; surfaces deg; dT lbf) and
@@ -80,7 +80,7 @@ from flightid.aircraft import F16_GEOMETRY, HEAVY, LIGHT, Loading
 from flightid.conventions import G_FTPS2
 from flightid.errors import FlightIdError
 from flightid.flightsim import maneuvers as mv
-from flightid.flightsim.airframe import Airframe, LinearAirframe, Trim
+from flightid.flightsim.airframe import Airframe, AirframeTrim, LinearAirframe
 from flightid.flightsim.control_laws import (
     SURFACES,
     ClosedLoop,
@@ -300,7 +300,7 @@ def _schedule(airframe: Airframe, fcs: FcsConfig) -> GainSchedule:
     return make_schedule([tr.qbar_psf for tr in trims], gains)
 
 
-def _lss_maneuver(name: str, airframe: Airframe, trim: Trim, gains: FcsGains,
+def _lss_maneuver(name: str, airframe: Airframe, trim: AirframeTrim, gains: FcsGains,
                   sensors: SensorSpec, opts: CampaignOptions, rng_off: np.random.Generator
                   ) -> tuple[mv.Maneuver, list[dict[str, Any]]]:
     """LSS: fixed-throttle trims at the offsets of ``LSS_OFFSETS_KT``, flown by the pilot loops
@@ -360,7 +360,7 @@ def _shss_maneuver(name: str, opts: CampaignOptions, rng_off: np.random.Generato
                        {"shss_windows_s": windows, "shss_pedal_in": list(SHSS_PEDAL_IN)})
 
 
-def _maneuver(rec: PlannedRecord, cl: ClosedLoop, trim: Trim, opts: CampaignOptions,
+def _maneuver(rec: PlannedRecord, cl: ClosedLoop, trim: AirframeTrim, opts: CampaignOptions,
               rng_sweep: np.random.Generator, rng_off: np.random.Generator,
               fcs: FcsConfig = FcsConfig()) -> mv.Maneuver:
     """Sweep, doublet or trim shot of ``rec``, amplitudes sized on the closed loop ``cl``.

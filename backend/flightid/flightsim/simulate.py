@@ -34,7 +34,7 @@ from numpy.typing import NDArray
 
 from flightid.conventions import DEG
 from flightid.errors import FlightIdError
-from flightid.flightsim.airframe import Airframe, Trim
+from flightid.flightsim.airframe import Airframe, AirframeTrim
 from flightid.flightsim.control_laws import (
     SURFACES,
     FcsConfig,
@@ -73,7 +73,7 @@ class SimCase:
 
     name: str
     airframe: Airframe
-    trim: Trim
+    trim: AirframeTrim
     gains: FcsGains
     maneuver: Maneuver
     turbulence: DrydenSpec | None

@@ -25,6 +25,7 @@ from flightid.flightsim.airframe import Airframe
 from flightid.flightsim.control_laws import FcsConfig, closed_loop
 from flightid.flightsim.sensors import SensorSpec
 from flightid.flightsim.simulate import SimCase, SimResult, simulate_batch
+from flightid.interpolation import delayed
 from flightid.physics.turbulence import mil8785c_spec
 
 
@@ -148,7 +149,7 @@ def corrected_records(flight: TransientFlight, axis: str, which: Any,
         r = flight.record(kind, inp)
         t, ch = r.time_s, dict(r.channels)
         for k, s in sensors.skew_s.items():
-            ch[k] = np.interp(t + s, t, ch[k])
+            ch[k] = delayed(t, ch[k], -s)
         ch["alpha"] = ch["alpha"] / sensors.alpha_scale
         ch["beta"] = ch["beta"] / sensors.beta_scale
         out.append(transient_record(r.name, t, ch, spec["inputs"], spec["outputs"],

@@ -74,6 +74,7 @@ from flightid.identify.derivid import (
 )
 from flightid.identify.fourier import TransientRecord, fourier_transform, frequency_grid
 from flightid.identify.structures import ModelStructure, ParameterSet, at_bound, fix_at_bounds, parameter_set
+from flightid.interpolation import delayed_columns
 from flightid.linear.modes import name_modes
 from flightid.linear.statespace import StateSpaceModel
 
@@ -304,8 +305,7 @@ class _TimeProblem(_Problem):
         x0, bias = self.flags
         out = []
         for t, U, Z, dt in self.data:
-            Ud = np.column_stack([np.interp(t - tau, t, U[:, j]) for j, tau in
-                                  enumerate(model.input_delay_s)]) if U.shape[1] else U
+            Ud = delayed_columns(t, U, model.input_delay_s)
             Ad, Bd, C, Dd, G2 = _foh(model, dt)
             p = C.shape[0]
             z0 = -G2 @ Ud[0] if Ud.shape[1] else None

@@ -22,6 +22,7 @@ import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
 from flightid.errors import FlightIdError
+from flightid.interpolation import delayed_columns
 
 
 def _matrix(name: str, a: ArrayLike, shape: tuple[int, int]) -> NDArray[np.float64]:
@@ -155,8 +156,7 @@ class StateSpaceModel:
         if dt <= 0 or np.max(np.abs(np.diff(t) - dt)) > 1e-6 * dt:
             raise FlightIdError("time_not_uniform", "simulation needs a uniform, increasing "
                                 "time base", field="time_s")
-        Ud = np.column_stack([np.interp(t - tau, t, U[:, j]) for j, tau in
-                              enumerate(self.input_delay_s)]) if U.shape[1] else U
+        Ud = delayed_columns(t, U, self.input_delay_s)
         A, B, C, D = self.augmented_abcd()
         n, m = A.shape[0], B.shape[1]
         E = scipy.linalg.expm(np.block([[A, B], [np.zeros((m, n + m))]]) * dt)

@@ -29,9 +29,10 @@ from typing import Any, cast
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from flightid.aircraft import Loading
+from flightid.aircraft import Loading, Trim
 from flightid.conventions import DEG, G_FTPS2
 from flightid.errors import FlightIdError
+from flightid.interpolation import delayed
 from flightid.physics.atmosphere import isa, kias_to_vtas, vtas_to_kias
 from flightid.physics.rigidbody import RB_STATE_NAMES
 from flightid.physics.turbulence import DrydenSpec, dryden_gusts
@@ -55,26 +56,12 @@ _NK = 6 * 13  # force/moment table block per grid point: [F0a | A (6) | B_s (5) 
 _IT = {k: i for i, k in enumerate(TRIM_KEYS)}
 
 
-@dataclass(frozen=True, eq=False)
-class StitchedTrim:
-    """A trim of the stitched model: condition, loading, trim values (deg, lbf), the state
-    ``x0`` (13, :data:`STATE_NAMES`), ``controls0`` (6, :data:`INPUT_NAMES`) and the largest
-    acceleration left (ft/s^2, rad/s^2)."""
+@dataclass(frozen=True, eq=False, kw_only=True)
+class StitchedTrim(Trim):
+    """A trim of the stitched model: a :class:`~flightid.aircraft.Trim` (condition, loading,
+    trim values in deg and lbf) with the state ``x0`` (13, :data:`STATE_NAMES`), ``controls0``
+    (6, :data:`INPUT_NAMES`) and the largest acceleration left (ft/s^2, rad/s^2)."""
 
-    vtas_ftps: float
-    kias: float
-    alt_ft: float
-    gamma_deg: float
-    loading: Loading
-    alpha_deg: float
-    theta_deg: float
-    phi_deg: float
-    de_deg: float
-    df_deg: float
-    da_deg: float
-    dh_deg: float
-    dr_deg: float
-    thrust_lbf: float
     x0: NDArray[np.float64] = field(repr=False)
     controls0: NDArray[np.float64] = field(repr=False)
     residual_max: float = 0.0
@@ -420,7 +407,7 @@ class StitchedModel:
                 U[:, :, j] = a + initial.controls0[j] if perturbation else a
             if tau[j] > 0.0:
                 for b in range(batch):
-                    U[:, b, j] = np.interp(t - tau[j], t, U[:, b, j])
+                    U[:, b, j] = delayed(t, U[:, b, j], tau[j])
         W = None
         if wind_body is not None:
             w = np.asarray(wind_body, dtype=float)

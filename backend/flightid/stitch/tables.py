@@ -55,6 +55,7 @@ from scipy.interpolate import BSpline
 from flightid.aircraft import Loading
 from flightid.conventions import DEG, G_FTPS2, KT_TO_FTPS
 from flightid.errors import FlightIdError
+from flightid.interpolation import interp_rows
 from flightid.jsonutil import jsonable
 from flightid.stitch.baseline import (
     AXES,
@@ -251,18 +252,6 @@ def repurpose_lss(anchor: AnchorModel,
     return out
 
 
-def _interp_rows(x: ArrayLike, xp: NDArray[np.float64],
-                 fp: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Linear interpolation of every column of ``fp`` (rows at ``xp``), end values held."""
-    x = np.atleast_1d(np.asarray(x, dtype=float))
-    if xp.size == 1:
-        return np.repeat(fp[:1], x.size, axis=0)
-    xc = np.clip(x, xp[0], xp[-1])
-    k = np.clip(np.searchsorted(xp, xc, side="right") - 1, 0, xp.size - 2)
-    frac = (xc - xp[k]) / (xp[k + 1] - xp[k])
-    return fp[k] + (fp[k + 1] - fp[k]) * frac[:, None]
-
-
 @dataclass(frozen=True, eq=False)
 class StitchTables:
     """The stitched model's data: derivative table at the anchors, trim table on a fine grid.
@@ -296,7 +285,7 @@ class StitchTables:
 
     def derivatives_at(self, vtas_ftps: Any) -> NDArray[np.float64]:
         """Table rows (n, :data:`TABLE_NAMES`) at airspeeds (ft/s), linear, ends held."""
-        return _interp_rows(vtas_ftps, self.anchor_vtas_ftps, self.derivatives)
+        return interp_rows(vtas_ftps, self.anchor_vtas_ftps, self.derivatives)
 
     def matrices_at(self, vtas_ftps: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Force-form ``A`` (6x6) and ``B`` (6x6) at one airspeed (ft/s)."""
@@ -305,7 +294,7 @@ class StitchTables:
 
     def trim_at(self, vtas_ftps: Any) -> NDArray[np.float64]:
         """Trim rows (n, :data:`TRIM_KEYS`) at airspeeds (ft/s), linear, ends held."""
-        return _interp_rows(vtas_ftps, self.trim_vtas_ftps, self.trim)
+        return interp_rows(vtas_ftps, self.trim_vtas_ftps, self.trim)
 
     def column(self, name: str) -> NDArray[np.float64]:
         """One derivative-table column (Figs. 22-23) or trim-table column (Fig. 24)."""
@@ -349,7 +338,7 @@ def _trim_shot_at_reference(shot: Mapping[str, Any], tables_vtas: NDArray[np.flo
         # derivatives at its airspeed (Fig. 19): the measured balance F0 holds at the shot's
         # attitude, cg and density; the aero part is brought to the reference density
         # (equivalent weight m g / sigma, docs/method.md §11.3), thrust (lbf) is not scaled.
-        row = _interp_rows(v, tables_vtas, rows)[0, :len(DERIVATIVE_NAMES)].reshape(6, 12)
+        row = interp_rows(v, tables_vtas, rows)[0, :len(DERIVATIVE_NAMES)].reshape(6, 12)
         th = t["theta_deg"] * DEG
         w = loading.mass_slug * G_FTPS2
         F0 = np.array([w * math.sin(th), 0.0, -w * math.cos(th), 0.0, 0.0, 0.0])

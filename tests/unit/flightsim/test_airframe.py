@@ -15,7 +15,7 @@ import pytest
 from flightid.aircraft import HEAVY, LIGHT, Loading, loading_for_weight
 from flightid.conventions import DEG, G_FTPS2
 from flightid.errors import FlightIdError
-from flightid.flightsim import CONTROL_NAMES, STATE_NAMES, Airframe, LinearAirframe, Trim
+from flightid.flightsim import CONTROL_NAMES, STATE_NAMES, Airframe, AirframeTrim, LinearAirframe
 from flightid.flightsim.aero import AeroParams, aero_coefficients
 from flightid.linear.modes import name_modes
 from flightid.physics.rigidbody import rk4_step
@@ -38,7 +38,7 @@ def airframe(loading: str) -> Airframe:
 
 
 @cache
-def trim_at(loading: str, kias: float, alt_ft: float = ALT_FT) -> Trim:
+def trim_at(loading: str, kias: float, alt_ft: float = ALT_FT) -> AirframeTrim:
     return airframe(loading).trim(alt_ft, kias)
 
 
