@@ -29,9 +29,10 @@ from typing import Any, cast
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from flightid.aircraft import Loading
+from flightid.aircraft import Loading, Trim
 from flightid.conventions import DEG, G_FTPS2
 from flightid.errors import FlightIdError
+from flightid.interpolation import delayed
 from flightid.physics.atmosphere import isa, kias_to_vtas, vtas_to_kias
 from flightid.physics.rigidbody import RB_STATE_NAMES
 from flightid.physics.turbulence import DrydenSpec, dryden_gusts
@@ -55,26 +56,12 @@ _NK = 6 * 13  # force/moment table block per grid point: [F0a | A (6) | B_s (5) 
 _IT = {k: i for i, k in enumerate(TRIM_KEYS)}
 
 
-@dataclass(frozen=True, eq=False)
-class StitchedTrim:
-    """A trim of the stitched model: condition, loading, trim values (deg, lbf), the state
-    ``x0`` (13, :data:`STATE_NAMES`), ``controls0`` (6, :data:`INPUT_NAMES`) and the largest
-    acceleration left (ft/s^2, rad/s^2)."""
+@dataclass(frozen=True, eq=False, kw_only=True)
+class StitchedTrim(Trim):
+    """A trim of the stitched model: a :class:`~flightid.aircraft.Trim` (condition, loading,
+    trim values in deg and lbf) with the state ``x0`` (13, :data:`STATE_NAMES`), ``controls0``
+    (6, :data:`INPUT_NAMES`) and the largest acceleration left (ft/s^2, rad/s^2)."""
 
-    vtas_ftps: float
-    kias: float
-    alt_ft: float
-    gamma_deg: float
-    loading: Loading
-    alpha_deg: float
-    theta_deg: float
-    phi_deg: float
-    de_deg: float
-    df_deg: float
-    da_deg: float
-    dh_deg: float
-    dr_deg: float
-    thrust_lbf: float
     x0: NDArray[np.float64] = field(repr=False)
     controls0: NDArray[np.float64] = field(repr=False)
     residual_max: float = 0.0
@@ -138,9 +125,48 @@ class _Run:
 
 
 class StitchedModel:
-    """A runnable stitched model built from :class:`StitchTables` (see the module docstring).
+    """A runnable stitched full-envelope model built from :class:`StitchTables` (docs/method.md §11).
 
-    ``tau_f_s``: airspeed look-up filter time constant (s, 11.5).
+    It trims (:meth:`trim`), linearizes (:meth:`linearize`) and simulates (:meth:`simulate`)
+    anywhere in the tables' airspeed range, at any loading and altitude (module docstring).
+
+    Parameters
+    ----------
+    tables : StitchTables
+        From :func:`flightid.stitch.tables.build_tables`.
+    tau_f_s : float, default 1.0
+        Time constant (s) of the airspeed look-up filter (docs/method.md §11.5).
+
+    Returns
+    -------
+    StitchedModel
+        The model.
+
+    Examples
+    --------
+    Three exact anchors at 250, 330 and 420 KIAS: between them the stitched model trims within
+    0.05 deg of the truth and linearizes to the anchor at 330 KIAS.
+
+    >>> import flightid as fid
+    >>> from flightid.aircraft import HEAVY
+    >>> from flightid.flightsim.airframe import Airframe
+    >>> from flightid.stitch.baseline import PointModel
+    >>> truth = Airframe(HEAVY)  # the synthetic airframe: exact point models and trims
+    >>> anchors = [PointModel.from_linear_airframe(truth.linearize(truth.trim(20000.0, kias)),
+    ...                                            f"TP{i}")
+    ...            for i, kias in enumerate((250.0, 330.0, 420.0), 1)]
+    >>> shots = [{"kias": kias, "alt_ft": 20000.0, "loading": HEAVY,
+    ...           **{k: getattr(trim, k) for k in ("alpha_deg", "theta_deg", "de_deg",
+    ...                                            "df_deg", "thrust_lbf")}}
+    ...          for kias in (240.0, 270.0, 300.0, 330.0, 360.0, 390.0, 420.0)
+    ...          for trim in [truth.trim(20000.0, kias)]]
+    >>> model = fid.StitchedModel(fid.build_tables(anchors, HEAVY, trim_shots=shots))
+    >>> trim = model.trim(kias=300.0, alt_ft=20000.0)
+    >>> bool(abs(trim.alpha_deg - truth.trim(20000.0, 300.0).alpha_deg) < 0.05)
+    True
+    >>> lin = model.linearize(model.trim(kias=330.0, alt_ft=20000.0))
+    >>> bool(abs(lin.longitudinal["Mq"] / anchors[1].longitudinal["Mq"] - 1.0) < 1e-3)
+    True
     """
 
     def __init__(self, tables: StitchTables, tau_f_s: float = 1.0) -> None:
@@ -381,7 +407,7 @@ class StitchedModel:
                 U[:, :, j] = a + initial.controls0[j] if perturbation else a
             if tau[j] > 0.0:
                 for b in range(batch):
-                    U[:, b, j] = np.interp(t - tau[j], t, U[:, b, j])
+                    U[:, b, j] = delayed(t, U[:, b, j], tau[j])
         W = None
         if wind_body is not None:
             w = np.asarray(wind_body, dtype=float)

@@ -55,6 +55,7 @@ from scipy.interpolate import BSpline
 from flightid.aircraft import Loading
 from flightid.conventions import DEG, G_FTPS2, KT_TO_FTPS
 from flightid.errors import FlightIdError
+from flightid.interpolation import interp_rows
 from flightid.jsonutil import jsonable
 from flightid.stitch.baseline import (
     AXES,
@@ -251,18 +252,6 @@ def repurpose_lss(anchor: AnchorModel,
     return out
 
 
-def _interp_rows(x: ArrayLike, xp: NDArray[np.float64],
-                 fp: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Linear interpolation of every column of ``fp`` (rows at ``xp``), end values held."""
-    x = np.atleast_1d(np.asarray(x, dtype=float))
-    if xp.size == 1:
-        return np.repeat(fp[:1], x.size, axis=0)
-    xc = np.clip(x, xp[0], xp[-1])
-    k = np.clip(np.searchsorted(xp, xc, side="right") - 1, 0, xp.size - 2)
-    frac = (xc - xp[k]) / (xp[k + 1] - xp[k])
-    return fp[k] + (fp[k + 1] - fp[k]) * frac[:, None]
-
-
 @dataclass(frozen=True, eq=False)
 class StitchTables:
     """The stitched model's data: derivative table at the anchors, trim table on a fine grid.
@@ -296,7 +285,7 @@ class StitchTables:
 
     def derivatives_at(self, vtas_ftps: Any) -> NDArray[np.float64]:
         """Table rows (n, :data:`TABLE_NAMES`) at airspeeds (ft/s), linear, ends held."""
-        return _interp_rows(vtas_ftps, self.anchor_vtas_ftps, self.derivatives)
+        return interp_rows(vtas_ftps, self.anchor_vtas_ftps, self.derivatives)
 
     def matrices_at(self, vtas_ftps: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Force-form ``A`` (6x6) and ``B`` (6x6) at one airspeed (ft/s)."""
@@ -305,7 +294,7 @@ class StitchTables:
 
     def trim_at(self, vtas_ftps: Any) -> NDArray[np.float64]:
         """Trim rows (n, :data:`TRIM_KEYS`) at airspeeds (ft/s), linear, ends held."""
-        return _interp_rows(vtas_ftps, self.trim_vtas_ftps, self.trim)
+        return interp_rows(vtas_ftps, self.trim_vtas_ftps, self.trim)
 
     def column(self, name: str) -> NDArray[np.float64]:
         """One derivative-table column (Figs. 22-23) or trim-table column (Fig. 24)."""
@@ -349,7 +338,7 @@ def _trim_shot_at_reference(shot: Mapping[str, Any], tables_vtas: NDArray[np.flo
         # derivatives at its airspeed (Fig. 19): the measured balance F0 holds at the shot's
         # attitude, cg and density; the aero part is brought to the reference density
         # (equivalent weight m g / sigma, docs/method.md §11.3), thrust (lbf) is not scaled.
-        row = _interp_rows(v, tables_vtas, rows)[0, :len(DERIVATIVE_NAMES)].reshape(6, 12)
+        row = interp_rows(v, tables_vtas, rows)[0, :len(DERIVATIVE_NAMES)].reshape(6, 12)
         th = t["theta_deg"] * DEG
         w = loading.mass_slug * G_FTPS2
         F0 = np.array([w * math.sin(th), 0.0, -w * math.cos(th), 0.0, 0.0, 0.0])
@@ -460,6 +449,58 @@ def build_tables(point_models: Sequence[PointModel], reference: Loading,
     Raises FlightIdError ``stitch_refused`` naming the point models when an axis has no anchor
     (``expected_points``: the campaign's ``"TP/loading"`` points, named in the reason) or the
     longitudinal anchors cannot trim.
+
+    Parameters
+    ----------
+    point_models : sequence of PointModel
+        The anchors (:class:`flightid.stitch.baseline.PointModel`), at one or more loadings.
+    reference : Loading
+        The loading the tables are baselined to.
+    ref_alt_ft : float, optional
+        Reference altitude (ft); default the anchors' altitude.
+    trim_shots : sequence of mapping
+        Measured trim points at constant altitude (see above).
+    lss_offsets_kt : sequence of float
+        Airspeed offsets (kt) of each anchor's repurposed LSS trim grid (docs/method.md §11).
+    trim_degree : int, default 3
+        Degree of the trim spline in the trim variable.
+    trim_step_kt : float, default 2.0
+        Airspeed step (kt) of the trim table.
+    smooth_order : int, optional
+        Smoothing of the derivative tables between anchors.
+    trim_variable : str, default "inverse_square"
+        Abscissa of the trim fit (:func:`trim_abscissa`).
+    trim_gradients : bool, default True
+        Fit the anchors' trim gradients too.
+    expected_points : sequence of str
+        The campaign's ``"TP/loading"`` points, for the refusal message.
+
+    Returns
+    -------
+    StitchTables
+        Derivative tables over airspeed at the anchors, trim tables on the fine grid and
+        ``provenance`` of every cell.
+
+    Examples
+    --------
+    >>> import flightid as fid
+    >>> from flightid.aircraft import HEAVY
+    >>> from flightid.flightsim.airframe import Airframe
+    >>> from flightid.stitch.baseline import PointModel
+    >>> truth = Airframe(HEAVY)  # the synthetic airframe: exact point models and trims
+    >>> anchors = [PointModel.from_linear_airframe(truth.linearize(truth.trim(20000.0, kias)),
+    ...                                            f"TP{i}")
+    ...            for i, kias in enumerate((250.0, 330.0, 420.0), 1)]
+    >>> shots = [{"kias": kias, "alt_ft": 20000.0, "loading": HEAVY,
+    ...           **{k: getattr(trim, k) for k in ("alpha_deg", "theta_deg", "de_deg",
+    ...                                            "df_deg", "thrust_lbf")}}
+    ...          for kias in (240.0, 270.0, 300.0, 330.0, 360.0, 390.0, 420.0)
+    ...          for trim in [truth.trim(20000.0, kias)]]
+    >>> tables = fid.build_tables(anchors, HEAVY, trim_shots=shots)
+    >>> tables.anchor_names, tables.ref_alt_ft
+    (('TP1', 'TP2', 'TP3'), 20000.0)
+    >>> [cell["longitudinal"]["status"] for cell in tables.provenance["cells"]]
+    ['anchor', 'anchor', 'anchor']
     """
     if not point_models:
         raise FlightIdError("stitch.no_point_models", "no point models to stitch",
