@@ -42,12 +42,38 @@ def test_validate_job_202_location_poll_to_completion(service):
 def test_validate_job_reports_campaign_problems(service):
     files = campaign_files(1)
     files["campaign.toml"] = files["campaign.toml"].replace('excited_input = "de"', 'excited_input = "dlon"')
-    campaign = upload_campaign(service.client, files)
+    # an upload is refused for it now, with the same problem the job reports ...
+    from apihelpers import campaign_zip
+    r = service.client.post("/api/campaigns/upload", files={"files": ("c.zip", campaign_zip(files))})
+    assert r.status_code == 422 and r.json()["channel"] == "dlon"
+    # ... so the campaign is stored as a database of an older version may hold it
+    campaign = upload_campaign(service.client)
+    _replace_manifest(service, campaign["id"], files["campaign.toml"])
     job = post_job(service.client, kind="validate", campaign_id=campaign["id"]).json()
     service.drain()
     result = service.client.get(f"/api/jobs/{job['id']}").json()["result"]
     assert result["ok"] is False and [p["code"] for p in result["problems"]] == ["missing_channel"]
     assert result["problems"][0]["channel"] == "dlon"
+
+
+def _replace_manifest(service, campaign_id: int, text: str) -> None:
+    """Store ``text`` as the campaign's manifest behind the API's back (its checks skipped)."""
+    import tempfile
+    from pathlib import Path
+
+    from flightid.api.services.records import store_files
+    from flightid.db import models
+
+    state = service.app.state.flightid
+    with tempfile.TemporaryDirectory(dir=state.store.tmp_dir) as tmp, state.factory() as session:
+        path = Path(tmp) / "campaign.toml"
+        path.write_text(text)
+        hashes, _ = store_files(session, state.store, [(path, "application/toml")])
+        session.flush()
+        row = session.get(models.Campaign, campaign_id)
+        row.files = {**row.files, "campaign.toml": hashes[path]}
+        row.manifest_sha256 = hashes[path]
+        session.commit()
 
 
 def test_same_inputs_reuse_the_finished_result(service):
