@@ -9,6 +9,7 @@ Entry point for one flowpath or one test point: :func:`frequency_responses`. For
 on the same data (e.g. direct and JIO overlays) compute the spectra once with
 :func:`flowpath_spectra` and call :func:`responses_from_spectra` per method.
 
+* :mod:`.flowpath`      records -> spectra -> responses by method (the functions re-exported here)
 * :mod:`.spectra`       window-wise spectral matrices of all channels (per Hz), SISO H1, eps_r
 * :mod:`.conditioning`  multi-input conditioning, partial and multiple coherence, method choice
 * :mod:`.composite`     window lengths and the closed-form composite of the windows
@@ -16,35 +17,30 @@ on the same data (e.g. direct and JIO overlays) compute the spectra once with
 * :mod:`.response`      the :class:`FrequencyResponse` result type
 """
 
-from __future__ import annotations
-
-from collections.abc import Mapping, Sequence
-
-import numpy as np
-
-from flightid.errors import FlightIdError
-from flightid.spectral.composite import (
-    N_WINDOWS,
-    composite_responses,
-    pair_coherences,
-    window_lengths,
+from flightid.spectral.composite import composite_responses, window_lengths
+from flightid.spectral.flowpath import (
+    BAND_RADPS,
+    DT_REL_TOL,
+    METHODS,
+    at_trim_ends,
+    auto_method,
+    flowpath_spectra,
+    frequency_responses,
+    records_dt_s,
+    responses_from_spectra,
 )
-from flightid.spectral.conditioning import recommend_method
 from flightid.spectral.jio import jio_responses
 from flightid.spectral.response import FrequencyResponse
-from flightid.spectral.spectra import (
-    N_FREQ,
-    OVERLAP,
-    WINDOW,
-    SpectralMatrix,
-    channels_of,
-    spectral_matrices,
-)
+from flightid.spectral.spectra import SpectralMatrix, spectral_matrices
 
 __all__ = [
+    "BAND_RADPS",
+    "DT_REL_TOL",
+    "METHODS",
     "FrequencyResponse",
     "SpectralMatrix",
     "at_trim_ends",
+    "auto_method",
     "composite_responses",
     "flowpath_spectra",
     "frequency_responses",
@@ -54,222 +50,3 @@ __all__ = [
     "spectral_matrices",
     "window_lengths",
 ]
-
-METHODS = ("auto", "direct", "conditioned", "jio")
-BAND_RADPS: tuple[float, float] = (0.3, 20.0)
-"""Default analysis band (rad/s)."""
-DT_REL_TOL: float = 1e-6
-"""Records analysed together must share the sample time within this relative tolerance."""
-
-Records = Sequence[object]
-
-
-def records_dt_s(records: Records, dt_s: float | None = None) -> float:
-    """The common sample time (s): ``dt_s`` if given, else the records' ``dt_s`` (Record objects),
-    which must agree within ``DT_REL_TOL``."""
-    if dt_s is not None:
-        return float(dt_s)
-    dts = [d for d in (getattr(r, "dt_s", None) for r in records) if d is not None]
-    if not dts or len(dts) != len(records):
-        raise FlightIdError("missing_dt", "give dt_s: the records do not carry a sample time",
-                            field="dt_s")
-    d0 = float(dts[0])
-    for r, d in zip(records, dts):
-        if abs(float(d) - d0) > DT_REL_TOL * d0:
-            raise FlightIdError("mixed_sample_time",
-                                f"record {getattr(r, 'name', '?')} has dt {d} s, the first {d0} s:"
-                                " resample to one rate first (docs/method.md §1)", field="dt_s")
-    return d0
-
-
-def _record_units(records: Records, names: Sequence[str]) -> dict[str, str]:
-    units: dict[str, str] = {}
-    for r in records:
-        for k, v in (getattr(r, "units", None) or {}).items():
-            if k in names:
-                units.setdefault(k, str(v))
-    return units
-
-
-def _n_samples(record: object, first: str) -> int:
-    ch = channels_of(record)
-    if isinstance(ch, Mapping):
-        if first not in ch:
-            raise FlightIdError("missing_channel",
-                                f"record {getattr(record, 'name', '')!r} has no channel {first!r}",
-                                channel=first)
-        return len(np.asarray(ch[first]))
-    return int(np.asarray(ch).shape[0])
-
-
-def at_trim_ends(records: Records) -> bool:
-    """True when every record is a sweep by its metadata (``maneuver = sweep``, docs/formats.md §6):
-    sweeps start and end with about 3 s of trim (docs/method.md §12), so padding their ends with the
-    trim values adds no information and no step, and the windows may slide past the ends."""
-    return bool(records) and all(
-        str((getattr(r, "metadata", None) or {}).get("maneuver", "")) == "sweep" for r in records)
-
-
-def flowpath_spectra(
-    records: Records,
-    dt_s: float | None,
-    channels: Sequence[str],
-    *,
-    band_radps: tuple[float, float] = BAND_RADPS,
-    n_windows: int = N_WINDOWS,
-    window: str = WINDOW,
-    overlap: float = OVERLAP,
-    n_freq: int = N_FREQ,
-    column_names: Sequence[str] | None = None,
-    pad_ends: bool | None = None,
-) -> list[SpectralMatrix]:
-    """Spectral matrices of ``channels`` for the n_w window lengths chosen from the records'
-    lengths and the band (docs/method.md §2.3): the FRESPID step for a set of records analysed together.
-
-    ``column_names``: the column names when records are 2-D arrays. ``pad_ends``: the records
-    start and end at trim, so they are held at their end values half a window past each end and
-    the longest window is the whole record (:func:`window_lengths`); ``None`` (default) decides
-    by :func:`at_trim_ends`.
-    """
-    if not records:
-        raise FlightIdError("no_records", "no records given")
-    dt = records_dt_s(records, dt_s)
-    names = list(dict.fromkeys(channels))
-    if column_names is not None:
-        records = [dict(zip(column_names, np.asarray(channels_of(r), float).T))
-                   if not isinstance(channels_of(r), Mapping) else r for r in records]
-    lengths = [_n_samples(r, names[0]) * dt for r in records]
-    if pad_ends is None:
-        pad_ends = at_trim_ends(records)
-    wins = window_lengths(lengths, band_radps, n_windows, padded=pad_ends)
-    return spectral_matrices(records, dt, wins, channels=names, band_radps=band_radps,
-                             n_freq=n_freq, window=window, overlap=overlap, pad_ends=pad_ends)
-
-
-def auto_method(spectra: Sequence[SpectralMatrix], inputs: Sequence[str],
-                references: Sequence[str]) -> tuple[str, str]:
-    """(method, reason) chosen by ``auto``.
-
-    With at least as many references as inputs: ``jio`` (closed-loop data: only JIO is unbiased by
-    noise and turbulence fed back to the surfaces, docs/method.md §5). Otherwise one input -> ``direct``;
-    several -> :func:`flightid.spectral.conditioning.recommend_method` on the largest band-average
-    composite coherence between the inputs (the correlation report's rule; ``jio`` is then
-    impossible, so above the guideline it says ``conditioned``, unreliable)."""
-    if references and len(references) >= len(inputs):
-        return "jio", f"{len(references)} references for {len(inputs)} inputs (closed loop)"
-    if len(inputs) == 1:
-        return "direct", "one input, no usable references"
-    _, coh, _ = pair_coherences(spectra, inputs)
-    top = max(float(np.mean(v)) for v in coh.values())
-    method, _, why = recommend_method(top, False)
-    return method, why
-
-
-def responses_from_spectra(
-    spectra: Sequence[SpectralMatrix],
-    inputs: Sequence[str],
-    outputs: Sequence[str],
-    *,
-    references: Sequence[str] = (),
-    method: str = "direct",
-    coherence_method: str = "error-propagation",
-    units: dict[str, str] | None = None,
-    keep_windows: bool = False,
-) -> dict[tuple[str, str], FrequencyResponse]:
-    """Composite responses (output, input) from window spectra by ``method`` (direct,
-    conditioned, jio, or auto). ``keep_windows`` attaches the window-wise responses (same method)
-    to each composite as ``window_responses``."""
-    if method not in METHODS:
-        raise FlightIdError("bad_method", f"method must be one of {METHODS}, got {method!r}",
-                            field="method")
-    refs = list(references)
-    if method == "auto":
-        method, _ = auto_method(spectra, inputs, refs)
-    if method == "jio" and not refs:
-        raise FlightIdError("no_references", "method 'jio' needs references", field="references")
-
-    def run(sp: Sequence[SpectralMatrix]) -> dict[tuple[str, str], FrequencyResponse]:
-        if method == "jio":
-            return jio_responses(sp, refs, inputs, outputs, coherence_method=coherence_method,
-                                 units=units)
-        if method == "conditioned":
-            return composite_responses(sp, inputs, outputs, units=units)
-        out: dict[tuple[str, str], FrequencyResponse] = {}
-        for x in inputs:
-            out.update(composite_responses(sp, [x], outputs, units=units))
-        return out
-
-    result = run(spectra)
-    if keep_windows and len(spectra) > 1:
-        per_window = [run([s]) for s in spectra]
-        result = {k: _with_windows(r, [w[k] for w in per_window]) for k, r in result.items()}
-    return result
-
-
-def _with_windows(r: FrequencyResponse, windows: list[FrequencyResponse]) -> FrequencyResponse:
-    from dataclasses import replace
-
-    return replace(r, window_responses=tuple(windows))
-
-
-def frequency_responses(
-    records: Records,
-    dt_s: float | None,
-    inputs: Sequence[str],
-    outputs: Sequence[str],
-    *,
-    references: Sequence[str] | None = None,
-    method: str = "auto",
-    channels: Sequence[str] | None = None,
-    band_radps: tuple[float, float] = BAND_RADPS,
-    n_windows: int = N_WINDOWS,
-    window: str = WINDOW,
-    overlap: float = OVERLAP,
-    n_freq: int = N_FREQ,
-    coherence_method: str = "error-propagation",
-    units: dict[str, str] | None = None,
-    keep_windows: bool = False,
-    pad_ends: bool | None = None,
-) -> dict[tuple[str, str], FrequencyResponse]:
-    """Composite frequency responses ``{(output, input): FrequencyResponse}`` from records.
-
-    ``records``: the records analysed together (e.g. all sweep records of one test point, or of
-    one flowpath), ``flightid.io.records.Record`` objects or dicts of channel arrays; ``dt_s``
-    their sample time (``None``: taken from the Records). ``inputs`` are the surfaces (de, df, ...),
-    ``outputs`` the aircraft responses (q, alpha, az, ...), ``references`` the signals outside the
-    loop (pilot inceptors dlon/dlat/dped, injections df_inj/dh_inj) used by JIO.
-
-    ``method``:
-
-    * ``direct``: SISO H1 per input (ordinary coherence), docs/method.md §2.6;
-    * ``conditioned``: MISO on all inputs, partial coherence, docs/method.md §3;
-    * ``jio``: T_yu = T_yr T_ur^-1 (pseudo-inverse if more references than inputs), the coherence
-      of ``coherence_method`` (error-propagation, product, multiple), docs/method.md §5;
-    * ``auto``: jio when there are at least as many references as inputs; otherwise direct for
-      one input and, for several, the correlation rule (band-average input coherence <= 0.1
-      direct, else conditioned), see :func:`auto_method`.
-
-    Every result is the composite of ``n_windows`` windows (docs/method.md §4) on the union of their
-    valid bands inside ``band_radps``; its ``method`` field says what was used, ``windows_s`` the
-    window lengths; ``keep_windows`` also attaches the window-wise responses; ``pad_ends``:
-    records that start and end at trim (:func:`flowpath_spectra`; ``None``: sweeps by their
-    metadata). ``units`` default to the Records' units. A channel missing from a record raises
-    FlightIdError naming it.
-    """
-    inputs, outputs, refs = list(inputs), list(outputs), list(references or [])
-    if not inputs or not outputs:
-        raise FlightIdError("no_channels", "give at least one input and one output")
-    if method not in METHODS:
-        raise FlightIdError("bad_method", f"method must be one of {METHODS}, got {method!r}",
-                            field="method")
-    if method == "jio" and not refs:
-        raise FlightIdError("no_references", "method 'jio' needs references", field="references")
-    use_refs = method in ("jio", "auto")
-    names = list(dict.fromkeys(inputs + outputs + (refs if use_refs else [])))
-    spectra = flowpath_spectra(records, dt_s, names, band_radps=band_radps, n_windows=n_windows,
-                               window=window, overlap=overlap, n_freq=n_freq,
-                               column_names=channels, pad_ends=pad_ends)
-    units = units if units is not None else _record_units(records, names)
-    return responses_from_spectra(spectra, inputs, outputs, references=refs if use_refs else (),
-                                  method=method, coherence_method=coherence_method, units=units,
-                                  keep_windows=keep_windows)
