@@ -14,11 +14,6 @@ file store copied beside it: a non-SQLite ``database_url`` is refused with that 
 from __future__ import annotations
 
 import argparse
-import json
-import shutil
-import sqlite3
-import uuid
-from datetime import UTC, datetime
 from pathlib import Path
 
 from flightid.cli import command
@@ -78,6 +73,8 @@ def _is_empty(path: Path) -> bool:
 
 def _copy_db(src: Path, dest: Path) -> None:
     """SQLite's online backup: a consistent snapshot even while the service writes."""
+    import sqlite3
+
     source = sqlite3.connect(src)
     target = sqlite3.connect(dest)
     try:
@@ -91,6 +88,7 @@ def _copy_db(src: Path, dest: Path) -> None:
 def _copy_files(src_root: Path, dest_root: Path, db: Path) -> tuple[int, int]:
     """Copy the stored files the database at ``db`` names, hashing each copy; returns (files, bytes)."""
     import hashlib
+    import shutil
 
     from flightid.db.check import connect_ro
     from flightid.db.store import CHUNK, BlobStore
@@ -138,6 +136,9 @@ def _counts(db: Path) -> dict[str, int]:
 def _put_in_place(built: Path, dest: Path, *, replace: bool) -> None:
     """Rename the finished folder ``built`` to ``dest`` (an empty ``dest`` is removed first; a
     non-empty one only with ``replace``, and only once ``built`` is complete)."""
+    import shutil
+    import uuid
+
     if dest.exists() and _is_empty(dest):
         dest.rmdir()
     old = None
@@ -152,6 +153,8 @@ def _put_in_place(built: Path, dest: Path, *, replace: bool) -> None:
 
 
 def _sibling(dest: Path, what: str) -> Path:
+    import uuid
+
     dest.parent.mkdir(parents=True, exist_ok=True)
     path = dest.with_name(f".{dest.name}.{what}-{uuid.uuid4().hex[:8]}")
     path.mkdir()
@@ -159,6 +162,10 @@ def _sibling(dest: Path, what: str) -> Path:
 
 
 def cmd_backup(args: argparse.Namespace) -> int:
+    import json
+    import shutil
+    from datetime import UTC, datetime
+
     from flightid import __version__
     from flightid.db.check import DB_NAME
 
@@ -188,6 +195,9 @@ def cmd_backup(args: argparse.Namespace) -> int:
 
 
 def cmd_restore(args: argparse.Namespace) -> int:
+    import json
+    import shutil
+
     from flightid.db.check import DB_NAME, check_data_dir
 
     data_dir, _db = _data_dir_and_db(args.data_dir)
@@ -222,6 +232,8 @@ def _rebase_job_paths(db: Path, old_root: str, new_root: str) -> None:
     """Job result files are stored with absolute paths: move them to the new data directory."""
     if not old_root or old_root == new_root:
         return
+    import sqlite3
+
     conn = sqlite3.connect(db)
     try:
         with conn:

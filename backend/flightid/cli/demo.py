@@ -14,10 +14,7 @@ parameters give the same result, so it is not recomputed).
 from __future__ import annotations
 
 import argparse
-import shutil
 import sys
-import tempfile
-import threading
 import time
 from pathlib import Path
 from typing import Any
@@ -56,6 +53,8 @@ class Heartbeat:
     never silent for minutes."""
 
     def __init__(self, what: str, every_s: float = 10.0) -> None:
+        import threading
+
         self.what, self.every_s = what, every_s
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="demo-heartbeat", daemon=True)
@@ -77,6 +76,9 @@ class Heartbeat:
 def ensure_campaign(folder: Path, *, quick: bool, seed: int) -> Path:
     """The campaign's manifest in ``folder``, generated first when missing. Generated into a
     temporary sibling folder and renamed, so an interrupted run leaves no half campaign."""
+    import shutil
+    import tempfile
+
     manifest = folder / "campaign.toml"
     if manifest.is_file():
         say(f"using the campaign in {folder}")
@@ -129,6 +131,8 @@ class ProgressPrinter:
     whenever the stage changes, from a thread, while the job runs in this process."""
 
     def __init__(self, factory: Any, job_id: int, every_s: float = 1.0) -> None:
+        import threading
+
         self.factory, self.job_id, self.every_s = factory, job_id, every_s
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="demo-progress", daemon=True)

@@ -16,7 +16,6 @@ import argparse
 import json
 import sys
 import time
-import tomllib
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -49,6 +48,8 @@ def _approved(path: str) -> list[dict]:
 
 
 def _identification(path: str) -> list:
+    import tomllib
+
     from flightid.errors import FlightIdError
 
     doc = _read(path, tomllib.loads, tomllib.TOMLDecodeError, "bad_toml", "TOML")
