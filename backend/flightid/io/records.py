@@ -428,8 +428,21 @@ def _scan(text: str, file: str) -> _CsvText:
     header_line, delim = 0, ","
     lines: list[str] = []
     linenos: list[int] = []
+    parts = text.split("\n") if "\r" not in text else re.split(r"\r\n|\r|\n", text)
+    fast = True
     try:
-        for lineno, line in enumerate(re.split(r"\r\n|\r|\n", text), 1):
+        for lineno, line in enumerate(parts, 1):
+            if header is not None and fast:
+                # the first line after the header: when no later line is blank and none holds
+                # a "#" (the usual file) the rest are the data lines as they are, taken
+                # without a Python step per line; else the loop goes on line by line
+                fast = False
+                rest = parts[lineno - 1:]
+                while rest and not rest[-1].strip():
+                    rest.pop()
+                if all(map(str.strip, rest)) and "#" not in "\n".join(rest):
+                    lines, linenos = rest, list(range(lineno, lineno + len(rest)))
+                    break
             stripped = line.strip()
             if not stripped:
                 continue
