@@ -151,24 +151,27 @@ def rk4_into(X: NDArray[np.float64], U: NDArray[np.float64], Um: NDArray[np.floa
     k4 = np.empty((nb, 13))
     xs = np.empty((nb, 13))
     x = X[0].copy()
+    # a run-time False, not the literal: a literal argument types (and compiles, ~1.5 s cold)
+    # a second specialization of derivative_into and forces_into beside the model's own
+    quasi_static = nt < 0
     for t in range(nt - 1):
         derivative_into(x, U[t], W[t], table, slope, grid, h_grid, sigma, mass, J, Jinv,
-                        tau_f, False, F, vt, k1)
+                        tau_f, quasi_static, F, vt, k1)
         for n in range(nb):
             for i in range(13):
                 xs[n, i] = x[n, i] + (0.5 * h) * k1[n, i]
         derivative_into(xs, Um[t], Wm[t], table, slope, grid, h_grid, sigma, mass, J, Jinv,
-                        tau_f, False, F, vt, k2)
+                        tau_f, quasi_static, F, vt, k2)
         for n in range(nb):
             for i in range(13):
                 xs[n, i] = x[n, i] + (0.5 * h) * k2[n, i]
         derivative_into(xs, Um[t], Wm[t], table, slope, grid, h_grid, sigma, mass, J, Jinv,
-                        tau_f, False, F, vt, k3)
+                        tau_f, quasi_static, F, vt, k3)
         for n in range(nb):
             for i in range(13):
                 xs[n, i] = x[n, i] + h * k3[n, i]
         derivative_into(xs, U[t + 1], W[t + 1], table, slope, grid, h_grid, sigma, mass, J,
-                        Jinv, tau_f, False, F, vt, k4)
+                        Jinv, tau_f, quasi_static, F, vt, k4)
         for n in range(nb):
             for i in range(13):
                 x[n, i] = x[n, i] + (h / 6.0) * (k1[n, i] + 2.0 * (k2[n, i] + k3[n, i])
