@@ -40,6 +40,9 @@ from pathlib import Path
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 ROOT = Path(__file__).resolve().parents[1]
+BACKEND = Path(os.environ.get("FLIGHTID_BACKEND", ROOT / "backend"))
+"""The engine raced: this checkout's, or another's (``FLIGHTID_BACKEND``, e.g. an exported older
+commit for before/after figures)."""
 SPECTRAL_TESTS = ROOT / "tests" / "unit" / "spectral"
 REPEATS = 5
 RUNS = 5
@@ -188,43 +191,75 @@ def _best_cpu(fn) -> float:
     return time.process_time() - c0
 
 
+def timed_process(cmd: list[str]) -> tuple[float, float, str]:
+    """(wall s, CPU s user + system, stdout) of one child process, from outside."""
+    import resource
+
+    r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    out = subprocess.run(cmd, capture_output=True, text=True, check=True, env=os.environ.copy())
+    dt = time.perf_counter() - t0
+    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
+    return dt, cpu, out.stdout
+
+
 def run_child(args: list[str]) -> tuple[float, dict]:
-    """(process wall s, the child's JSON with the response replaced by its errors)."""
+    """(process wall s, the child's JSON with the response replaced by its errors and the
+    process CPU s as ``process_cpu``)."""
     import numpy as np
 
-    t0 = time.perf_counter()
-    out = subprocess.run([sys.executable, __file__, *args], capture_output=True, text=True,
-                         check=True, env=os.environ.copy())
-    dt = time.perf_counter() - t0
-    r = json.loads(out.stdout.strip().splitlines()[-1])
+    dt, cpu, stdout = timed_process([sys.executable, __file__, *args])
+    r = json.loads(stdout.strip().splitlines()[-1])
     h = np.asarray(r.pop("re")) + 1j * np.asarray(r.pop("im"))
-    return dt, {**r, **errors(r.pop("freq_radps"), h)}
+    return dt, {**r, **errors(r.pop("freq_radps"), h), "process_cpu": cpu}
 
 
 def run_cli(files: list[str], out: Path) -> tuple[float, dict]:
-    t0 = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "flightid", "frequency-response", *files, "--input",
-                    "de", "--output", "q", "--method", "direct", "--json", str(out)],
-                   capture_output=True, check=True, env=os.environ.copy())
-    dt = time.perf_counter() - t0
+    dt, cpu, _ = timed_process([sys.executable, "-m", "flightid", "frequency-response", *files,
+                                "--input", "de", "--output", "q", "--method", "direct",
+                                "--json", str(out)])
     r = json.loads(out.read_text())["responses"][0]
     import numpy as np
 
     h = np.asarray(r["response"]["re"]) + 1j * np.asarray(r["response"]["im"])
-    return dt, errors(r["freq_radps"], h)
+    return dt, {**errors(r["freq_radps"], h), "process_cpu": cpu}
+
+
+START_COMMANDS = {
+    "import flightid": ["-c", "import flightid"],
+    "import flightid.cli": ["-c", "import flightid.cli"],
+    "flightid --help": ["-m", "flightid", "--help"],
+    "flightid inspect (one race record)": ["-m", "flightid", "inspect", "{record}"],
+}
+"""Whole processes whose start the command line pays (issue 22 item 3: --help and inspect
+under 0.3 s)."""
+
+
+def start_times(record: str, n_runs: int) -> list[tuple[str, float, float]]:
+    """(what, median wall s, median CPU s) of each of :data:`START_COMMANDS`, plus the bare
+    interpreter for reference."""
+    rows = []
+    cmds = {"python -c pass (the interpreter alone)": ["-c", "pass"], **START_COMMANDS}
+    for what, args in cmds.items():
+        runs = [timed_process([sys.executable, *[a.format(record=record) for a in args]])[:2]
+                for _ in range(n_runs)]
+        rows.append((what, statistics.median(r[0] for r in runs),
+                     statistics.median(r[1] for r in runs)))
+    return rows
 
 
 def median_rows(runs: list[tuple[float, dict]]) -> dict:
-    keys = runs[0][1].keys()
+    keys = [k for k, v in runs[0][1].items() if isinstance(v, (int, float))]
     row = {k: statistics.median(r[1][k] for r in runs) for k in keys}
     row["process"] = statistics.median(r[0] for r in runs)
     return row
 
 
 def main(n_runs: int) -> None:
-    env_path = os.pathsep.join([str(ROOT / "backend"), os.environ.get("PYTHONPATH", "")])
+    env_path = os.pathsep.join([str(BACKEND), os.environ.get("PYTHONPATH", "")])
     os.environ["PYTHONPATH"] = env_path.rstrip(os.pathsep)
-    sys.path.insert(0, str(ROOT / "backend"))
+    sys.path.insert(0, str(BACKEND))
     with tempfile.TemporaryDirectory() as tmp:
         files = [str(p) for p in write_records(Path(tmp))]
         rows = {
@@ -237,6 +272,7 @@ def main(n_runs: int) -> None:
             f"scipy.signal.csd, one {BASELINE_WINDOW_S} s window": median_rows(
                 [run_child(["--child", "csd", *files]) for _ in range(n_runs)]),
         }
+        starts = start_times(files[0], n_runs)
         try:
             import AircraftIden  # noqa: F401
             print("pyAircraftIden is installed but not raced yet", file=sys.stderr)
@@ -244,13 +280,15 @@ def main(n_runs: int) -> None:
             pass
     peak = peak_mac_per_s()
     head = ("| tool | compute s warm | compute s first | CPU s warm | CPU s first | process s "
-            "| rms dB | rms deg | 0.5-2 rad/s dB |")
-    lines = [head, "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
+            "| process CPU s | rms dB | rms deg | 0.5-2 rad/s dB |")
+    lines = [head, "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
     for name, r in rows.items():
         t = " | ".join(f"{r[k]:.4f}" if k in r else "-"
                        for k in ("warm", "first", "cpu_warm", "cpu_first"))
-        lines.append(f"| {name} | {t} | {r['process']:.3f} | {r['rms_db']:.3f} | "
-                     f"{r['rms_deg']:.2f} | {r['low_db']:.3f} |")
+        lines.append(f"| {name} | {t} | {r['process']:.3f} | {r['process_cpu']:.3f} | "
+                     f"{r['rms_db']:.3f} | {r['rms_deg']:.2f} | {r['low_db']:.3f} |")
+    start = ["| process | wall s (median) | CPU s (median) |", "| --- | ---: | ---: |"]
+    start += [f"| {what} | {wall:.3f} | {cpu:.3f} |" for what, wall, cpu in starts]
     lib = rows["flightid composite direct, library"]
     achieved = lib["mac"] / lib["cpu_warm"]
     roof = (f"Roofline (direct, spectral step only counted): {lib['mac'] / 1e6:.1f} M multiply-adds "
@@ -263,12 +301,16 @@ def main(n_runs: int) -> None:
             f"OPENBLAS_NUM_THREADS={os.environ['OPENBLAS_NUM_THREADS']}, on {os.cpu_count()} cores "
             f"(load average {load:.2f}, shared).")
     text = "\n".join(lines)
+    start_text = "\n".join(start)
     print(text)
     print(roof)
+    print(start_text)
     out = ROOT / "bench" / "out"
     out.mkdir(parents=True, exist_ok=True)
     (out / "bench_race.md").write_text(
-        f"## Race: flightid against scipy.signal.csd\n\n{note}\n\n{text}\n\n{roof}\n",
+        f"## Race: flightid against scipy.signal.csd\n\n{note}\n\n{text}\n\n{roof}\n\n"
+        f"Start of the command line and of the imports (whole processes, engine {BACKEND}):\n\n"
+        f"{start_text}\n",
         encoding="utf-8")
     print(f"written {out / 'bench_race.md'}")
 
