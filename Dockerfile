@@ -6,7 +6,8 @@ ENV PYTHONDONTWRITEBYTECODE=1 \
     PYTHONUNBUFFERED=1 \
     PIP_NO_CACHE_DIR=1 \
     FLIGHTID_DATA_DIR=/data \
-    FLIGHTID_FRONTEND_DIR=/app/frontend
+    FLIGHTID_FRONTEND_DIR=/app/frontend \
+    NUMBA_CACHE_DIR=/var/cache/flightid/numba
 
 WORKDIR /app
 COPY . /app
@@ -17,9 +18,14 @@ RUN pip install -c constraints.txt .[postgresql,s3,dask] \
     && useradd --system --uid 10001 --gid flightid --home-dir /data --no-create-home --shell /usr/sbin/nologin flightid \
     && mkdir -p /data \
     && chown flightid:flightid /data \
-    && chmod 0750 /data
+    && chmod 0750 /data \
+    && mkdir -p /var/cache/flightid/numba \
+    && chown flightid:flightid /var/cache/flightid/numba
 
 USER flightid:flightid
+# the stitch kernels compiled once into the image (numba writes its cache only to a folder it
+# may write: this one, the service user's, outside the code and the data)
+RUN python -c "from flightid.stitch.kernel import warm; warm()"
 VOLUME ["/data"]
 EXPOSE 8000
 CMD ["flightid", "serve", "--host", "0.0.0.0", "--port", "8000", "--data-dir", "/data"]

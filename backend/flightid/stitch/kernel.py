@@ -177,3 +177,22 @@ def rk4_into(X: NDArray[np.float64], U: NDArray[np.float64], Um: NDArray[np.floa
                 x[n, i] = x[n, i] + (h / 6.0) * (k1[n, i] + 2.0 * (k2[n, i] + k3[n, i])
                                                  + k4[n, i])
                 X[t + 1, n, i] = x[n, i]
+
+
+def warm() -> None:
+    """Compile the kernels for the argument types :mod:`flightid.stitch.model` passes (C-ordered
+    float64 arrays, float scalars, a bool), so numba's on-disk cache (``cache=True``: beside the
+    sources when that folder is writable, else ``NUMBA_CACHE_DIR`` or the user's cache folder)
+    holds them before the first stitch: a cold compile costs 2-4 s of CPU. Run by the Docker
+    build (the image's code folder is read-only at run time)."""
+    n, n_grid = 2, 3
+    x, u, w = np.ones((n, 13)), np.zeros((n, 6)), np.zeros((n, 6))
+    table = np.ones((n_grid, NK + 7))
+    slope, grid = np.zeros_like(table), np.arange(float(n_grid)) + 1.0
+    h_grid, sigma, J = np.array([0.0, 1.0]), np.ones(2), np.eye(3)
+    F, vt, out = np.empty((n, 6)), np.empty(n), np.empty((n, 13))
+    forces_into(x, u, w, table, slope, grid, h_grid, sigma, False, F, vt)
+    derivative_into(x, u, w, table, slope, grid, h_grid, sigma, 1.0, J, J, 1.0, False, F, vt, out)
+    X, U = np.ones((2, n, 13)), np.zeros((2, n, 6))
+    rk4_into(X, U, U[:1].copy(), U.copy(), U[:1].copy(), 0.01, table, slope, grid, h_grid, sigma,
+             1.0, J, J, 1.0)

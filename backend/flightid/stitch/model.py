@@ -198,7 +198,9 @@ class StitchedModel:
     def _wind(wind: NDArray[np.float64] | None, n: int) -> NDArray[np.float64]:
         if wind is None:
             return np.zeros((n, 6))
-        return np.ascontiguousarray(np.broadcast_to(wind, (n, 6)), dtype=float)
+        # a writable copy: a read-only broadcast view would type (and compile) another
+        # specialization of the kernels
+        return np.array(np.broadcast_to(wind, (n, 6)), dtype=float)
 
     def _derivative(self, run: _Run, x: NDArray[np.float64], u: NDArray[np.float64],
                     wind: NDArray[np.float64] | None, quasi_static: bool = False

@@ -51,3 +51,20 @@ def test_kernel_matches_numpy_equations(model: StitchedModel) -> None:
         assert np.max(np.abs(xdot[:, :12] - ref) / scale) < 1e-11
         np.testing.assert_allclose(xdot[:, 12], (vt_ref - x[:, 12]) / model.tau_f_s,
                                    rtol=1e-12, atol=1e-9)
+
+
+def test_warm_compiles_the_model_s_one_specialization_per_kernel(model: StitchedModel) -> None:
+    """kernel.warm() compiles exactly the argument types the model passes, and the RK4 loop
+    calls the derivative with a run-time bool: one specialization of each kernel, not two
+    (a literal False typed a second one, ~1.5 s more of cold compile, issue 22)."""
+    from flightid.stitch import kernel
+
+    kernel.warm()
+    tr = model.trim(model.tables.trim_vtas_ftps[1], alt_ft=model.tables.ref_alt_ft, loading=LIGHT)
+    model.simulate(np.arange(0.0, 0.05, 0.01), tr)
+    run = model._run(LIGHT)
+    x = np.atleast_2d(tr.x0)
+    model._forces(run, x, np.atleast_2d(tr.controls0), None)
+    model._derivative(run, x, np.atleast_2d(tr.controls0), None)
+    for f in (kernel.forces_into, kernel.derivative_into, kernel.rk4_into):
+        assert len(f.signatures) == 1, (f.__name__, f.signatures)
