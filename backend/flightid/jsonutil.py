@@ -18,6 +18,10 @@ def jsonable(x: Any) -> Any:
     if isinstance(x, (list, tuple)):
         return [jsonable(v) for v in x]
     if isinstance(x, np.ndarray):
+        # whole arrays of plain numbers in one step (tolist gives Python ints, floats and bools,
+        # as the element-wise rules would): results.json holds millions of them
+        if x.dtype.kind in "biu" or (x.dtype.kind == "f" and bool(np.isfinite(x).all())):
+            return x.tolist()
         return jsonable(x.tolist())
     if isinstance(x, (bool, np.bool_)):
         return bool(x)
