@@ -15,6 +15,8 @@ Two claims, kept apart because only one of them can be guaranteed from the data:
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pytest
 from race import race_records, truth_q_de
@@ -34,6 +36,7 @@ class _Sweep:
         self.metadata = {"maneuver": "sweep"}
 
 
+@functools.cache  # seed 0 serves both tests
 def _responses(seed: int, method: str):
     refs = ["dlon"] if method == "jio" else None
     recs = [_Sweep(c) for c in race_records(seed)]
