@@ -151,26 +151,48 @@ def rk4_into(X: NDArray[np.float64], U: NDArray[np.float64], Um: NDArray[np.floa
     k4 = np.empty((nb, 13))
     xs = np.empty((nb, 13))
     x = X[0].copy()
+    # a run-time False, not the literal: a literal argument types (and compiles, ~1.5 s cold)
+    # a second specialization of derivative_into and forces_into beside the model's own
+    quasi_static = nt < 0
     for t in range(nt - 1):
         derivative_into(x, U[t], W[t], table, slope, grid, h_grid, sigma, mass, J, Jinv,
-                        tau_f, False, F, vt, k1)
+                        tau_f, quasi_static, F, vt, k1)
         for n in range(nb):
             for i in range(13):
                 xs[n, i] = x[n, i] + (0.5 * h) * k1[n, i]
         derivative_into(xs, Um[t], Wm[t], table, slope, grid, h_grid, sigma, mass, J, Jinv,
-                        tau_f, False, F, vt, k2)
+                        tau_f, quasi_static, F, vt, k2)
         for n in range(nb):
             for i in range(13):
                 xs[n, i] = x[n, i] + (0.5 * h) * k2[n, i]
         derivative_into(xs, Um[t], Wm[t], table, slope, grid, h_grid, sigma, mass, J, Jinv,
-                        tau_f, False, F, vt, k3)
+                        tau_f, quasi_static, F, vt, k3)
         for n in range(nb):
             for i in range(13):
                 xs[n, i] = x[n, i] + h * k3[n, i]
         derivative_into(xs, U[t + 1], W[t + 1], table, slope, grid, h_grid, sigma, mass, J,
-                        Jinv, tau_f, False, F, vt, k4)
+                        Jinv, tau_f, quasi_static, F, vt, k4)
         for n in range(nb):
             for i in range(13):
                 x[n, i] = x[n, i] + (h / 6.0) * (k1[n, i] + 2.0 * (k2[n, i] + k3[n, i])
                                                  + k4[n, i])
                 X[t + 1, n, i] = x[n, i]
+
+
+def warm() -> None:
+    """Compile the kernels for the argument types :mod:`flightid.stitch.model` passes (C-ordered
+    float64 arrays, float scalars, a bool), so numba's on-disk cache (``cache=True``: beside the
+    sources when that folder is writable, else ``NUMBA_CACHE_DIR`` or the user's cache folder)
+    holds them before the first stitch: a cold compile costs 2-4 s of CPU. Run by the Docker
+    build (the image's code folder is read-only at run time)."""
+    n, n_grid = 2, 3
+    x, u, w = np.ones((n, 13)), np.zeros((n, 6)), np.zeros((n, 6))
+    table = np.ones((n_grid, NK + 7))
+    slope, grid = np.zeros_like(table), np.arange(float(n_grid)) + 1.0
+    h_grid, sigma, J = np.array([0.0, 1.0]), np.ones(2), np.eye(3)
+    F, vt, out = np.empty((n, 6)), np.empty(n), np.empty((n, 13))
+    forces_into(x, u, w, table, slope, grid, h_grid, sigma, False, F, vt)
+    derivative_into(x, u, w, table, slope, grid, h_grid, sigma, 1.0, J, J, 1.0, False, F, vt, out)
+    X, U = np.ones((2, n, 13)), np.zeros((2, n, 6))
+    rk4_into(X, U, U[:1].copy(), U.copy(), U[:1].copy(), 0.01, table, slope, grid, h_grid, sigma,
+             1.0, J, J, 1.0)
