@@ -293,6 +293,9 @@ class PointModelResult:
     or ``output_error`` (:mod:`flightid.identify.output_error`)."""
     diagnostics: Mapping[str, Any] = field(default_factory=dict)
     """Adequacy diagnostics (:mod:`flightid.identify.diagnostics`), empty when not computed."""
+    information: NDArray[np.float64] | None = None
+    """Information matrix ``H = 2 S'S`` of the free parameters (physical units) where the fit
+    computed it (this module); the condition-number diagnostic reads it."""
 
     @property
     def values(self) -> dict[str, float]:
@@ -487,7 +490,8 @@ def _result(fit: _Fit, ps: ParameterSet, theta: NDArray[np.float64], c: NDArray[
     modes = (name_modes(ev, axis, matrix=model.to_abcd()[0], states=model.states)
              if axis in ("longitudinal", "lateral") else ())
     return PointModelResult(fit.structure, ps, tuple(rows), ps.free, corr, response_costs,
-                            j_total, j_ave, model, ev, modes, flags, n_res, str(message))
+                            j_total, j_ave, model, ev, modes, flags, n_res, str(message),
+                            information=H)
 
 
 def _colored_covariance(fit: _Fit, r: NDArray[np.float64], S: NDArray[np.float64], a: NDArray[np.float64]

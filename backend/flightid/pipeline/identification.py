@@ -15,6 +15,7 @@ determine_structure`) removes what the data do not support, with its log.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -25,9 +26,11 @@ from flightid.identify import cost as cifer
 from flightid.identify.band import band_coherence, band_problem, fit_band
 from flightid.identify.defaults import default_parameters
 from flightid.identify.derivid import ParameterEstimate, PointModelResult, ResponseData, determine_structure
+from flightid.identify.diagnostics import VERIFY_JRMS_MAX, frequency_response_adequacy, predictions
 from flightid.identify.structures import Sensor, a_priori_start, lateral_structure, longitudinal_structure
 from flightid.pipeline.common import LAT_OUTPUTS, LON_OUTPUTS, Run, curve
 from flightid.pipeline.responses import AxisResponses
+from flightid.pipeline.verification import doublets_for, perturbations
 
 
 def sensors_from_campaign(run: Run) -> dict[str, Sensor]:
@@ -105,7 +108,47 @@ def fit_axis(run: Run, ar: AxisResponses, loading_name: str, trim: Mapping[str, 
                            vane_lag_s=corr.vane_lag_s.get(vane), spec=spec)
     result = determine_structure(structure, data, d.parameters, n_starts=3,
                                  fix_instead=d.fix_instead, keep=d.keep)
+    result = replace(result, diagnostics=sweep_diagnostics(run, ar.test_point, ar.axis,
+                                                           loading_name, result, corr))
     return result, data, dropped, d.config
+
+
+def sweep_diagnostics(run: Run, test_point: str, axis: str, loading: str,
+                      result: PointModelResult, corr: SensorCorrections) -> dict[str, Any]:
+    """The adequacy diagnostics of a frequency-response point model (docs/method.md §T6,
+    :func:`flightid.identify.diagnostics.frequency_response_adequacy`): its correlations,
+    information-matrix condition number, colored-residual bound ratios, the fit bands of each
+    input against the fitted modes, and the prediction of the doublets VERIFY uses (sweeps only
+    are fitted here, so the doublets are records not used in the fit), sensor-corrected and as
+    perturbations from their first :data:`flightid.pipeline.verification.SETTLE_S` s like
+    VERIFY's: flagged when J_rms exceeds the VERIFY guideline or Theil's coefficient exceeds
+    :data:`flightid.identify.diagnostics.THEIL_MAX` on a rate or angle."""
+    model = result.model
+    factors: dict[str, float | None] = {}
+    for p in result.parameters:
+        if p.status == "free":
+            col, ordinary = p.cr_colored_percent, p.cr_scaled_percent
+            factors[p.name] = col / ordinary if col is not None and ordinary else None
+    bands: dict[str, list[list[float]]] = {i: [] for i in model.inputs}
+    for c in result.costs:
+        bands.setdefault(c.input, []).append([float(c.band_radps[0]), float(c.band_radps[1])])
+    records = []
+    for n in doublets_for(run, test_point, loading, axis):
+        rec = run.records[n]
+        if any(i not in rec.channels for i in model.inputs):
+            continue
+        outs = perturbations(rec, [o for o in model.outputs if o in rec.channels], corr)
+        records.append((n, rec.time_s, perturbations(rec, model.inputs), outs))
+    # the accelerometers' perturbations in a doublet are small against their noise, so their
+    # Theil coefficient measures the noise, not the model: they count in J_rms only
+    accel = {"ax", "ay", "az"} | {n for n, s in sensors_from_campaign(run).items()
+                                  if s.kind in ("ax", "ay", "az")}
+    pred, pred_flags = predictions(model, records, judged=[o for o in model.outputs if o not in accel],
+                                   jrms_max=VERIFY_JRMS_MAX)
+    return frequency_response_adequacy(
+        free=result.free, correlation=result.correlation, information=result.information,
+        correction_factors=factors, fit_bands=bands, modes=result.modes, prediction=pred,
+        prediction_flags=pred_flags, method=result.method)
 
 
 def modes_list(result: PointModelResult) -> list[dict[str, Any]]:
