@@ -81,6 +81,39 @@ def test_review_needs_a_fresh_etag_and_keeps_an_audit_trail(service, campaign):
                    404, "not_found")
 
 
+def test_accepting_a_model_with_inadequate_data_needs_a_note(service, campaign):
+    """Issue 19 §2: a point model whose diagnostics flag its data as inadequate is accepted only with
+    a note (422 naming the field ``note`` otherwise, nothing recorded); the note is kept in the audit
+    trail; a reject, and an accept of an unflagged model, need none."""
+    res = results()
+    flag = "data inadequate for the Dutch roll: |lambda| 2.5 rad/s outside every input's fit band"
+    res["point_models"][1]["diagnostics"] = {"method": "frequency_response", "inadequate": [flag]}
+    res["point_models"][0]["diagnostics"] = {"method": "frequency_response", "inadequate": []}
+    clean, flagged = seed(service, res, campaign["id"])
+    doe = service.as_user("j.doe")
+    url = f"/api/point-models/{flagged}"
+    etag = service.client.get(url).headers["etag"]
+    for note in ("", "   \n"):
+        body = assert_problem(doe.post(f"{url}/review", json={"decision": "accept", "note": note},
+                                       headers={"If-Match": etag}), 422, "note_required")
+        assert body["field"] == "note" and "Dutch roll" in body["detail"]
+    assert service.client.get(f"{url}/reviews").json() == []
+    assert service.client.get(url).json()["status"] == "provisional" and service.client.get(url).headers["etag"] == etag
+    queue = service.client.get(f"/api/dashboard/campaigns/{campaign['id']}/review-queue").json()
+    row = next(r for r in queue["rows"] if r["id"] == flagged)
+    assert row["inadequate"] == [flag] and flag in row["outside_guidelines"]
+    assert service.client.get(f"/api/dashboard/point-models/{flagged}/plots").json()["inadequate"] == [flag]
+    note = "band checked against the flight card: the Dutch roll is taken from TP2"
+    r = doe.post(f"{url}/review", json={"decision": "accept", "note": note}, headers={"If-Match": etag})
+    assert r.status_code == 200, r.text
+    assert [(t["decision"], t["note"]) for t in service.client.get(f"{url}/reviews").json()] == [("accept", note)]
+    r = doe.post(f"{url}/review", json={"decision": "reject"}, headers={"If-Match": r.headers["etag"]})
+    assert r.status_code == 200, r.text
+    curl = f"/api/point-models/{clean}"
+    r = doe.post(f"{curl}/review", json={"decision": "accept"}, headers={"If-Match": service.client.get(curl).headers["etag"]})
+    assert r.status_code == 200, r.text
+
+
 def test_new_identification_is_a_new_version(service, campaign):
     v1 = seed(service, results(12.5), campaign["id"])
     url = f"/api/point-models/{v1[0]}"

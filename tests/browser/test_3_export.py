@@ -33,7 +33,7 @@ def test_export_disabled_with_reason_then_downloads_the_api_export(page, live):
             if pm["status"] != "accepted":
                 etag = c.get(f"/api/point-models/{pm['id']}").headers["etag"]
                 c.post(f"/api/point-models/{pm['id']}/review", headers={"If-Match": etag},
-                       json={"decision": "accept", "note": ""}).raise_for_status()
+                       json={"decision": "accept", "note": "export test"}).raise_for_status()
     page.open(f"#/campaign/{live.campaign_id}/stitched", "stitched")
     assert "no stitched model has been built" in page.page.locator("#export-reason").text_content()
     assert page.page.locator("#export-json").is_disabled()

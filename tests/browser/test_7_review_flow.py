@@ -40,7 +40,13 @@ def test_decision_bar_names_the_findings_and_asks_for_a_note(page, live):
     assert all(f in text for f in row["outside_guidelines"])
     before = api(live, f"/api/point-models/{row['id']}/reviews")
     page.page.fill("#review-note", "")
-    page.page.click("#accept")
+    assert page.page.locator("#accept").is_disabled() and page.page.locator("#note-hint").is_visible()
+    page.page.fill("#review-note", "why")
+    assert page.page.locator("#accept").is_enabled() and not page.page.locator("#note-hint").is_visible()
+    page.page.fill("#review-note", "  ")
+    assert page.page.locator("#accept").is_disabled()
+    page.page.locator("h1").click()
+    page.page.keyboard.press("a")  # the key asks for the note instead
     page.page.wait_for_selector("#note-required")
     assert page.page.evaluate("() => document.activeElement.id") == "review-note"
     assert api(live, f"/api/point-models/{row['id']}/reviews") == before  # nothing recorded without the note
@@ -48,6 +54,35 @@ def test_decision_bar_names_the_findings_and_asks_for_a_note(page, live):
     page.page.evaluate("() => window.scrollTo(0, document.body.scrollHeight)")
     top = page.page.evaluate("() => document.getElementById('decision').getBoundingClientRect().top")
     assert 0 <= top < 120
+    assert page.errors == []
+
+
+def test_inadequate_data_shows_beside_accept_and_the_accept_needs_a_note(page, live):
+    """Issue 19 §2: the quick campaign's TP1 longitudinal model has a root below its fit band; the
+    flag shows beside Accept, the service refuses an accept without a note (422, field ``note``),
+    the UI keeps Accept disabled until the note is written, and the note is in the audit trail."""
+    q = api(live, f"/api/dashboard/campaigns/{live.campaign_id}/review-queue")
+    row = next(r for r in q["rows"] if r["inadequate"])
+    assert (row["test_point"], row["axis"]) == ("TP1", "longitudinal")
+    with live.client("adequacy.test") as c:
+        etag = c.get(f"/api/point-models/{row['id']}").headers["etag"]
+        r = c.post(f"/api/point-models/{row['id']}/review", headers={"If-Match": etag},
+                   json={"decision": "accept", "note": ""})
+        assert r.status_code == 422 and r.json()["code"] == "note_required" and r.json()["field"] == "note"
+    page.open(f"#/campaign/{live.campaign_id}/point-model/{row['id']}", "review")
+    flags = page.page.locator("#decision #inadequate-flags li.inadequate-flag").all_text_contents()
+    assert flags == row["inadequate"] and all(f.startswith("data inadequate for ") for f in flags)
+    # beside Accept: in the same toolbar, right after it
+    assert page.page.evaluate("() => document.getElementById('accept').nextElementSibling.id") == "inadequate-flags"
+    assert "outside every input's fit band" in page.page.locator("#diagnostics-table").text_content()
+    assert page.page.locator("#accept").is_disabled()
+    note = "slow real root at 0.17 rad/s: the phugoid-band data of TP3 supports it"
+    page.page.fill("#review-note", note)
+    page.page.click("#accept")
+    page.page.wait_for_selector("#pm-status .badge.accepted", timeout=30_000)
+    assert note in page.page.locator("#audit-table").text_content()
+    trail = api(live, f"/api/point-models/{row['id']}/reviews")
+    assert trail[-1]["decision"] == "accept" and trail[-1]["note"] == note
     assert page.errors == []
 
 

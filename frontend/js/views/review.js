@@ -34,10 +34,24 @@ export async function render(root, { campaignId, pointModelId }, { navigate, rep
   const msg = h('div', { id: 'review-message', 'aria-live': 'polite' });
   const row = queue.rows.find(r => r.id === pm.id) || queue.rows.find(r => r.test_point === pm.test_point && r.axis === pm.axis && r.loading === pm.loading);
   const outside = row && row.id === pm.id ? row.outside_guidelines : [];
+  // data-adequacy flags (issue 19): the service refuses an accept of such a model without a note
+  const inadequate = plots.inadequate || [];
+  const needsNote = outside.length > 0 || inadequate.length > 0;
+  const noteHint = h('p', { class: 'muted', id: 'note-hint', hidden: true },
+    'Accept is enabled once the note says why this model is acceptable (it is kept in the audit trail).');
+  function noteGate() {
+    const missing = needsNote && !note.value.trim();
+    accept.disabled = missing;
+    accept.title = missing ? 'Write a note first: this model has findings' : '';
+    noteHint.hidden = !missing;
+  }
+  note.addEventListener('input', noteGate);
+  noteGate();
   async function decide(decision) {
-    if (decision === 'accept' && outside.length && !note.value.trim()) {
+    if (decision === 'accept' && needsNote && !note.value.trim()) {
+      const n = outside.length || inadequate.length;
       msg.replaceChildren(h('div', { class: 'problem', role: 'alert', id: 'note-required' },
-        `This model has ${outside.length} finding(s) outside the guidelines: say in the note why you accept it.`));
+        `This model has ${n} finding(s)${inadequate.length ? ' (data inadequate for part of it)' : ' outside the guidelines'}: say in the note why you accept it.`));
       note.focus();
       return;
     }
@@ -49,7 +63,8 @@ export async function render(root, { campaignId, pointModelId }, { navigate, rep
       etag = body.point_model.etag;
       navigate(`#/campaign/${campaignId}/point-model/${pointModelId}`);
     } catch (err) {
-      accept.disabled = reject.disabled = false;
+      reject.disabled = false;
+      noteGate();
       if (err instanceof ApiError && err.status === 412) {
         msg.replaceChildren(h('div', { class: 'notice', role: 'alert' }, 'Someone else decided on this model since you opened it. ',
           h('a', { href: location.hash, onclick: e => { e.preventDefault(); navigate(location.hash); } }, 'Reload it'), ' and decide again.'));
@@ -113,14 +128,15 @@ export async function render(root, { campaignId, pointModelId }, { navigate, rep
     h('div', { class: 'row' },
       h('nav', { class: 'side queue', 'aria-label': 'Point models in review order' }, sideList),
       h('div', { class: 'grow' },
-        decisionBar({ pm, plots, outside, user, note, accept, reject, msg, next, campaignId }),
-        h('div', { class: 'grid2' }, h('div', {}, paramTable), h('div', {}, costTable, modeTable, verTable)),
+        decisionBar({ pm, plots, outside, inadequate, user, note, noteHint, accept, reject, msg, next, campaignId }),
+        h('div', { class: 'grid2' }, h('div', {}, paramTable), h('div', {}, costTable, modeTable, verTable, adequacyTable(plots.diagnostics))),
         h('h2', {}, 'Frequency responses: flight data vs identified model (fit band shaded)'), h('div', { class: 'grid2' }, fitBoxes),
         h('h2', {}, 'Time-domain verification'), verBoxes.length ? verBoxes : h('p', { class: 'muted' }, 'No verification time histories stored.'),
         h('h2', {}, 'History'), history, audit)));
 
   // a viewer or engineer has no buttons on the page, so no key may decide either
-  keys = reviewKeys({ accept, reject, decide: can(user, 'reviewer') ? decide : () => {}, next, navigate, campaignId });
+  keys = reviewKeys({ accept, reject, decide: can(user, 'reviewer') ? decide : () => {}, next, navigate, campaignId,
+    waitsForNote: () => needsNote && !note.value.trim() });
   document.addEventListener('keydown', keys);
 
   // --- plots -----------------------------------------------------------------------------------
@@ -149,7 +165,24 @@ function nextUnreviewed(queue, pm) {
   return after.find(r => r.status === 'provisional') || null;
 }
 
-function decisionBar({ pm, plots, outside, user, note, accept, reject, msg, next, campaignId }) {
+// The adequacy diagnostics (issue 19 §2): condition number, fit or input band per input, the modes
+// outside it, and the prediction of each record not used in the fit.
+function adequacyTable(diag) {
+  if (!diag) return h('p', { id: 'diagnostics-table', class: 'muted' }, 'No adequacy diagnostics stored for this model.');
+  const rows = [
+    { what: 'Method', value: diag.method || '—' },
+    { what: 'Condition number (normalized information matrix)', value: diag.condition_number == null ? '—' : fmt(diag.condition_number, 3) },
+    { what: 'Correlated pairs (|r| > 0.9)', value: diag.correlated_pairs.length ? diag.correlated_pairs.map(p => `${p[0]}/${p[1]} ${fmt(p[2], 3)}`).join('; ') : 'none' },
+    ...Object.entries(diag.input_band_radps).map(([inp, b]) => ({ what: `Band of ${inp} (rad/s)`, value: b ? `${fmt(b[0], 3)}–${fmt(b[1], 3)}` : '—' })),
+    { what: 'Modes outside every band', value: diag.modes_outside_band.length ? diag.modes_outside_band.join(', ') : 'none' },
+    ...Object.entries(diag.prediction).map(([rec, p]) => ({ what: `Prediction of ${rec} (not in the fit)`,
+      value: p.note || `J_rms ${fmt(p.jrms, 3)}, worst Theil ${fmt(p.worst_theil, 3)}` })),
+  ];
+  return table([{ label: 'Diagnostic', cell: r => r.what }, { label: 'Value', cell: r => r.value }], rows,
+    { id: 'diagnostics-table', caption: 'Data adequacy (what the data can determine)' });
+}
+
+function decisionBar({ pm, plots, outside, inadequate, user, note, noteHint, accept, reject, msg, next, campaignId }) {
   const nextLink = next ? h('a', { class: 'button secondary', id: 'next-unreviewed', href: `#/campaign/${campaignId}/point-model/${next.id}` }, `Next unreviewed: ${next.test_point} ${next.axis} (n)`)
     : h('span', { class: 'muted', id: 'next-unreviewed' }, 'No other model waits for review.');
   return h('div', { class: 'panel decision-bar', id: 'decision', role: 'region', 'aria-label': 'Decision' },
@@ -159,14 +192,24 @@ function decisionBar({ pm, plots, outside, user, note, accept, reject, msg, next
       : h('p', { class: 'success', id: 'outside-guidelines' }, 'Every parameter and response within the guidelines.'),
     ...(can(user, 'reviewer')
       ? [h('p', { id: 'review-as' }, 'Deciding as ', h('strong', {}, user.name), ' (recorded in the audit trail)'), note,
-        h('div', { class: 'toolbar' }, accept, reject, h('span', { class: 'muted' }, 'keys: a accept, r reject, n next')), msg]
+        h('div', { class: 'toolbar' }, accept, inadequateFlags(inadequate), reject, h('span', { class: 'muted' }, 'keys: a accept, r reject, n next')),
+        noteHint, msg]
       : [h('p', { id: 'review-readonly', class: 'muted' }, `Signed in as ${user.name} (${user.role}): only reviewers accept or reject point models.`)]));
 }
 
-function reviewKeys({ accept, reject, decide, next, navigate, campaignId }) {
+// Beside Accept: what the data cannot support (the service wants a note to accept such a model).
+function inadequateFlags(inadequate) {
+  if (!inadequate.length) return h('span', { id: 'inadequate-flags', class: 'muted' }, 'data adequate for every part checked');
+  return h('div', { id: 'inadequate-flags', class: 'problem', role: 'note' },
+    h('strong', {}, `Data inadequate (${inadequate.length}): `),
+    h('ul', {}, inadequate.map(f => h('li', { class: 'inadequate-flag' }, f))));
+}
+
+function reviewKeys({ accept, reject, decide, next, navigate, campaignId, waitsForNote }) {
   return e => {
     if (e.ctrlKey || e.metaKey || e.altKey || /^(INPUT|TEXTAREA|SELECT)$/.test(e.target.tagName)) return;
-    if (e.key === 'a' && !accept.disabled) { e.preventDefault(); accept.focus(); decide('accept'); }
+    if (e.key === 'a' && waitsForNote()) { e.preventDefault(); decide('accept'); } // asks for the note, focuses it
+    else if (e.key === 'a' && !accept.disabled) { e.preventDefault(); accept.focus(); decide('accept'); }
     else if (e.key === 'r' && !reject.disabled) { e.preventDefault(); reject.focus(); decide('reject'); }
     else if (e.key === 'n' && next) { e.preventDefault(); navigate(`#/campaign/${campaignId}/point-model/${next.id}`); }
   };

@@ -41,12 +41,13 @@ def get_point_model(pm_id: IdPath, db: ReadDb, response: Response,
     return svc.point_model_detail(pm, set(include))
 
 
-@router.post("/{pm_id}/review", response_model=ReviewResult, responses=responses(409, 412, 428))
+@router.post("/{pm_id}/review", response_model=ReviewResult, responses=responses(409, 412, 422, 428))
 def review_point_model(pm_id: IdPath, body: ReviewIn, user: Reviewer, state: State, db: WriteDb, response: Response,
                        if_match: Annotated[str | None, Header(alias="If-Match", max_length=200)] = None) -> ReviewResult:
     """Accept or reject, as the signed-in reviewer (the audit trail names them). Needs
     ``If-Match: <ETag>``: 428 without it, 412 when stale; 403 for a model of a job the reviewer
-    started (unless the setting ``allow_self_approval``)."""
+    started (unless the setting ``allow_self_approval``); 422 ``note_required`` (field ``note``)
+    for an accept without a note of a model whose diagnostics say its data is inadequate."""
     out = svc.review(db, pm_id, if_match, body, user, allow_self_approval=state.settings.allow_self_approval)
     response.headers["ETag"] = out.point_model.etag
     return out

@@ -22,6 +22,7 @@ from flightid import units as U
 from flightid.api.deps import AppState
 from flightid.api.problems import ApiError
 from flightid.api.services.campaigns import get_campaign
+from flightid.api.services.point_models import inadequate_flags
 from flightid.api.services.records import load_stored
 from flightid.api.services.stitched import accepted_point_models
 from flightid.api.services.stitched import refusal as stitch_refusal
@@ -300,7 +301,26 @@ def point_model_plots(session: Session, pm_id: int) -> dict[str, Any]:
     return {"id": pm.id, "test_point": pm.test_point, "loading": pm.loading, "axis": pm.axis,
             "guidelines": GUIDELINES, "parameters": params, "costs": costs, "modes": modes,
             "fits": [_fit_curves(r) for r in d.get("responses") or []], "verification": verification,
-            "flags": flags, "structure": d.get("structure")}
+            "flags": flags, "structure": d.get("structure"), "inadequate": inadequate_flags(d),
+            "diagnostics": _diagnostics_summary(d)}
+
+
+def _diagnostics_summary(d: dict[str, Any]) -> dict[str, Any] | None:
+    """What the review shows of a point model's adequacy diagnostics (issue 19 §2): the method,
+    the condition number, the correlated pairs, the input bands against the modes outside them,
+    and the prediction of each record not used in the fit (J_rms, worst Theil coefficient)."""
+    diag = d.get("diagnostics")
+    if not isinstance(diag, dict) or not diag:
+        return None
+    pred = {}
+    for name, p in (diag.get("prediction") or {}).items():
+        theil = [v for v in ((p or {}).get("theil") or {}).values() if isinstance(v, (int, float))]
+        pred[name] = {"jrms": (p or {}).get("jrms"), "worst_theil": max(theil) if theil else None,
+                      "note": (p or {}).get("note")}
+    return {"method": diag.get("method"), "condition_number": diag.get("condition_number"),
+            "correlated_pairs": diag.get("correlated_pairs") or [],
+            "input_band_radps": diag.get("input_band_radps") or {},
+            "modes_outside_band": diag.get("modes_outside_band") or [], "prediction": pred}
 
 
 def _anchor_test_point(summary: dict[str, Any]) -> str | None:
@@ -346,10 +366,11 @@ def review_queue(session: Session, campaign_id: int) -> dict[str, Any]:
                    + [f"J {r}" for r in flags.get("high_cost_responses", [])]
                    + ([f"J_ave {p.j_ave:.1f}"] if flags.get("j_ave_ok") is False and p.j_ave is not None else [])
                    + [f"correlated {'/'.join(pair)}" for pair in flags.get("correlated_pairs", [])]
-                   + [str(f) for f in (d.get("adequacy") or {}).get("flags", [])])
+                   + inadequate_flags(d))
         rows.append({"id": p.id, "test_point": p.test_point, "loading": p.loading, "axis": p.axis, "version": p.version,
                      "status": p.status, "j_ave": p.j_ave, "kias": d.get("kias"), "anchor": p.test_point == anchor,
-                     "worst_cr_parameter": worst[0], "worst_cr_percent": worst[1], "outside_guidelines": outside})
+                     "worst_cr_parameter": worst[0], "worst_cr_percent": worst[1], "outside_guidelines": outside,
+                     "inadequate": inadequate_flags(d)})
     rows.sort(key=lambda r: (not r["anchor"], loadings.index(r["loading"]) if r["loading"] in loadings else 99,
                              r["kias"] if r["kias"] is not None else 1e9, order.get(r["test_point"], 99),
                              AXIS_ORDER.index(r["axis"]) if r["axis"] in AXIS_ORDER else 9, r["axis"]))

@@ -108,6 +108,14 @@ def check_accepted(session: Session, campaign_id: int | None, ids: Any, field: s
     return ids
 
 
+def inadequate_flags(data: Any) -> list[str]:
+    """The "data inadequate for ..." flags of a stored point model's ``diagnostics`` (either
+    identification path; issue 19 §2), empty when it has none or no diagnostics."""
+    diag = (data or {}).get("diagnostics") if isinstance(data, dict) else None
+    flags = diag.get("inadequate") if isinstance(diag, dict) else None
+    return [str(f) for f in flags] if isinstance(flags, list) else []
+
+
 def _strip(tag: str) -> str:
     tag = tag.strip()
     return tag[2:] if tag.startswith("W/") else tag
@@ -116,7 +124,8 @@ def _strip(tag: str) -> str:
 def review(session: Session, pm_id: int, if_match: str | None, body: ReviewIn, user: Principal, *,
            allow_self_approval: bool = False) -> ReviewResult:
     """Record ``user``'s accept/reject decision. ``If-Match`` must carry the model's current ETag:
-    missing -> 428, stale -> 412. A reviewer who started the job that identified the model may
+    missing -> 428, stale -> 412. Accepting a model with data-adequacy flags
+    (:func:`inadequate_flags`) needs a non-empty note (422 ``note_required``, field ``note``). A reviewer who started the job that identified the model may
     not decide on it (403 ``self_approval``) unless ``allow_self_approval``. Each decision is a
     new audit row; the ETag changes."""
     pm = get_point_model(session, pm_id, for_update=True, with_data=False)
@@ -129,6 +138,12 @@ def review(session: Session, pm_id: int, if_match: str | None, body: ReviewIn, u
         raise ApiError(428, "precondition_required", "send If-Match with the point model's ETag (GET it first)")
     if pm.etag not in {_strip(t) for t in if_match.split(",")}:
         raise ApiError(412, "etag_mismatch", "the point model changed since you read it: GET it again and re-decide")
+    if body.decision == "accept" and not body.note.strip():
+        flags = inadequate_flags(session.scalar(select(models.PointModel.data).where(models.PointModel.id == pm.id)))
+        if flags:
+            raise ApiError(422, "note_required", f"this point model has {len(flags)} data-adequacy flag(s) "
+                           f"({flags[0]}{'; ...' if len(flags) > 1 else ''}): accepting it needs a note saying why "
+                           "the data supports it", field="note")
     row = models.Review(point_model_id=pm.id, decision=body.decision, reviewer=user.name, reviewer_id=user.id,
                         note=body.note, etag_before=pm.etag)
     session.add(row)
