@@ -268,6 +268,8 @@ def summary(results: Mapping[str, Any]) -> str:
         ex = st.get("exports") or {}
         if ex:
             lines.append("  exports: " + ", ".join(f"{k} {v}" for k, v in ex.items()))
+    elif (results.get("stitch_status") or {}).get("status") == "not_stitched":
+        lines.append(f"  stitched: not stitched: {results['stitch_status']['reason']}")
     elif results.get("stitch_error"):
         lines.append(f"  stitched: FAILED: {results['stitch_error']}")
     t = results.get("timings_s") or {}

@@ -52,11 +52,59 @@ def preflight(campaign_path: str | Path, point_models: Sequence[Mapping[str, Any
                      reference_loading(campaign))
 
 
+def campaign_shape(run: Run) -> str | None:
+    """Why this campaign cannot give a stitched model whatever is accepted (issue 19 §3), or None:
+    one axis flown (the stitched model needs anchors of both axes, the longitudinal ones for its
+    trim), or one flight condition per axis (it needs at least two anchors per axis, at
+    different airspeeds or altitudes, to interpolate between). Read from the manifest's
+    identification records (not validation ones), so that a pipeline run and a later stitch of
+    accepted models say the same."""
+    from flightid.io.records import FREQUENCY_RESPONSE_MANEUVERS, TRANSIENT_MANEUVERS
+    from flightid.pipeline.common import SWEEP_AXES
+
+    tps = run.campaign.test_points
+    maneuvers = (*FREQUENCY_RESPONSE_MANEUVERS, *TRANSIENT_MANEUVERS)
+    flown: dict[str, list[str]] = {}
+    for axis, axes in SWEEP_AXES.items():
+        names = run.select(axes=axes, validation=False)
+        flown[axis] = sorted({e.test_point for n in names if (e := run.entries[n]).maneuver in maneuvers
+                              and e.test_point in tps})
+    missing = [a for a, points in flown.items() if not points]
+    if len(missing) == len(flown):
+        return "no excitation maneuver at any test point: nothing to identify or stitch"
+    if missing:
+        present = [a for a in flown if a not in missing]
+        return (f"one axis: the campaign flies {' and '.join(present)} maneuvers only (no "
+                f"{'/'.join(x for a in missing for x in SWEEP_AXES[a])} excitation at any test point); "
+                "the stitched model needs anchors of both axes, the longitudinal ones for its trim: "
+                "the point models stand on their own")
+    for axis, points in flown.items():
+        conditions = {(tps[t].alt_ft, tps[t].kias) for t in points}
+        if len(conditions) < 2:
+            (alt, kias), = conditions
+            what = "one test point" if len(points) == 1 else "one flight condition"
+            return (f"{what}: the stitched model needs at least two anchors per axis (test points "
+                    f"at different airspeeds) to interpolate between; {axis} has "
+                    f"{', '.join(points)} at {alt:g} ft, {kias:g} KIAS only: the point models stand "
+                    "on their own")
+    return None
+
+
+def stitch_status(results: dict[str, Any], status: str, reason: str | None) -> None:
+    """Set ``results["stitch_status"]`` = ``{"status", "reason"}``: ``built``, ``not_stitched``
+    (the campaign's shape cannot give a stitched model: :func:`campaign_shape`, or no point
+    model), ``refused`` (the point models cannot give a correct one: ``stitch_refused``) or
+    ``failed`` (an error; ``stitch_error`` has it too). The one place the key is written."""
+    results["stitch_status"] = {"status": status, "reason": reason}
+
+
 def stitch_stage(run: Run, results: dict[str, Any],
                  only_approved: Sequence[Mapping[str, Any]] | None,
                  baseline: Mapping[str, Any] | None = None) -> None:
     """Fill ``results["stitched"]`` (or ``stitch_error``, and ``stitch_refused`` when the point
-    models cannot give a correct stitched model) and write the exports. ``baseline``:
+    models cannot give a correct stitched model), ``results["stitch_status"]``
+    (:func:`stitch_status`; a campaign of one axis or one flight condition is ``not_stitched``
+    with the reason, not an error) and write the exports. ``baseline``:
     ``{"jrms": {record: J_rms}, "source": str}`` of the build with all anchors, for the
     regression flags (:func:`flightid.stitch.campaign.regression_check`)."""
     from flightid.stitch.campaign import export_all, stitch_campaign
@@ -66,7 +114,14 @@ def stitch_stage(run: Run, results: dict[str, Any],
     if not pms:
         results["stitched"] = None
         results["stitch_error"] = "no point models to stitch"
+        stitch_status(results, "not_stitched", "no point models to stitch")
         run.note("stitch: no point models")
+        return
+    shape = campaign_shape(run)
+    if shape is not None:
+        results["stitched"] = None
+        stitch_status(results, "not_stitched", shape)
+        run.note(f"stitch: not stitched: {shape}")
         return
     ref = reference_loading(run.campaign)
     base = baseline or {}
@@ -82,9 +137,13 @@ def stitch_stage(run: Run, results: dict[str, Any],
         results["stitch_error"] = msg
         if isinstance(err, FlightIdError) and err.code == "stitch_refused":
             results["stitch_refused"] = err.problem.message
+            stitch_status(results, "refused", err.problem.message)
+        else:
+            stitch_status(results, "failed", msg)
         run.note(f"stitch failed: {msg}")
         return
     st = res.to_dict()
     st["exports"] = {k: str(p.relative_to(run.out_dir)) for k, p in paths.items()}
     st["point_models"] = [p.get("point_model_id", p.get("id")) for p in pms]
     results["stitched"] = st
+    stitch_status(results, "built", None)
