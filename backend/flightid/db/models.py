@@ -1,5 +1,6 @@
 """SQLAlchemy 2 tables of the service: campaigns, stored files, records, jobs, point models,
-reviews, stitched models, stored idempotent responses, and the accounts (users, API tokens,
+reviews, stitched models, stored idempotent responses, the dashboard views computed when a job
+finished, and the accounts (users, API tokens,
 browser sessions).
 
 Portable SQL on SQLite (default) and PostgreSQL: JSON columns are JSONB on PostgreSQL (binary,
@@ -20,6 +21,7 @@ from sqlalchemy import (
     Float,
     ForeignKey,
     Integer,
+    LargeBinary,
     String,
     Text,
     UniqueConstraint,
@@ -182,6 +184,21 @@ class StitchedModel(Base):
     job_id: Mapped[int | None] = mapped_column(ForeignKey("job.id", ondelete="SET NULL"), nullable=True)
     data: Mapped[dict[str, Any]] = mapped_column(JSONDoc)
     point_model_ids: Mapped[list[Any]] = mapped_column(JSONDoc)
+    created_at: Mapped[datetime] = mapped_column(UTCDateTime, default=utcnow)
+
+
+class DashboardView(Base):
+    """A dashboard view (JSON bytes, as :mod:`flightid.api.services.viewcache` encodes it) computed
+    by the worker when a job of the campaign finished, for the data version it saw: the first
+    request after a job is served from here instead of building the view (issue 20). ``key`` is
+    the digest of (view, campaign, arguments, data version); rows of older versions are dropped
+    when newer ones are stored."""
+
+    __tablename__ = "dashboard_view"
+    key: Mapped[str] = mapped_column(String(64), primary_key=True)
+    campaign_id: Mapped[int] = mapped_column(ForeignKey("campaign.id", ondelete="CASCADE"), index=True)
+    name: Mapped[str] = mapped_column(String(50))
+    body: Mapped[bytes] = mapped_column(LargeBinary)
     created_at: Mapped[datetime] = mapped_column(UTCDateTime, default=utcnow)
 
 

@@ -157,6 +157,7 @@ def persist_pipeline(session: Session, job: models.Job, results: dict[str, Any])
     return {"point_model_ids": [r.id for r in rows], "n_point_models": len(rows), "only_approved": approved,
             "failures": [{k: f.get(k) for k in ("id", "stage", "error")} for f in results.get("failures") or []],
             "stitched": bool(stitched), "stitch_error": results.get("stitch_error"),
+            "stitch_status": results.get("stitch_status"),
             "stitched_exports": stitched.get("exports") or {},
             # the all-anchor baseline a later stitch from accepted models is compared with
             "stitched_jrms": {k: v.get("jrms") for k, v in (stitched.get("validation") or {}).items()},
@@ -217,6 +218,9 @@ def run_stitch(ctx: JobContext) -> dict[str, Any]:
     ctx.check_cancel()
     if results.get("stitch_refused"):
         raise FlightIdError("stitch_refused", results["stitch_refused"], field="point_models")
+    status = results.get("stitch_status") or {}
+    if status.get("status") == "not_stitched":  # the campaign's shape (one test point, one axis)
+        raise FlightIdError("stitch_refused", f"cannot stitch: {status.get('reason')}", field="point_models")
     if not results.get("stitched"):
         raise FlightIdError("stitch_failed", f"no stitched model: {results.get('stitch_error') or 'no reason given'}")
     return {"stitched": results["stitched"], "point_model_ids": ids,

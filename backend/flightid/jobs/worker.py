@@ -140,9 +140,12 @@ def execute(factory: sessionmaker[Session], store: BlobStore, registry: dict[str
         if live.cancelled and not live.lost:
             raise JobCancelled()
         results_file = work_dir / "out" / "results.json"
-        return finish(lambda text: queue.complete(factory, job_id, attempt, result, persist=executor.persist,
-                                                  result_path=str(results_file) if results_file.exists() else None,
-                                                  log=text), "succeeded", "succeeded\n")
+        status = finish(lambda text: queue.complete(factory, job_id, attempt, result, persist=executor.persist,
+                                                    result_path=str(results_file) if results_file.exists() else None,
+                                                    log=text), "succeeded", "succeeded\n")
+        if status == "succeeded" and campaign_id is not None:
+            warm_views(factory, store, campaign_id, job_id)
+        return status
     except JobCancelled:
         return finish(lambda text: queue.mark_cancelled(factory, job_id, attempt, log=text), "cancelled",
                       "cancelled while running\n")
@@ -157,6 +160,22 @@ def execute(factory: sessionmaker[Session], store: BlobStore, registry: dict[str
             error = {"code": err.code, "detail": str(err), "problems": [p.as_dict() for p in err.problems]}
             tail = f"failed: {err}\n"
         return finish(lambda text: queue.fail(factory, job_id, attempt, error, log=text), "failed", tail)
+
+
+def warm_views(factory: sessionmaker[Session], store: BlobStore, campaign_id: int, job_id: int) -> None:
+    """The dashboard views of the campaign at the data version this job made, computed now and
+    stored (:func:`flightid.api.services.viewcache.warm_views`), so the first request after the job
+    is a cache hit. A failure here never touches the job: the views are then built on request."""
+    from flightid.api.services.viewcache import warm_views as warm  # the service's read models
+
+    t0 = time.perf_counter()
+    try:
+        done = warm(factory, store, campaign_id)
+    except Exception as err:  # noqa: BLE001 - a cache must not fail a finished job
+        log_.warning("job %d: dashboard views not precomputed (%s: %s)", job_id, type(err).__name__, err)
+        return
+    log_.info("job %d: dashboard views of campaign %d in %.2f s: %s", job_id, campaign_id,
+              time.perf_counter() - t0, done)
 
 
 def run_one(factory: sessionmaker[Session], store: BlobStore, registry: dict[str, Executor],

@@ -63,6 +63,10 @@ export async function render(root, { campaignId }, { navigate }) {
   root.append(
     h('h1', { id: 'title-stitched' }, 'Stitched model'),
     h('p', { class: sv.source.kind === 'approved' ? 'success' : 'notice', id: 'stitched-source' }, sv.source.note),
+    sv.stitch_status && sv.stitch_status.status !== 'built' && sv.source.kind !== 'approved'
+      ? h('p', { class: 'notice', id: 'stitch-status', role: 'status' },
+        h('strong', {}, sv.stitch_status.status === 'not_stitched' ? 'Not stitched: ' : 'No stitched model: '), sv.stitch_status.reason || 'no reason given')
+      : null,
     h('div', { class: 'panel', id: 'export-panel' }, h('h2', {}, 'Export'),
       h('p', {}, `Point models: ${c.accepted} accepted, ${c.provisional} provisional, ${c.rejected} rejected of ${c.total}.`),
       h('div', { class: 'toolbar' }, buttons, build),

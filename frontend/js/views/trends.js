@@ -59,24 +59,34 @@ export async function render(root, { campaignId, d }) {
     const sel = [...picker.querySelectorAll('input:checked')].map(i => i.value);
     location.hash = `#/campaign/${campaignId}/trends?d=${encodeURIComponent(sel.join(','))}`;
   });
+  // a campaign of one test point or one axis has point models but no stitched model: say why,
+  // draw the point models, and leave out the stitched model's own plots
+  const status = tr.stitch_status || { status: 'built' };
+  const stitched = status.status === 'built';
+  const none = what => h('p', { class: 'muted' }, `No ${what}: there is no stitched model.`);
   root.append(
     h('h1', { id: 'title-trends' }, 'Envelope trends'),
     h('p', { class: tr.source.kind === 'approved' ? 'success' : 'notice', id: 'trend-source' }, tr.source.note),
-    h('p', { class: 'muted' }, `Reference loading ${tr.reference_loading}, ${fmt(tr.ref_alt_ft)} ft. ${tr.interpolation || ''}`),
+    stitched ? null : h('p', { class: 'notice', id: 'stitch-status', role: 'status' },
+      h('strong', {}, status.status === 'not_stitched' ? 'Not stitched: ' : 'No stitched model: '), status.reason || 'no reason given',
+      '. The point models are drawn on their own.'),
+    stitched ? h('p', { class: 'muted' }, `Reference loading ${tr.reference_loading}, ${fmt(tr.ref_alt_ft)} ft. ${tr.interpolation || ''}`) : null,
     h('h2', {}, 'Derivatives over airspeed'), picker,
     h('div', { class: 'grid2' }, tr.derivatives.map((p, i) => h('div', { class: 'panel' }, h('div', { id: `plot-derivative-${i}`, class: 'plot' })))),
     h('h2', {}, 'Eigenvalues over airspeed'),
-    h('div', { class: 'grid2' }, ['longitudinal', 'lateral'].map(a => h('div', { class: 'panel' }, h('div', { id: `plot-eigen-${a}`, class: 'plot' })))),
+    stitched ? h('div', { class: 'grid2' }, ['longitudinal', 'lateral'].map(a => h('div', { class: 'panel' }, h('div', { id: `plot-eigen-${a}`, class: 'plot' })))) : none('eigenvalues over airspeed'),
     h('h2', {}, 'Frequency responses over airspeed'),
-    h('div', { class: 'grid2' }, tr.responses_over_airspeed.map((r, i) => h('div', { class: 'panel' }, h('div', { id: `plot-airspeed-response-${i}`, class: 'plot' })))),
+    stitched ? h('div', { class: 'grid2' }, tr.responses_over_airspeed.map((r, i) => h('div', { class: 'panel' }, h('div', { id: `plot-airspeed-response-${i}`, class: 'plot' })))) : none('responses over airspeed'),
     h('h2', {}, 'Nondimensional pitch derivatives over Mach'),
-    h('div', { class: 'panel' }, h('div', { id: 'plot-cm-mach', class: 'plot' })),
+    stitched ? h('div', { class: 'panel' }, h('div', { id: 'plot-cm-mach', class: 'plot' })) : none('nondimensional derivatives over Mach'),
   );
 
   for (const [i, p] of tr.derivatives.entries()) {
     const data = [
-      { type: 'scatter', mode: 'lines', name: 'stitched model', x: p.curve.kias, y: p.curve.values, line: line('stitched') },
-      { type: 'scatter', mode: 'markers', name: 'stitched anchors', x: p.anchors.kias, y: p.anchors.values, text: p.anchors.names, marker: { color: COLORS.stitched, size: 9, symbol: 'square-open' } },
+      ...(stitched ? [
+        { type: 'scatter', mode: 'lines', name: 'stitched model', x: p.curve.kias, y: p.curve.values, line: line('stitched') },
+        { type: 'scatter', mode: 'markers', name: 'stitched anchors', x: p.anchors.kias, y: p.anchors.values, text: p.anchors.names, marker: { color: COLORS.stitched, size: 9, symbol: 'square-open' } },
+      ] : []),
       ...p.point_models.map(g => pointTrace(g)),
     ];
     await plot(document.getElementById(`plot-derivative-${i}`), data, {
@@ -85,6 +95,7 @@ export async function render(root, { campaignId, d }) {
       margin: { l: 80, r: 12, t: 34, b: 96 }, legend: { orientation: 'h', x: 0, y: -0.3, yanchor: 'top' },
     }, `trend-${p.name}`);
   }
+  if (!stitched) return;
   for (const axis of ['longitudinal', 'lateral']) {
     const fig = eigenFigure(tr.eigenvalues[axis], axis);
     await plot(document.getElementById(`plot-eigen-${axis}`), fig.data, fig.layout, `eigenvalues-${axis}`);

@@ -513,9 +513,52 @@ def stitched_source(session: Session, campaign_id: int) -> tuple[dict[str, Any],
                  "note": f"stitched model {row.id}, built from {len(row.point_model_ids)} accepted point models"},
                 row.data)
     job, res = campaign_results(session, campaign_id)
+    status = pipeline_stitch_status(res)
+    note = ("provisional: the pipeline's stitched model, built from every point model before review"
+            if status["status"] == "built" else f"no stitched model: {status['reason']}")
     return ({"kind": "provisional", "stitched_model_id": None, "job_id": job.id, "point_model_ids": [],
-             "note": "provisional: the pipeline's stitched model, built from every point model before review",
-             "error": res.get("stitch_error")}, res.get("stitched"))
+             "note": note, "error": res.get("stitch_error"), "stitch_status": status}, res.get("stitched"))
+
+
+def pipeline_stitch_status(res: dict[str, Any]) -> dict[str, Any]:
+    """The pipeline's ``stitch_status`` (issue 19 §3: ``built``, ``not_stitched`` with the reason
+    for a campaign of one test point or one axis, ``refused``, ``failed``); for results written
+    before it, derived from ``stitched`` / ``stitch_refused`` / ``stitch_error``."""
+    st = res.get("stitch_status")
+    if isinstance(st, dict) and st.get("status"):
+        return {"status": st["status"], "reason": st.get("reason")}
+    if res.get("stitched"):
+        return {"status": "built", "reason": None}
+    if res.get("stitch_refused"):
+        return {"status": "refused", "reason": res["stitch_refused"]}
+    return {"status": "failed", "reason": res.get("stitch_error") or "the pipeline did not build one"}
+
+
+def _trends_without_stitched(session: Session, campaign_id: int, source: dict[str, Any],
+                             derivatives: list[str] | None) -> dict[str, Any]:
+    """The trends view of a campaign without a stitched model (one test point, one axis, or a
+    build that failed): the point models' values over airspeed, no stitched curves, and the
+    reason (``stitch_status``) instead of a 404."""
+    newest = _newest_point_models(session, campaign_id)
+    all_names = list(dict.fromkeys(k for p in newest for k, v in ((p.data or {}).get("parameters") or {}).items()
+                                   if isinstance(v, dict) and v.get("status") in ("free", "constrained", "fixed")
+                                   and not k.startswith(("tau_alpha", "tau_beta"))))
+    unknown = [d for d in derivatives or () if d not in all_names]
+    if unknown:
+        raise ApiError(422, "unknown_derivative", f"the point models have no derivative {unknown[0]!r} "
+                       f"(they have {', '.join(all_names) or 'none'})", field="derivatives")
+    shown = [d for d in (derivatives or DEFAULT_DERIVATIVES) if d in all_names]
+    summary = get_campaign(session, campaign_id).summary or {}
+    ref = (summary.get("loadings") or [{}])[0].get("name")
+    panels: list[dict[str, Any]] = [{"name": name, "unit": next((p.data["parameters"][name].get("unit") for p in newest
+                                           if name in (p.data.get("parameters") or {})), None),
+               "curve": {"kias": [], "values": []}, "anchors": {"kias": [], "values": [], "names": []},
+               "point_models": _trend_points(newest, name, ref)} for name in shown]
+    status = source.get("stitch_status") or {"status": "failed", "reason": source.get("error")}
+    return {"source": source, "stitch_status": status, "reference_loading": ref, "ref_alt_ft": None,
+            "interpolation": None, "derivative_names": all_names, "derivatives": panels,
+            "eigenvalues": {"longitudinal": [], "lateral": []}, "responses_over_airspeed": [],
+            "nondimensional": {k: [] for k in ("kias", "mach", "Cm_alpha", "Cm_u", "Cm_q", "Cm_de")}}
 
 
 def _pairs(arrays: dict[str, Any], labels: list[str], freq: list[float], phases: dict[str, Any]) -> list[dict[str, Any]]:
@@ -586,8 +629,7 @@ def trends(session: Session, campaign_id: int, derivatives: list[str] | None) ->
     over airspeed) and 31 (Cm_alpha, Cm_u over Mach)."""
     source, st = stitched_source(session, campaign_id)
     if not st:
-        raise ApiError(404, "no_stitched_model", f"campaign {campaign_id} has no stitched model: "
-                       f"{source.get('error') or 'the pipeline did not build one'}")
+        return _trends_without_stitched(session, campaign_id, source, derivatives)
     tab, tr = st.get("tables") or {}, st.get("trends") or {}
     ref = tab.get("reference_loading")
     all_names = list((tab.get("derivatives") or {}).keys())
@@ -615,7 +657,8 @@ def trends(session: Session, campaign_id: int, derivatives: list[str] | None) ->
     labels = [f"{k:g} KIAS" for k in tr.get("kias", [])] or list(roa.get("labels", []))
     labels = labels if len(labels) == len(roa.get("labels", [])) else list(roa.get("labels", []))
     nd = tr.get("nondimensional_over_mach") or {}
-    return {"source": source, "reference_loading": ref, "ref_alt_ft": tab.get("ref_alt_ft"),
+    return {"source": source, "stitch_status": {"status": "built", "reason": None},
+            "reference_loading": ref, "ref_alt_ft": tab.get("ref_alt_ft"),
             "interpolation": tab.get("interpolation"), "derivative_names": all_names, "derivatives": panels,
             "eigenvalues": eigen,
             "responses_over_airspeed": _pairs(roa.get("magnitude_db") or {}, labels, roa.get("freq_radps") or [],
@@ -781,7 +824,11 @@ def stitched_view(state: AppState, session: Session, campaign_id: int) -> dict[s
     source, st = stitched_source(session, campaign_id)
     counts = _review_counts(session, campaign_id)
     accepted = accepted_point_models(session, campaign_id)
-    refusal = _stitch_refusal(session, campaign_id, accepted, source.get("job_id") if source["kind"] == "approved" else None)
+    status = source.get("stitch_status") or {"status": "built", "reason": None}
+    refusal = ({"code": "stitch_not_applicable", "detail": status["reason"], "job_id": None}
+               if status["status"] == "not_stitched"  # the campaign's shape: no build can help
+               else _stitch_refusal(session, campaign_id, accepted,
+                                    source.get("job_id") if source["kind"] == "approved" else None))
     stale = sorted(set(source["point_model_ids"]) - {p.id for p in accepted})
     export: dict[str, Any]
     if source["kind"] == "approved" and stale:
@@ -790,6 +837,8 @@ def stitched_view(state: AppState, session: Session, campaign_id: int) -> dict[s
                             f"accepted (ids {', '.join(map(str, stale))}): rebuild it from the accepted ones"}
     elif source["kind"] == "approved":
         export = {"enabled": True, "reason": None, "stitched_model_id": source["stitched_model_id"]}
+    elif status["status"] == "not_stitched":
+        export = {"enabled": False, "stitched_model_id": None, "reason": f"nothing to export: {status['reason']}"}
     elif not accepted:
         export = {"enabled": False, "stitched_model_id": None,
                   "reason": f"no point model is accepted yet ({counts['provisional']} provisional, "
@@ -833,7 +882,8 @@ def stitched_view(state: AppState, session: Session, campaign_id: int) -> dict[s
                            "inputs": _validation_inputs(state, session, campaign_id, name, v.get("axis"), v.get("time_s") or [])})
     newest = _newest_point_models(session, campaign_id)
     baselining = _baselining(st, results, newest, camp.summary or {}, rol, loading)
-    return {"source": source, "review_counts": counts, "accepted_point_model_ids": [p.id for p in accepted],
+    return {"source": source, "stitch_status": status, "review_counts": counts,
+            "accepted_point_model_ids": [p.id for p in accepted],
             "export": export, "reference_loading": tab.get("reference_loading"), "ref_alt_ft": tab.get("ref_alt_ft"),
             "interpolation": tab.get("interpolation"), "trim": trim_panels, "loading": loading,
             "validation": validation, "trim_check": st.get("trim_check") or [], "anchor_check": st.get("anchor_check") or [],
