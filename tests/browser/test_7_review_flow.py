@@ -39,14 +39,20 @@ def test_decision_bar_names_the_findings_and_asks_for_a_note(page, live):
     text = page.page.locator("#outside-guidelines").text_content()
     assert all(f in text for f in row["outside_guidelines"])
     before = api(live, f"/api/point-models/{row['id']}/reviews")
+    accept = page.page.locator("#accept")
     page.page.fill("#review-note", "")
-    assert page.page.locator("#accept").is_disabled() and page.page.locator("#note-hint").is_visible()
+    # disabled until the note is written (aria-disabled: it stays in the tab order and says why)
+    assert accept.get_attribute("aria-disabled") == "true" and page.page.locator("#note-hint").is_visible()
     page.page.fill("#review-note", "why")
-    assert page.page.locator("#accept").is_enabled() and not page.page.locator("#note-hint").is_visible()
+    assert accept.get_attribute("aria-disabled") == "false" and not page.page.locator("#note-hint").is_visible()
     page.page.fill("#review-note", "  ")
-    assert page.page.locator("#accept").is_disabled()
+    assert accept.get_attribute("aria-disabled") == "true"
+    accept.dispatch_event("click")  # a click on the disabled button asks for the note
+    page.page.wait_for_selector("#note-required")
+    assert page.page.evaluate("() => document.activeElement.id") == "review-note"
+    page.page.locator("#review-message").evaluate("e => e.replaceChildren()")
     page.page.locator("h1").click()
-    page.page.keyboard.press("a")  # the key asks for the note instead
+    page.page.keyboard.press("a")  # and so does the key
     page.page.wait_for_selector("#note-required")
     assert page.page.evaluate("() => document.activeElement.id") == "review-note"
     assert api(live, f"/api/point-models/{row['id']}/reviews") == before  # nothing recorded without the note
@@ -75,7 +81,7 @@ def test_inadequate_data_shows_beside_accept_and_the_accept_needs_a_note(page, l
     # beside Accept: in the same toolbar, right after it
     assert page.page.evaluate("() => document.getElementById('accept').nextElementSibling.id") == "inadequate-flags"
     assert "outside every input's fit band" in page.page.locator("#diagnostics-table").text_content()
-    assert page.page.locator("#accept").is_disabled()
+    assert page.page.locator("#accept").get_attribute("aria-disabled") == "true"
     note = "slow real root at 0.17 rad/s: the phugoid-band data of TP3 supports it"
     page.page.fill("#review-note", note)
     page.page.click("#accept")

@@ -39,9 +39,11 @@ export async function render(root, { campaignId, pointModelId }, { navigate, rep
   const needsNote = outside.length > 0 || inadequate.length > 0;
   const noteHint = h('p', { class: 'muted', id: 'note-hint', hidden: true },
     'Accept is enabled once the note says why this model is acceptable (it is kept in the audit trail).');
+  // Accept stays disabled until the note is written: aria-disabled, not the disabled attribute,
+  // so the button keeps its place in the tab order and a click explains what is missing
   function noteGate() {
     const missing = needsNote && !note.value.trim();
-    accept.disabled = missing;
+    accept.setAttribute('aria-disabled', missing ? 'true' : 'false');
     accept.title = missing ? 'Write a note first: this model has findings' : '';
     noteHint.hidden = !missing;
   }
@@ -192,14 +194,14 @@ function decisionBar({ pm, plots, outside, inadequate, user, note, noteHint, acc
       : h('p', { class: 'success', id: 'outside-guidelines' }, 'Every parameter and response within the guidelines.'),
     ...(can(user, 'reviewer')
       ? [h('p', { id: 'review-as' }, 'Deciding as ', h('strong', {}, user.name), ' (recorded in the audit trail)'), note,
-        h('div', { class: 'toolbar' }, accept, inadequateFlags(inadequate), reject, h('span', { class: 'muted' }, 'keys: a accept, r reject, n next')),
+        h('div', { class: 'toolbar' }, accept, inadequateFlags(inadequate, !!plots.diagnostics), reject, h('span', { class: 'muted' }, 'keys: a accept, r reject, n next')),
         noteHint, msg]
       : [h('p', { id: 'review-readonly', class: 'muted' }, `Signed in as ${user.name} (${user.role}): only reviewers accept or reject point models.`)]));
 }
 
 // Beside Accept: what the data cannot support (the service wants a note to accept such a model).
-function inadequateFlags(inadequate) {
-  if (!inadequate.length) return h('span', { id: 'inadequate-flags', class: 'muted' }, 'data adequate for every part checked');
+function inadequateFlags(inadequate, diagnosed) {
+  if (!inadequate.length) return h('span', { id: 'inadequate-flags', class: 'muted' }, diagnosed ? 'data adequate for every part checked' : 'no adequacy diagnostics');
   return h('div', { id: 'inadequate-flags', class: 'problem', role: 'note' },
     h('strong', {}, `Data inadequate (${inadequate.length}): `),
     h('ul', {}, inadequate.map(f => h('li', { class: 'inadequate-flag' }, f))));
