@@ -80,7 +80,8 @@ def test_inadequate_data_shows_beside_accept_and_the_accept_needs_a_note(page, l
     assert flags == row["inadequate"] and all(f.startswith("data inadequate for ") for f in flags)
     # beside Accept: in the same toolbar, right after it
     assert page.page.evaluate("() => document.getElementById('accept').nextElementSibling.id") == "inadequate-flags"
-    assert "outside every input's fit band" in page.page.locator("#diagnostics-table").text_content()
+    table = page.page.locator("#diagnostics-table").text_content()
+    assert "Modes outside every band" in table and "real root (short period, slow)" in table
     assert page.page.locator("#accept").get_attribute("aria-disabled") == "true"
     note = "slow real root at 0.17 rad/s: the phugoid-band data of TP3 supports it"
     page.page.fill("#review-note", note)

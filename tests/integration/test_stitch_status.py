@@ -1,7 +1,7 @@
 """Campaigns that cannot give a stitched model (issue 19 §3): one test point, one axis. The
 pipeline gives their point models and says plainly why it does not stitch (``stitch_status``
 ``not_stitched`` with the reason), never a failure that reads like a bug ("linear trim is
-singular"); a campaign that stitches says ``built``."""
+singular"); a campaign that stitches (the quick one, one loading of it) says ``built``."""
 
 from __future__ import annotations
 
@@ -66,3 +66,13 @@ def test_a_lateral_only_campaign_is_not_a_singular_trim(quick_campaign, tmp_path
     assert st["status"] == "not_stitched" and st["reason"].startswith("one axis: the campaign flies lateral maneuvers only")
     assert "singular" not in repr(r.get("stitch_error")) + st["reason"] and "stitch_refused" not in r
     assert all("singular" not in m for m in r["messages"])
+
+
+def test_one_loading_stitches(quick_campaign, tmp_path):
+    """One loading (TP1 and TP3, heavy): two anchors per axis, so it stitches; only the heavy vs
+    light checks have nothing to compare."""
+    manifest = trimmed(quick_campaign, tmp_path / "heavy", test_points={"TP1", "TP3"})
+    r = run_pipeline(manifest, tmp_path / "out")
+    assert r["failures"] == [] and len(r["point_models"]) == 4
+    assert r["stitch_status"] == {"status": "built", "reason": None}
+    assert r["stitched"]["anchors"] == ["TP1", "TP3"]
