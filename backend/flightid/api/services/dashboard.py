@@ -23,6 +23,7 @@ from flightid.aircraft import Envelope
 from flightid.api.deps import AppState
 from flightid.api.problems import ApiError
 from flightid.api.services.campaigns import get_campaign
+from flightid.api.services.point_models import inadequate_flags
 from flightid.api.services.records import load_stored
 from flightid.api.services.stitched import accepted_point_models
 from flightid.api.services.stitched import refusal as stitch_refusal
@@ -313,7 +314,26 @@ def point_model_plots(session: Session, pm_id: int) -> dict[str, Any]:
     return {"id": pm.id, "test_point": pm.test_point, "loading": pm.loading, "axis": pm.axis,
             "guidelines": GUIDELINES, "parameters": params, "costs": costs, "modes": modes,
             "fits": [_fit_curves(r) for r in d.get("responses") or []], "verification": verification,
-            "flags": flags, "structure": d.get("structure")}
+            "flags": flags, "structure": d.get("structure"), "inadequate": inadequate_flags(d),
+            "diagnostics": _diagnostics_summary(d)}
+
+
+def _diagnostics_summary(d: dict[str, Any]) -> dict[str, Any] | None:
+    """What the review shows of a point model's adequacy diagnostics (issue 19 §2): the method,
+    the condition number, the correlated pairs, the input bands against the modes outside them,
+    and the prediction of each record not used in the fit (J_rms, worst Theil coefficient)."""
+    diag = d.get("diagnostics")
+    if not isinstance(diag, dict) or not diag:
+        return None
+    pred = {}
+    for name, p in (diag.get("prediction") or {}).items():
+        theil = [v for v in ((p or {}).get("theil") or {}).values() if isinstance(v, (int, float))]
+        pred[name] = {"jrms": (p or {}).get("jrms"), "worst_theil": max(theil) if theil else None,
+                      "note": (p or {}).get("note")}
+    return {"method": diag.get("method"), "condition_number": diag.get("condition_number"),
+            "correlated_pairs": diag.get("correlated_pairs") or [],
+            "input_band_radps": diag.get("input_band_radps") or {},
+            "modes_outside_band": diag.get("modes_outside_band") or [], "prediction": pred}
 
 
 def _anchor_test_point(summary: dict[str, Any]) -> str | None:
@@ -359,10 +379,11 @@ def review_queue(session: Session, campaign_id: int) -> dict[str, Any]:
                    + [f"J {r}" for r in flags.get("high_cost_responses", [])]
                    + ([f"J_ave {p.j_ave:.1f}"] if flags.get("j_ave_ok") is False and p.j_ave is not None else [])
                    + [f"correlated {'/'.join(pair)}" for pair in flags.get("correlated_pairs", [])]
-                   + [str(f) for f in (d.get("adequacy") or {}).get("flags", [])])
+                   + inadequate_flags(d))
         rows.append({"id": p.id, "test_point": p.test_point, "loading": p.loading, "axis": p.axis, "version": p.version,
                      "status": p.status, "j_ave": p.j_ave, "kias": d.get("kias"), "anchor": p.test_point == anchor,
-                     "worst_cr_parameter": worst[0], "worst_cr_percent": worst[1], "outside_guidelines": outside})
+                     "worst_cr_parameter": worst[0], "worst_cr_percent": worst[1], "outside_guidelines": outside,
+                     "inadequate": inadequate_flags(d)})
     rows.sort(key=lambda r: (not r["anchor"], loadings.index(r["loading"]) if r["loading"] in loadings else 99,
                              r["kias"] if r["kias"] is not None else 1e9, order.get(r["test_point"], 99),
                              AXIS_ORDER.index(r["axis"]) if r["axis"] in AXIS_ORDER else 9, r["axis"]))
@@ -505,9 +526,52 @@ def stitched_source(session: Session, campaign_id: int) -> tuple[dict[str, Any],
                  "note": f"stitched model {row.id}, built from {len(row.point_model_ids)} accepted point models"},
                 row.data)
     job, res = campaign_results(session, campaign_id)
+    status = pipeline_stitch_status(res)
+    note = ("provisional: the pipeline's stitched model, built from every point model before review"
+            if status["status"] == "built" else f"no stitched model: {status['reason']}")
     return ({"kind": "provisional", "stitched_model_id": None, "job_id": job.id, "point_model_ids": [],
-             "note": "provisional: the pipeline's stitched model, built from every point model before review",
-             "error": res.get("stitch_error")}, res.get("stitched"))
+             "note": note, "error": res.get("stitch_error"), "stitch_status": status}, res.get("stitched"))
+
+
+def pipeline_stitch_status(res: dict[str, Any]) -> dict[str, Any]:
+    """The pipeline's ``stitch_status`` (issue 19 §3: ``built``, ``not_stitched`` with the reason
+    for a campaign of one test point or one axis, ``refused``, ``failed``); for results written
+    before it, derived from ``stitched`` / ``stitch_refused`` / ``stitch_error``."""
+    st = res.get("stitch_status")
+    if isinstance(st, dict) and st.get("status"):
+        return {"status": st["status"], "reason": st.get("reason")}
+    if res.get("stitched"):
+        return {"status": "built", "reason": None}
+    if res.get("stitch_refused"):
+        return {"status": "refused", "reason": res["stitch_refused"]}
+    return {"status": "failed", "reason": res.get("stitch_error") or "the pipeline did not build one"}
+
+
+def _trends_without_stitched(session: Session, campaign_id: int, source: dict[str, Any],
+                             derivatives: list[str] | None) -> dict[str, Any]:
+    """The trends view of a campaign without a stitched model (one test point, one axis, or a
+    build that failed): the point models' values over airspeed, no stitched curves, and the
+    reason (``stitch_status``) instead of a 404."""
+    newest = _newest_point_models(session, campaign_id)
+    all_names = list(dict.fromkeys(k for p in newest for k, v in ((p.data or {}).get("parameters") or {}).items()
+                                   if isinstance(v, dict) and v.get("status") in ("free", "constrained", "fixed")
+                                   and not k.startswith(("tau_alpha", "tau_beta"))))
+    unknown = [d for d in derivatives or () if d not in all_names]
+    if unknown:
+        raise ApiError(422, "unknown_derivative", f"the point models have no derivative {unknown[0]!r} "
+                       f"(they have {', '.join(all_names) or 'none'})", field="derivatives")
+    shown = [d for d in (derivatives or DEFAULT_DERIVATIVES) if d in all_names]
+    summary = get_campaign(session, campaign_id).summary or {}
+    ref = (summary.get("loadings") or [{}])[0].get("name")
+    panels: list[dict[str, Any]] = [{"name": name, "unit": next((p.data["parameters"][name].get("unit") for p in newest
+                                           if name in (p.data.get("parameters") or {})), None),
+               "curve": {"kias": [], "values": []}, "anchors": {"kias": [], "values": [], "names": []},
+               "point_models": _trend_points(newest, name, ref)} for name in shown]
+    status = source.get("stitch_status") or {"status": "failed", "reason": source.get("error")}
+    return {"source": source, "stitch_status": status, "reference_loading": ref, "ref_alt_ft": None,
+            "interpolation": None, "derivative_names": all_names, "derivatives": panels,
+            "eigenvalues": {"longitudinal": [], "lateral": []}, "responses_over_airspeed": [],
+            "nondimensional": {k: [] for k in ("kias", "mach", "Cm_alpha", "Cm_u", "Cm_q", "Cm_de")}}
 
 
 def _pairs(arrays: dict[str, Any], labels: list[str], freq: list[float], phases: dict[str, Any]) -> list[dict[str, Any]]:
@@ -578,8 +642,7 @@ def trends(session: Session, campaign_id: int, derivatives: list[str] | None) ->
     over airspeed) and 31 (Cm_alpha, Cm_u over Mach)."""
     source, st = stitched_source(session, campaign_id)
     if not st:
-        raise ApiError(404, "no_stitched_model", f"campaign {campaign_id} has no stitched model: "
-                       f"{source.get('error') or 'the pipeline did not build one'}")
+        return _trends_without_stitched(session, campaign_id, source, derivatives)
     tab, tr = st.get("tables") or {}, st.get("trends") or {}
     ref = tab.get("reference_loading")
     all_names = list((tab.get("derivatives") or {}).keys())
@@ -607,7 +670,8 @@ def trends(session: Session, campaign_id: int, derivatives: list[str] | None) ->
     labels = [f"{k:g} KIAS" for k in tr.get("kias", [])] or list(roa.get("labels", []))
     labels = labels if len(labels) == len(roa.get("labels", [])) else list(roa.get("labels", []))
     nd = tr.get("nondimensional_over_mach") or {}
-    return {"source": source, "reference_loading": ref, "ref_alt_ft": tab.get("ref_alt_ft"),
+    return {"source": source, "stitch_status": {"status": "built", "reason": None},
+            "reference_loading": ref, "ref_alt_ft": tab.get("ref_alt_ft"),
             "interpolation": tab.get("interpolation"), "derivative_names": all_names, "derivatives": panels,
             "eigenvalues": eigen,
             "responses_over_airspeed": _pairs(roa.get("magnitude_db") or {}, labels, roa.get("freq_radps") or [],
@@ -773,7 +837,11 @@ def stitched_view(state: AppState, session: Session, campaign_id: int) -> dict[s
     source, st = stitched_source(session, campaign_id)
     counts = _review_counts(session, campaign_id)
     accepted = accepted_point_models(session, campaign_id)
-    refusal = _stitch_refusal(session, campaign_id, accepted, source.get("job_id") if source["kind"] == "approved" else None)
+    status = source.get("stitch_status") or {"status": "built", "reason": None}
+    refusal = ({"code": "stitch_not_applicable", "detail": status["reason"], "job_id": None}
+               if status["status"] == "not_stitched"  # the campaign's shape: no build can help
+               else _stitch_refusal(session, campaign_id, accepted,
+                                    source.get("job_id") if source["kind"] == "approved" else None))
     stale = sorted(set(source["point_model_ids"]) - {p.id for p in accepted})
     export: dict[str, Any]
     if source["kind"] == "approved" and stale:
@@ -782,6 +850,8 @@ def stitched_view(state: AppState, session: Session, campaign_id: int) -> dict[s
                             f"accepted (ids {', '.join(map(str, stale))}): rebuild it from the accepted ones"}
     elif source["kind"] == "approved":
         export = {"enabled": True, "reason": None, "stitched_model_id": source["stitched_model_id"]}
+    elif status["status"] == "not_stitched":
+        export = {"enabled": False, "stitched_model_id": None, "reason": f"nothing to export: {status['reason']}"}
     elif not accepted:
         export = {"enabled": False, "stitched_model_id": None,
                   "reason": f"no point model is accepted yet ({counts['provisional']} provisional, "
@@ -825,7 +895,8 @@ def stitched_view(state: AppState, session: Session, campaign_id: int) -> dict[s
                            "inputs": _validation_inputs(state, session, campaign_id, name, v.get("axis"), v.get("time_s") or [])})
     newest = _newest_point_models(session, campaign_id)
     baselining = _baselining(st, results, newest, camp.summary or {}, rol, loading)
-    return {"source": source, "review_counts": counts, "accepted_point_model_ids": [p.id for p in accepted],
+    return {"source": source, "stitch_status": status, "review_counts": counts,
+            "accepted_point_model_ids": [p.id for p in accepted],
             "export": export, "reference_loading": tab.get("reference_loading"), "ref_alt_ft": tab.get("ref_alt_ft"),
             "interpolation": tab.get("interpolation"), "trim": trim_panels, "loading": loading,
             "validation": validation, "trim_check": st.get("trim_check") or [], "anchor_check": st.get("anchor_check") or [],
