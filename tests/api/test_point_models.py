@@ -10,17 +10,24 @@ from flightid.db.store import store_point_models, store_stitched
 
 
 def results(j_ave: float = 12.5, axes: tuple[str, ...] = ("longitudinal", "lateral")) -> dict:
-    """A pipeline result shaped like flightid.pipeline.run_pipeline's."""
+    """A pipeline result shaped like flightid.pipeline.run_pipeline's (point models valid
+    flightid.results.PointModel JSON but for their id, which the service takes from the row)."""
     pms = []
     for axis in axes:
         pms.append({
             "test_point": "TP3", "loading": "heavy", "axis": axis,
-            "parameters": {"Mq": {"value": -1.2, "cr_percent": 3.1, "insensitivity_percent": 0.8, "status": "free"},
-                           "Mde": {"value": -9.8, "cr_percent": 2.0, "insensitivity_percent": 0.5, "status": "free"}},
+            "parameters": {"Mq": {"value": -1.2, "unit": "1/s", "cr_percent": 3.1, "insensitivity_percent": 0.8,
+                                  "status": "free"},
+                           "Mde": {"value": -9.8, "unit": "rad/s^2/deg", "cr_percent": 2.0,
+                                   "insensitivity_percent": 0.5, "status": "free"}},
             "costs": {"q/de": 10.2, "az/de": 14.8}, "j_ave": j_ave,
-            "modes": [{"name": "short period", "damping": 0.55, "frequency_radps": 3.2, "eigenvalue": [-1.76, 2.67]}],
+            "modes": [{"name": "short period", "damping": 0.55, "frequency_radps": 3.2, "eigenvalue": [-1.76, 2.67],
+                       "roots": [[-1.76, 2.67], [-1.76, -2.67]], "oscillatory": True, "stable": True}],
             "verification": {"jrms": {"tp3_doublet_1": 1.1}},
-            "responses": [{"name": "q/de", "freq_radps": [1.0, 2.0], "mag_db": [0.0, -3.0], "fit_mag_db": [0.1, -2.9]}],
+            "responses": [{"name": "q/de", "output": "q", "input": "de", "method": "conditioned",
+                           "freq_radps": [1.0, 2.0], "mag_db": [0.0, -3.0], "phase_deg": [-10.0, -20.0],
+                           "coherence": [0.9, 0.95], "fit_mag_db": [0.1, -2.9], "fit_phase_deg": [-11.0, -19.0],
+                           "band_radps": [1.0, 2.0], "cost": 10.2}],
         })
     return {"point_models": pms, "stitched": {"tables": {}, "validation": {}}}
 

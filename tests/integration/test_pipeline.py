@@ -252,7 +252,7 @@ def test_cancel_stops_at_the_next_stage_and_writes_nothing(quick_campaign: Path,
     stages: list[str] = []
     out = run_pipeline(quick_campaign, tmp_path, progress=lambda f, s: stages.append(s),
                        cancel=lambda: True)
-    assert out["cancelled"] is True and stages == ["validate"]
+    assert out.cancelled is True and stages == ["validate"]
     assert not (tmp_path / "results.json").exists()
 
 

@@ -8,6 +8,19 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, field_validator
 
+from flightid.results import (
+    Diagnostics,
+    FittedResponse,
+    Flags,
+    Mode,
+    Number,
+    Parameter,
+    PointModel,
+    StructureStep,
+    Trim,
+    Verification,
+)
+
 JobStatus = Literal["queued", "running", "succeeded", "failed", "cancelled"]
 MAX_ID = 2**53
 """Largest id the API takes (the largest integer a JSON number carries exactly); anything
@@ -183,32 +196,93 @@ class PointModelOut(Out):
     job_id: int | None
     status: Literal["provisional", "accepted", "rejected"]
     etag: str
-    j_ave: float | None = None
+    j_ave: float | None = Field(None, description="Average cost per response, dimensionless (guideline <= 100)")
     created_at: datetime
 
 
-class PointModelDetail(PointModelOut):
-    """What the reviewer decides on (results.json ``point_models`` entry, schema in
-    :mod:`flightid.pipeline`); the verification time histories and the whole stored dict only
-    on request (``include``), as they are the bulk of it."""
+_PM = PointModel.model_fields
 
-    alt_ft: float | None = None
-    kias: float | None = None
-    mach: float | None = None
-    trim: dict[str, Any] = Field(default_factory=dict, description="the trim of the point (units in the keys)")
-    structure: Any = None
-    parameters: dict[str, Any] = Field(description="name -> {value, status, cr_percent, insensitivity_percent, ...}")
-    costs: dict[str, Any] = Field(description='response -> J, e.g. {"q/de": 12.3}')
-    bands: dict[str, Any] = Field(default_factory=dict, description="response -> [lo, hi] fit band (rad/s)")
-    j_total: float | None = None
-    modes: list[Any] = Field(description="[{name, damping, frequency_radps, eigenvalue [re, im], ...}]")
-    flags: dict[str, Any] = Field(default_factory=dict, description="guideline checks: j_ave_ok, high_cr, ...")
-    structure_log: list[Any] = Field(default_factory=list, description="structure determination steps")
-    verification: dict[str, Any] = Field(description="jrms {record: J} and details; time_histories with include")
-    responses: list[Any] | dict[str, Any] | None = Field(
-        None, description="frequency responses with their model fits (freq_radps, mag_db, phase_deg, coherence, "
-        "fit_mag_db, fit_phase_deg, band_radps, cost)")
-    data: dict[str, Any] | None = Field(None, description="the stored dict as the pipeline returned it (include=data)")
+
+class PointModelDetail(PointModelOut):
+    """What the reviewer decides on: the stored point model (:class:`flightid.results.PointModel`,
+    the results.json ``point_models`` entry) with its database columns; the verification time
+    histories and the whole stored point model only on request (``include``), as they are the
+    bulk of it. Field types and their units are those of :mod:`flightid.results`."""
+
+    alt_ft: Number = Field(None, description=_PM["alt_ft"].description)
+    kias: Number = Field(None, description=_PM["kias"].description)
+    mach: Number = Field(None, description=_PM["mach"].description)
+    trim: Trim = Field(default_factory=Trim, description="The trim of the point (units in the names)")
+    structure: str | None = Field(None, description=_PM["structure"].description)
+    method: str | None = Field(None, description=_PM["method"].description)
+    parameters: dict[str, Parameter] = Field(description=_PM["parameters"].description)
+    costs: dict[str, Number] = Field(description=_PM["costs"].description)
+    bands: dict[str, list[Number]] = Field(default_factory=dict, description=_PM["bands"].description)
+    j_total: Number = Field(None, description=_PM["j_total"].description)
+    modes: list[Mode] = Field(description="Modes (Table 3)")
+    flags: Flags | None = Field(None, description="Guideline checks: j_ave_ok, high_cr, ...")
+    structure_log: list[StructureStep] = Field(default_factory=list, description="Structure determination steps")
+    verification: Verification = Field(description="jrms {record: J} and details; time_histories with include")
+    diagnostics: Diagnostics = Field(default_factory=Diagnostics, description="Adequacy diagnostics (transient path)")
+    responses: list[FittedResponse] | None = Field(None, description="Frequency responses with their model fits")
+    data: PointModel | None = Field(None, description="The stored point model as the pipeline made it (include=data)")
+
+
+class ParameterRow(Parameter):
+    """A parameter-table row of the review view: a :class:`flightid.results.Parameter` with its
+    name and the guideline checks it fails."""
+
+    name: str
+    flags: list[Literal["cr", "insensitivity"]] = Field(default_factory=list,
+                                                        description="Guidelines this parameter exceeds")
+
+
+class CostRow(BaseModel):
+    response: str = Field(description="'output/input'")
+    j: Number = Field(description=_PM["costs"].description)
+
+
+class ModeRow(BaseModel):
+    name: str
+    damping: Number = Field(description=Mode.model_fields["damping"].description)
+    frequency_radps: Number = Field(description=Mode.model_fields["frequency_radps"].description)
+    eigenvalue: str | None = Field(description="The eigenvalue as text, 1/s")
+
+
+class ChannelCurve(BaseModel):
+    channel: str
+    unit: str | None = None
+    measured: list[Number] | None = None
+    model: list[Number] | None = None
+    values: list[Number] | None = None
+
+
+class VerificationRow(BaseModel):
+    record: str
+    jrms: Number = Field(description="J_rms, dimensionless")
+    time_s: list[Number] = Field(description="Time, s")
+    outputs: list[ChannelCurve] = Field(description="Measured and model outputs, in ``unit``")
+    inputs: list[ChannelCurve] = Field(description="Inputs, in ``unit``")
+
+
+class PointModelPlots(BaseModel):
+    """``GET /api/dashboard/point-models/{id}/plots``: Table 1-3 rows, the fitted responses
+    (Fig. 16) and the verification time histories (Fig. 17) of one stored point model."""
+
+    id: int
+    test_point: str
+    loading: str
+    axis: str
+    guidelines: dict[str, float] = Field(description="cr_percent, insensitivity_percent (%), j_response, j_ave, jrms")
+    parameters: list[ParameterRow]
+    costs: list[CostRow]
+    modes: list[ModeRow]
+    fits: list[dict[str, Any]] = Field(description="Per response: label 'output/input', unit, output, input, "
+                                       "cost (J), band_radps [lo, hi] rad/s, curves (flight data and model Bode "
+                                       "curves: freq_radps, mag_db, phase_deg, coherence)")
+    verification: list[VerificationRow]
+    flags: Flags | dict[str, Any] = Field(description="Guideline checks of the identification")
+    structure: str | None = Field(None, description=_PM["structure"].description)
 
 
 class ReviewIn(In):

@@ -77,7 +77,7 @@ def cmd_pipeline(args: argparse.Namespace) -> int:
                            read_options=read_options(args), executor=executor(args))
     print(summary(results))
     print(f"results: {Path(args.out) / 'results.json'}")
-    return 1 if results.get("failures") or not results.get("point_models") else 0
+    return 1 if results.failures or not results.point_models else 0
 
 
 @command

@@ -142,9 +142,9 @@ def run_pipeline_job(ctx: JobContext) -> dict[str, Any]:
                            identification=ctx.params.get("identification"),
                            progress=ctx.progress, cancel=ctx.cancel, log=ctx.log, executor=ctx.fanout)
     ctx.check_cancel()
-    if results.get("cancelled"):  # the library stopped without a cancel request of ours
+    if results.cancelled:  # the library stopped without a cancel request of ours
         raise FlightIdError("cancelled", "the pipeline stopped before its end and wrote nothing")
-    return results
+    return results.to_json()  # flightid.results.PipelineResult, as results.json holds it
 
 
 def persist_pipeline(session: Session, job: models.Job, results: dict[str, Any]) -> dict[str, Any]:
@@ -215,12 +215,12 @@ def run_stitch(ctx: JobContext) -> dict[str, Any]:
     results = run_pipeline(ctx.manifest_path(), out_dir, only_approved=approved,
                            progress=ctx.progress, cancel=ctx.cancel, log=ctx.log, stitch_baseline=baseline)
     ctx.check_cancel()
-    if results.get("stitch_refused"):
-        raise FlightIdError("stitch_refused", results["stitch_refused"], field="point_models")
-    if not results.get("stitched"):
-        raise FlightIdError("stitch_failed", f"no stitched model: {results.get('stitch_error') or 'no reason given'}")
-    return {"stitched": results["stitched"], "point_model_ids": ids,
-            "exports": export_files(out_dir, results["stitched"])}
+    if results.stitch_refused:
+        raise FlightIdError("stitch_refused", results.stitch_refused, field="point_models")
+    if results.stitched is None:
+        raise FlightIdError("stitch_failed", f"no stitched model: {results.stitch_error or 'no reason given'}")
+    stitched = results.stitched.to_json()
+    return {"stitched": stitched, "point_model_ids": ids, "exports": export_files(out_dir, stitched)}
 
 
 def persist_stitch(session: Session, job: models.Job, result: dict[str, Any]) -> dict[str, Any]:

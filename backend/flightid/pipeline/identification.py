@@ -26,8 +26,10 @@ from flightid.identify.band import band_coherence, band_problem, fit_band
 from flightid.identify.defaults import default_parameters
 from flightid.identify.derivid import ParameterEstimate, PointModelResult, ResponseData, determine_structure
 from flightid.identify.structures import Sensor, a_priori_start, lateral_structure, longitudinal_structure
+from flightid.jsonutil import jsonable
 from flightid.pipeline.common import LAT_OUTPUTS, LON_OUTPUTS, Run, curve
 from flightid.pipeline.responses import AxisResponses
+from flightid.results import PointModel, point_model
 
 
 def sensors_from_campaign(run: Run) -> dict[str, Sensor]:
@@ -123,8 +125,8 @@ def modes_list(result: PointModelResult) -> list[dict[str, Any]]:
 def model_dict(run: Run, test_point: str, axis: str, loading: str, trim: Mapping[str, float],
                result: PointModelResult, cfg: Mapping[str, Any], corr: SensorCorrections, *,
                records: Sequence[str]) -> dict[str, Any]:
-    """The fields of a ``point_models`` entry that both paths share (schema in
-    :mod:`flightid.pipeline`): parameters, costs, modes, flags, the method and its
+    """The fields of a ``point_models`` entry that both paths share (as JSON; the type is
+    :class:`flightid.results.PointModel`): parameters, costs, modes, flags, the method and its
     diagnostics."""
     def row(p: ParameterEstimate) -> dict[str, Any]:
         return {k: v for k, v in p.to_dict().items() if k != "name"}
@@ -173,8 +175,9 @@ def point_model_dict(run: Run, ar: AxisResponses, loading: str, trim: Mapping[st
                      result: PointModelResult, data: Sequence[ResponseData],
                      dropped: Sequence[dict[str, Any]], cfg: Mapping[str, Any],
                      corr: SensorCorrections) -> dict[str, Any]:
-    """One ``point_models`` entry of the frequency-response path: :func:`model_dict` with the
-    fitted responses (Fig. 16) and the responses left out."""
+    """One ``point_models`` entry of the frequency-response path as a dict: :func:`model_dict`
+    with the fitted responses (Fig. 16) and the responses left out (typed:
+    :func:`sweep_point_model`)."""
     out = model_dict(run, ar.test_point, ar.axis, loading, trim, result, cfg, corr,
                      records=ar.records)
     costs, bands = out["costs"], out["bands"]
@@ -198,6 +201,16 @@ def point_model_dict(run: Run, ar: AxisResponses, loading: str, trim: Mapping[st
                           "band_radps": [lo, hi], "cost": costs[name]})
     return out | {"frequency_response_method": ar.method, "responses": responses,
                   "dropped_responses": list(dropped)}
+
+
+def sweep_point_model(run: Run, ar: AxisResponses, loading: str, trim: Mapping[str, float],
+                      result: PointModelResult, data: Sequence[ResponseData],
+                      dropped: Sequence[dict[str, Any]], cfg: Mapping[str, Any],
+                      corr: SensorCorrections) -> PointModel:
+    """The :class:`flightid.results.PointModel` of the frequency-response path (the fields of
+    :func:`point_model_dict`)."""
+    pm = point_model_dict(run, ar, loading, trim, result, data, dropped, cfg, corr)
+    return point_model(jsonable(pm), where=str(pm["id"]))
 
 
 def _align_phase(fit_deg: np.ndarray, data_deg: np.ndarray) -> np.ndarray:

@@ -1,11 +1,14 @@
-"""The stage sequence of :mod:`flightid.pipeline` (see its docstring for what each stage does)."""
+"""The stage sequence of :mod:`flightid.pipeline` (see its docstring for what each stage does):
+:data:`STAGES`, a list of :class:`Stage` objects that :func:`run_until` walks in order. The
+stages write into one results dict whose point models are :class:`flightid.results.PointModel`;
+:func:`flightid.pipeline.run.typed` makes it a :class:`flightid.results.PipelineResult`."""
 
 from __future__ import annotations
 
 import datetime as _dt
 import time
 import traceback
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -16,17 +19,18 @@ from flightid.checks.corrections import SensorCorrections
 from flightid.errors import FlightIdError
 from flightid.identify.method import MethodChoice
 from flightid.io.campaign import identification_specs, load_campaign, validate_campaign
+from flightid.jsonutil import jsonable
 from flightid.physics.atmosphere import isa, kias_to_vtas
 from flightid.pipeline.checks import checks_stage
 from flightid.pipeline.common import Progress, Run, trim_dict, window_mean
 from flightid.pipeline.fanout import Inline, TaskExecutor, one_blas_thread
-from flightid.pipeline.identification import fit_axis, point_model_dict
+from flightid.pipeline.identification import fit_axis, sweep_point_model
 from flightid.pipeline.lss import lss_for_point
 from flightid.pipeline.responses import AxisResponses, axis_responses, responses_dict
 from flightid.pipeline.transient import TRANSIENT_PATH, axis_method, fit_transient_axis
 from flightid.pipeline.verification import doublets_for, verification_dict
+from flightid.results import SCHEMA_VERSION, PointModel, Verification, point_model
 
-SCHEMA_VERSION = 1
 ORDER = ("validate", "load", "checks", "lss", "frequency_responses", "identify", "verify",
          "stitch", "write")
 FRACTION = {"validate": 0.0, "load": 0.02, "checks": 0.08, "lss": 0.2,
@@ -153,7 +157,7 @@ class PointOutcome:
     would have written them)."""
 
     responses: dict[str, Any] | None = None
-    point_model: dict[str, Any] | None = None
+    point_model: PointModel | None = None
     speed_derivatives: dict[str, float] | None = None
     failures: dict[str, list[dict[str, Any]]] = field(default_factory=dict)
     notes: dict[str, list[str]] = field(default_factory=dict)
@@ -226,24 +230,27 @@ def _run_point(task: PointTask) -> PointOutcome:
         except Exception as err:  # noqa: BLE001 - one model's failure must not stop the others
             _failure(sink, run, pm_id, tp, loading, axis, "identify", err)
             return out
-        pm = point_model_dict(run, ar, loading, task.trim, result, data, dropped, cfg, corr)
-        out.point_model = pm
+        out.point_model = sweep_point_model(run, ar, loading, task.trim, result, data, dropped,
+                                            cfg, corr)
         if axis == "longitudinal" and task.lss is not None:
             # Eq. 11 evaluated with the identified derivatives (the constrained values)
             out.speed_derivatives = {k: result.values[k] for k in ("Xu", "Zu", "Mu") if k in result.values}
     if task.last != "identify":
-        _verify_point(task, stage, sink, result, pm, pm_id, loading)
+        _verify_point(task, out, stage, sink, result, pm_id, loading)
     return out
 
 
-def _verify_point(task: PointTask, stage: Any, sink: dict[str, Any], result: Any, pm: dict[str, Any],
+def _verify_point(task: PointTask, out: PointOutcome, stage: Any, sink: dict[str, Any], result: Any,
                   pm_id: str, loading: str) -> None:
-    """VERIFY of one point model on its test point's doublets (either path)."""
+    """VERIFY of ``out.point_model`` on its test point's doublets (either path)."""
     run, tp, axis = task.run, task.test_point, task.axis
     with stage("verify"):
         try:
             names = doublets_for(run, tp, loading, axis)
-            pm["verification"] = verification_dict(result.model, run, names, task.corrections)
+            ver = Verification.model_validate(jsonable(verification_dict(result.model, run, names,
+                                                                         task.corrections)))
+            assert out.point_model is not None
+            out.point_model = out.point_model.model_copy(update={"verification": ver})
         except Exception as err:  # noqa: BLE001
             _failure(sink, run, pm_id, tp, loading, axis, "verify", err)
 
@@ -272,7 +279,7 @@ def _transient_point(task: PointTask, out: PointOutcome, stage: Any, sink: dict[
             return out
         out.point_model = pm
     if task.last != "identify":
-        _verify_point(task, stage, sink, result, pm, pm_id, loading)
+        _verify_point(task, out, stage, sink, result, pm_id, loading)
     return out
 
 
@@ -340,55 +347,113 @@ def _selected(params: Mapping[str, Any], run: Run) -> tuple[list[str], tuple[str
     return tps, axes
 
 
+@dataclass(frozen=True)
+class Plan:
+    """What one call runs: up to which stage, on which test points and axes, from which
+    approved point models (None: identify them), with which regression baseline."""
+
+    stop: int
+    tps: list[str]
+    axes: tuple[str, ...]
+    approved: list[PointModel] | None
+    baseline: Mapping[str, Any] | None
+    executor: TaskExecutor | None
+
+
+@dataclass(frozen=True)
+class Stage:
+    """One step of :data:`STAGES`: ``run(run, results, state, plan)`` when the call goes at
+    least as far as ``reach`` (a name of :data:`ORDER`); ``identifies``: skipped when the point
+    models are given (``only_approved``), ``approved_only``: run only then."""
+
+    name: str
+    reach: str
+    run: Callable[[Run, dict[str, Any], _State, Plan], None]
+    identifies: bool = True
+    approved_only: bool = False
+
+    def applies(self, plan: Plan) -> bool:
+        given = plan.approved is not None
+        return (plan.stop >= ORDER.index(self.reach) and not (self.identifies and given)
+                and not (self.approved_only and not given))
+
+
+def _checks(run: Run, results: dict[str, Any], st: _State, plan: Plan) -> None:
+    with run.stage("checks", FRACTION["checks"]):
+        # trims first with the raw vane; corrected below once the checks know the scale
+        raw = {tp: trim_dict(m, run.campaign.test_points[tp].kias) for tp, m in st.means.items()}
+        checks, st.corrections = checks_stage(run, plan.tps, raw)
+        results["checks"] = checks
+    st.trims = {tp: trim_dict(m, run.campaign.test_points[tp].kias,
+                              st.corrections.get(tp, SensorCorrections()).scale.get("alpha", 1.0))
+                for tp, m in st.means.items()}
+
+
+def _lss(run: Run, results: dict[str, Any], st: _State, plan: Plan) -> None:
+    with run.stage("lss", FRACTION["lss"]):
+        for tp in plan.tps:
+            loading = run.campaign.loadings[run.campaign.test_points[tp].loading]
+            if tp not in st.trims:
+                run.note(f"{tp}: LSS not used: no record gives this point's trim")
+                continue
+            try:
+                r = lss_for_point(run, tp, st.trims[tp], loading.mass_slug,
+                                  st.corrections.get(tp, SensorCorrections()).scale.get("alpha", 1.0))
+            except FlightIdError as err:
+                run.note(f"{tp}: LSS not used: {err}")
+                r = None
+            if r is not None:
+                st.lss[tp] = r
+        results["lss"] = st.lss
+
+
+def _per_point(run: Run, results: dict[str, Any], st: _State, plan: Plan) -> None:
+    last = ORDER[min(plan.stop, ORDER.index("verify"))]
+    point_stages(run, results, st, plan.tps, plan.axes, last, plan.executor)
+
+
+def _given(run: Run, results: dict[str, Any], st: _State, plan: Plan) -> None:
+    results["point_models"] = list(plan.approved or [])
+
+
+def _stitch(run: Run, results: dict[str, Any], st: _State, plan: Plan) -> None:
+    with run.stage("stitch", FRACTION["stitch"]):
+        from flightid.pipeline.stitching import stitch_stage
+        stitch_stage(run, results, plan.approved, plan.baseline)
+
+
+STAGES: tuple[Stage, ...] = (
+    Stage("checks", "checks", _checks),
+    Stage("lss", "lss", _lss),
+    Stage("point models", "frequency_responses", _per_point),  # stages 5-7, one task per point
+    Stage("given point models", "validate", _given, identifies=False, approved_only=True),
+    Stage("stitch", "stitch", _stitch, identifies=False),
+)
+"""The stages after validate and load (:func:`start_run`), in order; write is the caller's."""
+
+
 def run_until(run: Run, results: dict[str, Any], last: str, params: Mapping[str, Any],
-              only_approved: Sequence[Mapping[str, Any]] | None = None, executor: TaskExecutor | None = None) -> None:
+              only_approved: Sequence[PointModel | Mapping[str, Any]] | None = None,
+              executor: TaskExecutor | None = None) -> None:
     """Run the stages up to and including ``last`` (one of :data:`ORDER` or a stage function's
     name: ``frequency_responses``, ``identify``, ``verify``, ``lss``, ``validate_stitched``);
     the per-point stages as tasks on ``executor`` (default: in this process)."""
     last = "stitch" if last == "validate_stitched" else last
-    stop = ORDER.index(last)
     approved = only_approved if only_approved is not None else params.get("only_approved")
-    st = _State()
     tps, axes = _selected(params, run)
+    plan = Plan(ORDER.index(last), tps, axes,
+                None if approved is None else [point_model(p, f"only_approved[{i}]")
+                                               for i, p in enumerate(approved)],
+                params.get("stitch_baseline"), executor)
+    st = _State()
     st.means = point_trims(run)
-    if approved is None and stop >= ORDER.index("checks"):
-        with run.stage("checks", FRACTION["checks"]):
-            # trims first with the raw vane; corrected below once the checks know the scale
-            raw = {tp: trim_dict(m, run.campaign.test_points[tp].kias) for tp, m in st.means.items()}
-            checks, st.corrections = checks_stage(run, tps, raw)
-            results["checks"] = checks
-        st.trims = {tp: trim_dict(m, run.campaign.test_points[tp].kias,
-                                  st.corrections.get(tp, SensorCorrections()).scale.get("alpha", 1.0))
-                    for tp, m in st.means.items()}
-    if approved is None and stop >= ORDER.index("lss"):
-        with run.stage("lss", FRACTION["lss"]):
-            for tp in tps:
-                loading = run.campaign.loadings[run.campaign.test_points[tp].loading]
-                if tp not in st.trims:
-                    run.note(f"{tp}: LSS not used: no record gives this point's trim")
-                    continue
-                try:
-                    r = lss_for_point(run, tp, st.trims[tp], loading.mass_slug,
-                                      st.corrections.get(tp, SensorCorrections()).scale.get("alpha", 1.0))
-                except FlightIdError as err:
-                    run.note(f"{tp}: LSS not used: {err}")
-                    r = None
-                if r is not None:
-                    st.lss[tp] = r
-            results["lss"] = st.lss
-    if approved is None and stop >= ORDER.index("frequency_responses"):
-        point_stages(run, results, st, tps, axes, ORDER[min(stop, ORDER.index("verify"))], executor)
-    if approved is not None:
-        results["point_models"] = [dict(p) for p in approved]
-    if stop >= ORDER.index("stitch"):
-        with run.stage("stitch", FRACTION["stitch"]):
-            from flightid.pipeline.stitching import stitch_stage
-            stitch_stage(run, results, approved, params.get("stitch_baseline"))
+    for stage in STAGES:
+        if stage.applies(plan):
+            stage.run(run, results, st, plan)
 
 
 def run_all(run: Run, results: dict[str, Any],
-            only_approved: Sequence[Mapping[str, Any]] | None,
+            only_approved: Sequence[PointModel | Mapping[str, Any]] | None,
             stitch_baseline: Mapping[str, Any] | None = None, executor: TaskExecutor | None = None) -> None:
     run_until(run, results, "stitch", {"stitch_baseline": stitch_baseline}, only_approved, executor)
     run.report(FRACTION["write"], "write")
-

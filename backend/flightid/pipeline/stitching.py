@@ -1,9 +1,9 @@
 """Pipeline stage: the stitched model (docs/method.md §11) via
 :func:`flightid.stitch.campaign.stitch_campaign`, and its exports.
 
-Point models go in as results.json dicts. Sensor delays (``tau_alpha``, ``tau_beta``) are
+Point models go in as :class:`flightid.results.PointModel` (or their JSON). Sensor delays (``tau_alpha``, ``tau_beta``) are
 properties of the instrumentation, not of the airframe, so they are left out of what is stitched;
-input delays stay. With ``only_approved`` the approved dicts are stitched exactly as given and
+input delays stay. With ``only_approved`` the approved point models are stitched exactly as given and
 their ``source`` provenance is carried into the export; an axis missing from them is bridged
 or the build refused (:func:`flightid.stitch.tables.build_tables`). :func:`preflight` is the
 refusal check alone, for a caller that wants it before the records are read.
@@ -18,20 +18,26 @@ from typing import Any
 from flightid.errors import FlightIdError
 from flightid.io.campaign import Campaign
 from flightid.pipeline.common import Run
+from flightid.results import PointModel, Source, point_model
 
 SENSOR_PARAMETERS = ("tau_alpha", "tau_beta")
 
 
-def airframe_only(pm: Mapping[str, Any]) -> dict[str, Any]:
-    """A point-model dict without the sensor parameters (Pade vane delays)."""
-    out = dict(pm)
-    out["parameters"] = {k: v for k, v in (pm.get("parameters") or {}).items()
-                         if not any(k.startswith(s) for s in SENSOR_PARAMETERS)}
-    if "source" not in out:
-        out["source"] = {"model_id": pm.get("point_model_id", pm.get("id")),
-                         "version": pm.get("version"), "reviewer": None, "approved_at": None,
-                         "status": "provisional (offline pipeline)"}
-    return out
+def stored_id(pm: PointModel) -> int | str | None:
+    """The database id of a stored point model, else its name (``TP1/heavy/lateral``)."""
+    return pm.point_model_id if "point_model_id" in pm.model_fields_set else pm.id
+
+
+def airframe_only(pm: PointModel | Mapping[str, Any]) -> PointModel:
+    """A point model without the sensor parameters (Pade vane delays), with a ``source`` (its
+    own, or "provisional (offline pipeline)")."""
+    pm = point_model(pm)
+    update: dict[str, Any] = {"parameters": {
+        k: v for k, v in pm.parameters.items() if not any(k.startswith(s) for s in SENSOR_PARAMETERS)}}
+    if "source" not in pm.model_fields_set:
+        update["source"] = Source(model_id=stored_id(pm), version=pm.version, reviewer=None,
+                                  approved_at=None, status="provisional (offline pipeline)")
+    return pm.model_copy(update=update)
 
 
 def reference_loading(campaign: Campaign) -> str:
@@ -40,7 +46,7 @@ def reference_loading(campaign: Campaign) -> str:
         1 for tp in campaign.test_points.values() if tp.loading == ld.name)).name
 
 
-def preflight(campaign_path: str | Path, point_models: Sequence[Mapping[str, Any]]) -> None:
+def preflight(campaign_path: str | Path, point_models: Sequence[PointModel | Mapping[str, Any]]) -> None:
     """Raise FlightIdError ``stitch_refused`` (naming the point models) when these point models
     cannot give a stitched model: an axis without an accepted anchor, anchors that cannot trim
     (:func:`flightid.stitch.campaign.check_stitchable`). Reads the manifest only."""
@@ -53,7 +59,7 @@ def preflight(campaign_path: str | Path, point_models: Sequence[Mapping[str, Any
 
 
 def stitch_stage(run: Run, results: dict[str, Any],
-                 only_approved: Sequence[Mapping[str, Any]] | None,
+                 only_approved: Sequence[PointModel] | None,
                  baseline: Mapping[str, Any] | None = None) -> None:
     """Fill ``results["stitched"]`` (or ``stitch_error``, and ``stitch_refused`` when the point
     models cannot give a correct stitched model) and write the exports. ``baseline``:
@@ -86,5 +92,5 @@ def stitch_stage(run: Run, results: dict[str, Any],
         return
     st = res.to_dict()
     st["exports"] = {k: str(p.relative_to(run.out_dir)) for k, p in paths.items()}
-    st["point_models"] = [p.get("point_model_id", p.get("id")) for p in pms]
+    st["point_models"] = [stored_id(p) for p in pms]
     results["stitched"] = st

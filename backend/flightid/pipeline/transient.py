@@ -27,9 +27,11 @@ from flightid.identify.method import MethodChoice, choose_method
 from flightid.identify.output_error import output_error, transient_fit
 from flightid.identify.structures import a_priori_start, lateral_structure, longitudinal_structure
 from flightid.io.records import FREQUENCY_RESPONSE_MANEUVERS, TRANSIENT_MANEUVERS
+from flightid.jsonutil import jsonable
 from flightid.pipeline.checks import axis_channels, surfaces_present
 from flightid.pipeline.common import SWEEP_AXES, Run
 from flightid.pipeline.identification import default_outputs, model_dict, sensors_from_campaign
+from flightid.results import PointModel, point_model
 
 TRANSIENT_PATH = ("fourier_output_error", "output_error")
 HOLD_OUT_MIN_RECORDS = 3
@@ -60,7 +62,7 @@ def transient_names(run: Run, test_point: str, axis: str) -> list[str]:
 
 def fit_transient_axis(run: Run, test_point: str, axis: str, loading_name: str,
                        trim: Mapping[str, float], lss: Mapping[str, Any] | None,
-                       choice: MethodChoice) -> tuple[PointModelResult, dict[str, Any]]:
+                       choice: MethodChoice) -> tuple[PointModelResult, PointModel]:
     """The point model of one axis by the transient path and its ``point_models`` entry."""
     names = transient_names(run, test_point, axis)
     if not names:
@@ -101,4 +103,4 @@ def fit_transient_axis(run: Run, test_point: str, axis: str, loading_name: str,
                     SensorCorrections(), records=[r.name for r in fit])
     pm["method_reason"] = choice.reason
     pm["held_out_records"] = [r.name for r in held]
-    return result, pm
+    return result, point_model(jsonable(pm), where=str(pm["id"]))

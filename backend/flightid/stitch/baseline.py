@@ -36,6 +36,7 @@ from numpy.typing import NDArray
 from flightid.aircraft import Loading
 from flightid.conventions import DEG, G_FTPS2
 from flightid.errors import FlightIdError
+from flightid.results import PointModel as ResultPointModel
 
 ROWS: tuple[str, ...] = ("X", "Y", "Z", "L", "M", "N")
 STATES: tuple[str, ...] = ("u", "v", "w", "p", "q", "r")
@@ -116,7 +117,7 @@ def point_models_from_results(results: Mapping[str, Any],
                               loadings: Mapping[str, Loading]) -> list[PointModel]:
     """Point models from a pipeline results dict (``results["point_models"]``).
 
-    Each entry: ``{test_point, loading, axis: "longitudinal"|"lateral", parameters: {name:
+    Each entry: a :class:`flightid.results.PointModel`, or a dict ``{test_point, loading, axis: "longitudinal"|"lateral", parameters: {name:
     {value, ...}}, trim: {alt_ft, kias, vtas_ftps, alpha_deg, ...}}`` plus optional provenance
     (``model_id``, ``reviewer``, ``approved_at`` or a ``source`` dict). The two axes of one
     (test point, loading) are merged; an axis that is missing is left out of ``axes`` (its
@@ -133,10 +134,20 @@ def point_models_from_results(results: Mapping[str, Any],
     for i, e in enumerate(entries):
         where = f"point_models[{i}]"
         try:
-            tp, ld, axis = str(e["test_point"]), str(e["loading"]), str(e["axis"])
-            params = {k: float(v["value"] if isinstance(v, Mapping) else v)
-                      for k, v in e["parameters"].items()}
-            trim = {k: float(v) for k, v in e["trim"].items() if isinstance(v, (int, float))}
+            if isinstance(e, ResultPointModel):
+                tp, ld, axis = e.test_point, e.loading, e.axis
+                params = {k: float(v.value) for k, v in e.parameters.items()}  # type: ignore[arg-type]
+                raw_trim: Mapping[str, Any] = e.trim.to_json()
+                src = e.source.to_json() if e.source is not None else {}
+            else:
+                tp, ld, axis = str(e["test_point"]), str(e["loading"]), str(e["axis"])
+                params = {k: float(v["value"] if isinstance(v, Mapping) else v)
+                          for k, v in e["parameters"].items()}
+                raw_trim = e["trim"]
+                src = dict(e.get("source") or {})
+                src.update({k: e[k] for k in ("model_id", "reviewer", "approved_at") if k in e})
+            trim = {k: float(v) for k, v in raw_trim.items()
+                    if isinstance(v, (int, float))}
         except (KeyError, TypeError, ValueError, AttributeError) as exc:
             raise FlightIdError("stitch.bad_point_model", f"malformed entry: {exc!r}",
                                 field=where) from None
@@ -152,8 +163,6 @@ def point_models_from_results(results: Mapping[str, Any],
         g[axis].update({k: v for k, v in params.items() if k in names})
         g["delays"].update({k: v for k, v in params.items()
                             if k.startswith("tau_") and k[4:] in CONTROLS})
-        src = dict(e.get("source") or {})
-        src.update({k: e[k] for k in ("model_id", "reviewer", "approved_at") if k in e})
         g["source"][axis] = src
     out = []
     for (tp, ld), g in groups.items():

@@ -67,6 +67,7 @@ from flightid.io.campaign import Campaign, RecordEntry
 from flightid.io.records import Record
 from flightid.jsonutil import jsonable
 from flightid.physics.atmosphere import vtas_to_kias
+from flightid.results import PointModel as ResultPointModel
 from flightid.stitch import trends as T
 from flightid.stitch.baseline import (
     AXES,
@@ -574,7 +575,7 @@ def campaign_points(campaign: Campaign) -> list[str]:
     return [f"{tp}/{t.loading}" for tp, t in campaign.test_points.items()]
 
 
-def check_stitchable(point_models: Sequence[Mapping[str, Any]], campaign: Campaign,
+def check_stitchable(point_models: Sequence[ResultPointModel | Mapping[str, Any]], campaign: Campaign,
                      reference_loading: str = "heavy") -> StitchTables:
     """The fast part of :func:`stitch_campaign`, before any record is read: every axis has an
     accepted anchor, the longitudinal anchors trim, and the stitched model trims at every
@@ -632,7 +633,7 @@ def regression_check(validation: Mapping[str, Mapping[str, Any]],
             "records": records, "flagged": flagged, "note": note}
 
 
-def stitch_campaign(point_models: Sequence[Mapping[str, Any]], campaign: Campaign,
+def stitch_campaign(point_models: Sequence[ResultPointModel | Mapping[str, Any]], campaign: Campaign,
                     campaign_dir: str | Path | None = None, *, reference_loading: str = "heavy",
                     tau_f_s: float = 1.0, use_measured_lss: bool = False,
                     trend_kias: Sequence[float] | None = None,
@@ -641,7 +642,7 @@ def stitch_campaign(point_models: Sequence[Mapping[str, Any]], campaign: Campaig
                     all_anchor_source: str = "not given") -> StitchResult:
     """Build, check, validate and trend the stitched model of a campaign (module docstring).
 
-    ``point_models``: results.json point-model dicts (both axes of a point merge; a missing
+    ``point_models``: :class:`flightid.results.PointModel` or their results.json dicts (both axes of a point merge; a missing
     axis is bridged, :func:`flightid.stitch.tables.build_tables`). ``campaign``: the loaded
     manifest (record paths relative to ``campaign.root``; ``campaign_dir`` is kept for the call
     signature of the pipeline and must, if given, be that folder). ``reference_loading`` names a

@@ -43,7 +43,7 @@ class Campaign:
         self.entries = [airframe_only(p) for p in results["point_models"]]
         self.reference = self.campaign.loadings["heavy"]
         self.shots = [d.shot() for d in campaign_trim_data(self.campaign)]
-        alts = sorted({p["trim"]["alt_ft"] for p in self.entries})
+        alts = sorted({p.trim.alt_ft for p in self.entries})
         self.h_ref = alts[len(alts) // 2]
 
 
@@ -60,7 +60,7 @@ def full(full_campaign_results: tuple[dict, dict], full_campaign: Path) -> Campa
 def check_pattern(c: Campaign, accepted: list[bool]) -> str:
     """Stitch the accepted entries and check the properties; returns what happened."""
     given_ = [e for e, ok in zip(c.entries, accepted) if ok]
-    rejected = [e["id"] for e, ok in zip(c.entries, accepted) if not ok]
+    rejected = [e.id for e, ok in zip(c.entries, accepted) if not ok]
     pms = point_models_from_results({"point_models": given_}, c.campaign.loadings)
     try:
         tables = build_tables(pms, c.reference, ref_alt_ft=c.h_ref, trim_shots=c.shots,
@@ -68,7 +68,7 @@ def check_pattern(c: Campaign, accepted: list[bool]) -> str:
     except FlightIdError as err:
         assert err.code == "stitch_refused", err
         msg = err.problem.message
-        missing = [a for a in AXES if not any(e["axis"] == a for e in given_)]
+        missing = [a for a in AXES if not any(e.axis == a for e in given_)]
         # a refusal names the axis and the point models it lacks
         assert missing or "does not trim" in msg or "cannot be fitted" in msg, msg
         for axis in missing:
@@ -131,5 +131,5 @@ def test_random_rejections_full(full: Campaign, data: st.DataObject) -> None:
 @pytest.mark.slow
 def test_issue_patterns_full(full: Campaign, drop: str) -> None:
     """The two patterns of the issue (full campaign) build, bridged, not refused."""
-    assert any(e["id"] == drop for e in full.entries)
-    assert check_pattern(full, [e["id"] != drop for e in full.entries]) == "built"
+    assert any(e.id == drop for e in full.entries)
+    assert check_pattern(full, [e.id != drop for e in full.entries]) == "built"

@@ -9,6 +9,7 @@ from fastapi import APIRouter, File, Form, Request, Response, UploadFile
 
 from flightid.api.deps import FORM_JSON_BYTES, ReadDb, State, json_form_field
 from flightid.api.params import IdPath, ListQuery, NameQuery
+from flightid.api.schemas import PointModelPlots
 from flightid.api.services import dashboard as svc
 from flightid.api.services.viewcache import cached_view
 
@@ -49,7 +50,7 @@ def review_queue(campaign_id: IdPath, request: Request, db: ReadDb) -> Response:
     return cached_view(request, db, campaign_id, "review-queue", (), lambda: svc.review_queue(db, campaign_id))
 
 
-@router.get("/point-models/{pm_id}/plots")
+@router.get("/point-models/{pm_id}/plots", responses={200: {"model": PointModelPlots}})
 def point_model_plots(pm_id: IdPath, request: Request, db: ReadDb) -> Response:
     """Parameter, cost and mode rows with the guidelines; fitted responses; verification."""
     return cached_view(request, db, None, "point-model-plots", (pm_id,), lambda: svc.point_model_plots(db, pm_id))

@@ -30,12 +30,13 @@ def list_point_models(db: ReadDb, campaign_id: IdQuery = None, test_point: NameQ
     return svc.list_point_models(db, campaign_id, test_point, axis, status, latest)
 
 
-@router.get("/{pm_id}", response_model=PointModelDetail)
+@router.get("/{pm_id}", response_model=PointModelDetail, response_model_exclude_unset=True)
 def get_point_model(pm_id: IdPath, db: ReadDb, response: Response,
                     include: Annotated[list[Literal["time_histories", "data"]], Query(
                         description="also the verification time histories and/or the whole stored dict")] = []) -> PointModelDetail:  # noqa: B006
     """Parameter table, costs, modes, flags, verification (JRMS), the frequency responses with
-    their model fits; the ``ETag`` header to send back with a review decision."""
+    their model fits; the ``ETag`` header to send back with a review decision. Fields the stored
+    point model does not have are left out (their types: :mod:`flightid.results`)."""
     pm = svc.get_point_model(db, pm_id)
     response.headers["ETag"] = pm.etag
     return svc.point_model_detail(pm, set(include))

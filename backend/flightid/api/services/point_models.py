@@ -18,6 +18,7 @@ from flightid.api.schemas import (
 )
 from flightid.db import models
 from flightid.db.store import etag_of
+from flightid.results import Verification, point_model
 
 STATUS_OF_DECISION = {"accept": "accepted", "reject": "rejected"}
 
@@ -37,23 +38,22 @@ def point_model_out(pm: models.PointModel) -> PointModelOut:
 
 
 def point_model_detail(pm: models.PointModel, include: set[str] | frozenset[str] = frozenset()) -> PointModelDetail:
-    """The review view of a stored point model; ``include`` may add ``time_histories`` (the
-    verification's measured and model time histories) and ``data`` (the whole stored dict)."""
-    d = pm.data
-    verification = dict(d.get("verification") or {})
+    """The review view of a stored point model (its ``data``, a :class:`flightid.results.PointModel`);
+    ``include`` may add ``time_histories`` (the verification's measured and model time
+    histories) and ``data`` (the whole stored point model)."""
+    d = point_model({"id": f"{pm.test_point}/{pm.loading}/{pm.axis}", "test_point": pm.test_point,
+                     "loading": pm.loading, "axis": pm.axis, **(pm.data or {})}, where=f"point_model {pm.id}")
+    verification = d.verification
     if "time_histories" not in include:
-        verification.pop("time_histories", None)
-
-    def num(key: str) -> float | None:
-        v = d.get(key)
-        return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else None
-
-    return PointModelDetail(**point_model_out(pm).model_dump(), alt_ft=num("alt_ft"), kias=num("kias"), mach=num("mach"),
-                            trim=d.get("trim") or {}, structure=d.get("structure"), parameters=d.get("parameters", {}),
-                            costs=d.get("costs", {}), bands=d.get("bands") or {}, j_total=num("j_total"),
-                            modes=d.get("modes", []), flags=d.get("flags") or {},
-                            structure_log=d.get("structure_log") or [], verification=verification,
-                            responses=d.get("responses"), data=d if "data" in include else None)
+        # left unset, so the answer (exclude_unset) has no time_histories key at all
+        verification = Verification(**{k: getattr(verification, k) for k in verification.model_fields_set
+                                       if k != "time_histories"})
+    return PointModelDetail(**point_model_out(pm).model_dump(), alt_ft=d.alt_ft, kias=d.kias, mach=d.mach,
+                            trim=d.trim, structure=d.structure, method=d.method, parameters=d.parameters,
+                            costs=d.costs, bands=d.bands, j_total=d.j_total, modes=d.modes, flags=d.flags,
+                            structure_log=d.structure_log, verification=verification,
+                            diagnostics=d.diagnostics, responses=d.responses,
+                            data=d if "data" in include else None)
 
 
 def get_point_model(session: Session, pm_id: int, *, for_update: bool = False,
