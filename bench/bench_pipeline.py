@@ -34,7 +34,7 @@ def main(quick: bool = False) -> None:
     manifest = campaign(quick)
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
-        results = run_pipeline(manifest, Path(tmp))
+        results = run_pipeline(manifest, Path(tmp)).to_json()
         total = time.perf_counter() - t0
         size = (Path(tmp) / "results.json").stat().st_size / 1e6
     print(f"\n{'stage':22s} {'time [s]':>9s}")

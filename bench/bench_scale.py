@@ -64,7 +64,7 @@ def main() -> None:
             executor = {"inline": Inline(), "processes": Processes(workers), "dask": Dask(workers=workers)}[kind]
             out = manifest.parent.with_name(f"{manifest.parent.name}-out-{kind}-{workers}")
             t0 = time.perf_counter()
-            results = run_pipeline(manifest, out, executor=executor)
+            results = run_pipeline(manifest, out, executor=executor).to_json()
             wall = time.perf_counter() - t0
             ts = results["timings_s"]
             n_tasks = len({(tp["id"]) for tp in results["campaign"]["test_points"]}) * 2

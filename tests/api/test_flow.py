@@ -145,7 +145,7 @@ def test_stitched_export_equals_the_offline_pipeline(live, quick_stitched, quick
     job = quick_stitched["stitch_job"]
     assert job["status"] == "succeeded", quick_stitched["stitch_log"][-3000:]
     offline_dir = tmp_path / "offline"
-    offline = run_pipeline(quick_campaign, offline_dir, only_approved=quick_stitched["approved"])
+    offline = run_pipeline(quick_campaign, offline_dir, only_approved=quick_stitched["approved"]).to_json()
     files = {fmt: offline_dir / rel for fmt, rel in offline["stitched"]["exports"].items()}
     served = quick_stitched["exports"]
 

@@ -106,3 +106,24 @@ def test_point_model_numbers_state_their_unit(schema: dict[str, Any]) -> None:
                     and field not in ("mach",):
                 bare.append(f"{name}.{field}")
     assert not bare, bare
+
+
+def test_answers_are_instances_of_the_declared_schemas(service) -> None:  # noqa: ANN001
+    """The point-model detail and the review plots of a stored point model validate against the
+    models the OpenAPI schema declares for them (what is declared is what is sent)."""
+    from apihelpers import upload_campaign
+    from test_point_models import results, seed
+
+    from flightid.api.schemas import PointModelDetail, PointModelPlots
+    from flightid.results import PointModel
+
+    campaign = upload_campaign(service.client)
+    ids = seed(service, results(), campaign["id"])
+    detail = service.client.get(f"/api/point-models/{ids[0]}", params={"include": ["data"]})
+    assert detail.status_code == 200, detail.text
+    got = PointModelDetail.model_validate(detail.json())
+    assert got.parameters["Mq"].unit == "1/s" and isinstance(got.data, PointModel)
+    plots = service.client.get(f"/api/dashboard/point-models/{ids[0]}/plots")
+    assert plots.status_code == 200, plots.text
+    rows = PointModelPlots.model_validate(plots.json())
+    assert {p.name for p in rows.parameters} == {"Mq", "Mde"} and rows.modes[0].frequency_radps == 3.2

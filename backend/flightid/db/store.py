@@ -253,7 +253,8 @@ def etag_of(pm: models.PointModel, last_review_id: int | None) -> str:
 
 
 def store_point_models(session: Session, campaign_id: int, job_id: int | None, results: dict[str, Any]) -> list[models.PointModel]:
-    """Store the ``point_models`` of a pipeline result, one row each, status ``provisional``.
+    """Store the ``point_models`` of a pipeline result (:meth:`flightid.results.PipelineResult.to_json`),
+    one row each (its ``data`` a :class:`flightid.results.PointModel` as JSON), status ``provisional``.
 
     A point model whose (campaign, test_point, loading, axis) already exists becomes version n+1;
     earlier versions and their reviews are never changed.

@@ -243,14 +243,15 @@ def _run_point(task: PointTask) -> PointOutcome:
 def _verify_point(task: PointTask, out: PointOutcome, stage: Any, sink: dict[str, Any], result: Any,
                   pm_id: str, loading: str) -> None:
     """VERIFY of ``out.point_model`` on its test point's doublets (either path)."""
-    run, tp, axis = task.run, task.test_point, task.axis
+    run, tp, axis, pm = task.run, task.test_point, task.axis, out.point_model
+    if pm is None:
+        return
     with stage("verify"):
         try:
             names = doublets_for(run, tp, loading, axis)
             ver = Verification.model_validate(jsonable(verification_dict(result.model, run, names,
                                                                          task.corrections)))
-            assert out.point_model is not None
-            out.point_model = out.point_model.model_copy(update={"verification": ver})
+            out.point_model = pm.model_copy(update={"verification": ver})
         except Exception as err:  # noqa: BLE001
             _failure(sink, run, pm_id, tp, loading, axis, "verify", err)
 

@@ -2,8 +2,8 @@
 
 Every number the browser draws comes from here; the browser never recomputes. The sources are
 the database (campaign, records, jobs, point models and their reviews, stitched models) and the
-``results.json`` of the campaign's newest succeeded ``pipeline`` job (schema in
-:mod:`flightid.pipeline`). Frequency responses are sent as magnitude in dB, phase in deg
+``results.json`` of the campaign's newest succeeded ``pipeline`` job (its types:
+:class:`flightid.results.PipelineResult`, docs/formats.md §9). Frequency responses are sent as magnitude in dB, phase in deg
 (unwrapped) and coherence, on rad/s; time histories in engine units.
 """
 
