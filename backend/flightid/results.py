@@ -258,7 +258,7 @@ class PointModel(_Model):
     id: str = Field(description="'<test point>/<loading>/<axis>', e.g. 'TP3/heavy/longitudinal'")
     test_point: str
     loading: str
-    axis: Literal["longitudinal", "lateral"] | str
+    axis: str = Field(description="Model axis: longitudinal (Eq. 7) or lateral (Eq. 8)")
     alt_ft: Number = Field(None, description="Trim pressure altitude, ft")
     kias: Number = Field(None, description="Indicated airspeed, kn")
     mach: Number = Field(None, description="Mach number")
