@@ -1,11 +1,11 @@
 """The typed result tree of the campaign pipeline: what ``results.json`` holds (docs/formats.md
-§results.json).
+§9).
 
     result = run_pipeline("campaign.toml", "out/")      # a PipelineResult
     pm = result.point_models[0]                         # a PointModel
     pm.parameters["Mq"].value, pm.parameters["Mq"].unit, pm.parameters["Mq"].cr_percent
     result.to_json()                                    # the dict written to results.json
-    PipelineResult.from_json("out/results.json")        # read back (schema 1 or newer)
+    PipelineResult.from_json("out/results.json")        # read back (any schema up to this one)
 
 Every model is a frozen pydantic model (keyword-only construction). Where the structure is
 fixed the models forbid unknown keys, so a renamed key fails where it is made, not three layers
