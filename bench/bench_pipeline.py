@@ -76,7 +76,7 @@ def main(argv: list[str]) -> None:
         import_s, import_cpu = time.perf_counter() - t_imp, time.process_time() - c_imp
         out = tmp_root_p / "out"
         t0, c0 = time.perf_counter(), time.process_time()
-        results = run_pipeline(manifest, out)
+        results = run_pipeline(manifest, out).to_json()
         total, cpu = time.perf_counter() - t0, time.process_time() - c0
         size = (out / "results.json").stat().st_size / 1e6
         if "--results" in argv:
