@@ -58,12 +58,13 @@ if TYPE_CHECKING:  # the same names for type checkers (``as``: re-exported); the
     from flightid.io.records import Record as Record
     from flightid.io.records import read_records as read_records
     from flightid.pipeline import run_pipeline as run_pipeline
+    from flightid.results import PipelineResult as PipelineResult
+    from flightid.results import PointModel as PointModel
     from flightid.spectral import frequency_responses as frequency_responses
     from flightid.spectral.jio import jio_responses as jio_responses
     from flightid.spectral.response import FrequencyResponse as FrequencyResponse
     from flightid.stitch.model import StitchedModel as StitchedModel
     from flightid.stitch.tables import build_tables as build_tables
-    # flightid.results (PipelineResult, PointModel) joins here when it exists
 
 
 def __getattr__(name: str) -> object:

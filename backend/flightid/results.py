@@ -82,7 +82,7 @@ class Parameter(_Model):
     note: str | None = Field(None, description="Why the value is what it is, when not identified")
 
 
-class Trim(_Model):
+class TrimValues(_Model):
     """The reference condition of a point model: measured means over the trim window and the
     Eq. 7/8 reference velocities."""
 
@@ -114,7 +114,7 @@ class Correlation(_Model):
     matrix: list[list[Number]] = Field(description="Correlation coefficients, dimensionless")
 
 
-class Constraint(_Model):
+class ConstraintRow(_Model):
     """A linear constraint ``parameter = c0 + sum(coef * other)`` (Eq. 11, LSS)."""
 
     parameter: str
@@ -122,7 +122,7 @@ class Constraint(_Model):
                                         "coefficient of each other parameter")
 
 
-class Mode(_Model):
+class ModeEntry(_Model):
     """A mode of the identified model (Table 3)."""
 
     name: str = Field(description="e.g. 'short period', 'phugoid', 'Dutch roll', 'roll', 'spiral'")
@@ -146,7 +146,7 @@ class Flags(_Model):
     all_ok: bool
 
 
-class StructureStep(_Model):
+class StructureLogRow(_Model):
     """One step of the structure determination (docs/method.md §8.6)."""
 
     step: int
@@ -161,7 +161,7 @@ class IdentificationConfig(_Model):
     """The parameter status the fit started from (defaults and manifest overrides)."""
 
     fixed: dict[str, Number] = Field(default_factory=dict, description="Fixed parameters and their values (own units)")
-    constraints: list[Constraint] = Field(default_factory=list)
+    constraints: list[ConstraintRow] = Field(default_factory=list)
     eliminated: list[str] = Field(default_factory=list)
 
 
@@ -253,7 +253,40 @@ class Source(_Model):
 
 class PointModel(_Model):
     """One point model per (test point, loading, axis): ``point_models`` of results.json, the
-    ``data`` of a stored point model (docs/formats.md §point models)."""
+    ``data`` of a stored point model (docs/formats.md §point models).
+
+    Frozen and keyword-only; every field carries its unit in its name or description (the
+    OpenAPI schema of the service shows them).
+
+    Parameters
+    ----------
+    id : str
+        ``'<test point>/<loading>/<axis>'``.
+    test_point, loading, axis : str
+        Where the model belongs; ``axis`` longitudinal (Eq. 7) or lateral (Eq. 8).
+    parameters : dict of str to Parameter
+        The parameter table: value, unit, status and the Cramér-Rao bounds.
+    costs, bands, modes, flags, verification, diagnostics, method, ...
+        The fit's costs per response, fit bands (rad/s), modes, guideline flags, VERIFY result,
+        adequacy diagnostics and the identification method (the fields below).
+
+    Returns
+    -------
+    PointModel
+        Validated: an unknown field or a wrong type is refused.
+
+    Examples
+    --------
+    >>> import flightid as fid
+    >>> pm = fid.PointModel(id="TP3/heavy/longitudinal", test_point="TP3", loading="heavy",
+    ...                     axis="longitudinal",
+    ...                     parameters={"Mq": {"value": -1.2, "unit": "1/s", "status": "free",
+    ...                                        "cr_percent": 4.1}})
+    >>> pm.parameters["Mq"].value, pm.parameters["Mq"].unit
+    (-1.2, '1/s')
+    >>> pm.to_json()["parameters"]["Mq"]["cr_percent"]
+    4.1
+    """
 
     id: str = Field(description="'<test point>/<loading>/<axis>', e.g. 'TP3/heavy/longitudinal'")
     test_point: str
@@ -262,22 +295,22 @@ class PointModel(_Model):
     alt_ft: Number = Field(None, description="Trim pressure altitude, ft")
     kias: Number = Field(None, description="Indicated airspeed, kn")
     mach: Number = Field(None, description="Mach number")
-    trim: Trim = Field(default_factory=Trim)
+    trim: TrimValues = Field(default_factory=TrimValues)
     structure: str | None = Field(None, description="Model structure (Eq. 7 'longitudinal' or Eq. 8 'lateral')")
     inputs: list[str] = Field(default_factory=list, description="Surfaces, deg")
     outputs: list[str] = Field(default_factory=list)
     parameters: dict[str, Parameter] = Field(default_factory=dict, description="Parameter table by name")
     free: list[str] = Field(default_factory=list, description="Names of the free parameters")
     correlation: Correlation | None = None
-    constraints: list[Constraint] = Field(default_factory=list)
+    constraints: list[ConstraintRow] = Field(default_factory=list)
     costs: dict[str, Number] = Field(default_factory=dict, description="Cost J per response 'output/input', dimensionless")
     bands: dict[str, list[Number]] = Field(default_factory=dict, description="Fit band [lo, hi] per response, rad/s")
     j_total: Number = Field(None, description="Total cost, dimensionless")
     j_ave: Number = Field(None, description="Average cost per response, dimensionless (guideline <= 100)")
-    modes: list[Mode] = Field(default_factory=list)
+    modes: list[ModeEntry] = Field(default_factory=list)
     eigenvalues: list[Complex] = Field(default_factory=list, description="[re, im], 1/s")
     flags: Flags | None = None
-    structure_log: list[StructureStep] = Field(default_factory=list)
+    structure_log: list[StructureLogRow] = Field(default_factory=list)
     config: IdentificationConfig | None = None
     sensor_corrections: SensorCorrectionsOut | None = None
     method: str | None = Field(None, description="Identification method: frequency_response | "
@@ -314,7 +347,7 @@ class Failure(_Model):
 
 # --- the campaign, checks, LSS, frequency responses ---------------------------------------------
 
-class Problem(_Open):
+class ProblemRow(_Open):
     """A manifest problem (:class:`flightid.errors.Problem`)."""
 
     code: str | None = None
@@ -322,7 +355,7 @@ class Problem(_Open):
 
 
 class Validation(_Model):
-    problems: list[Problem] = Field(default_factory=list, description="Manifest problems (the run stops on any)")
+    problems: list[ProblemRow] = Field(default_factory=list, description="Manifest problems (the run stops on any)")
 
 
 class TestPointOut(_Model):
@@ -370,7 +403,7 @@ class LssPoint(_Open):
     points: list[dict[str, Number]] | None = Field(None, description="Per segment vtas_ftps, u_ftps, w_ftps, alpha_deg, "
                                                    "theta_deg, de_deg, df_deg, dT_lbf")
     gradients: dict[str, dict[str, JsonValue]] | None = Field(None, description="slope, slope_stderr, intercept, units")
-    constraints: list[Constraint] | None = None
+    constraints: list[ConstraintRow] | None = None
     thrust: dict[str, JsonValue] | None = None
     speed_derivatives: dict[str, Number] | None = Field(None, description="Xu, Zu, Mu of the identified model")
 
@@ -455,7 +488,43 @@ class StitchStatus(_Model):
 # --- the whole run ------------------------------------------------------------------------------
 
 class PipelineResult(_Model):
-    """What :func:`flightid.pipeline.run_pipeline` returns and writes as ``results.json``."""
+    """What :func:`flightid.pipeline.run_pipeline` returns and writes as ``results.json``
+    (docs/formats.md): the campaign, the checks, the LSS results, the frequency responses, the
+    point models, the failures, the stitched model (or why there is none), timings, warnings.
+
+    Parameters
+    ----------
+    schema_version : int
+        Version of the layout; :meth:`from_json` reads every version up to
+        :data:`SCHEMA_VERSION` and refuses newer ones (``unknown_schema``).
+    point_models : list of PointModel
+        The identified models.
+    failures : list of Failure
+        Point models that could not be made, with the stage and the reason.
+    stitched : StitchedResult or None
+        The stitched model; None with ``stitch_status`` saying why.
+    campaign, checks, lss, frequency_responses, timings_s, messages, ...
+        The other sections (the fields below).
+
+    Returns
+    -------
+    PipelineResult
+        Frozen; ``to_json()`` gives back exactly the dict it was read from.
+
+    Examples
+    --------
+    >>> import flightid as fid
+    >>> data = {"schema_version": 1, "point_models": [{"id": "TP3/heavy/lateral",
+    ...         "test_point": "TP3", "loading": "heavy", "axis": "lateral"}], "failures": []}
+    >>> result = fid.PipelineResult.from_json(data)
+    >>> [pm.id for pm in result.point_models], result.to_json() == data
+    (['TP3/heavy/lateral'], True)
+    >>> try:
+    ...     fid.PipelineResult.from_json({"schema_version": 99})
+    ... except fid.FlightIdError as err:
+    ...     print(err.code)
+    unknown_schema
+    """
 
     schema_version: int = SCHEMA_VERSION
     software_version: str | None = None
@@ -532,9 +601,9 @@ def point_model(data: PointModel | Mapping[str, Any], where: str = "point_model"
                             field=f"{where}.{loc}") from None
 
 
-__all__ = ["SCHEMA_VERSION", "AxisFrequencyResponses", "CampaignOut", "Checks", "Constraint",
+__all__ = ["SCHEMA_VERSION", "AxisFrequencyResponses", "CampaignOut", "Checks", "ConstraintRow",
            "Correlation", "Diagnostics", "DroppedResponse", "Failure", "FittedResponse", "Flags",
-           "IdentificationConfig", "LssPoint", "Mode", "Parameter", "PipelineResult", "PointModel",
+           "IdentificationConfig", "LssPoint", "ModeEntry", "Parameter", "PipelineResult", "PointModel",
            "Regression", "SensorCorrectionsOut", "Source", "StageResult", "StitchChecks",
-           "StitchedResult", "StructureStep", "TimeHistory", "Trim", "Verification",
+           "StitchedResult", "StructureLogRow", "TimeHistory", "TrimValues", "Verification",
            "VerificationDetail", "point_model", "upgrade"]

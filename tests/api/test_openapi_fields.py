@@ -36,7 +36,7 @@ EXPLICIT = {
                    "responses", "method", "diagnostics", "records", "sensor_corrections"},
     "Parameter": {"value", "unit", "status", "cr_percent", "cr_scaled_percent",
                   "cr_colored_percent", "insensitivity_percent"},
-    "Mode": {"name", "damping", "frequency_radps", "eigenvalue", "roots"},
+    "ModeEntry": {"name", "damping", "frequency_radps", "eigenvalue", "roots"},
     "Verification": {"jrms", "details", "time_histories", "records"},
     "FittedResponse": {"name", "output", "input", "freq_radps", "mag_db", "phase_deg", "coherence",
                        "fit_mag_db", "fit_phase_deg", "band_radps", "cost"},
@@ -91,15 +91,15 @@ def test_the_endpoints_declare_these_schemas(schema: dict[str, Any]) -> None:
     assert ref("/api/point-models/{pm_id}") == "PointModelDetail"
     assert ref("/api/dashboard/point-models/{pm_id}/plots") == "PointModelPlots"
     detail = _components(schema)["PointModelDetail"]["properties"]
-    assert "Parameter" in str(detail["parameters"]) and "Mode" in str(detail["modes"])
+    assert "Parameter" in str(detail["parameters"]) and "ModeEntry" in str(detail["modes"])
 
 
 def test_point_model_numbers_state_their_unit(schema: dict[str, Any]) -> None:
     """Every number field of the point-model schemas names its unit or describes it."""
     comps = _components(schema)
     bare = []
-    for name in ("PointModel", "Parameter", "Trim", "Mode", "PointModelDetail", "ParameterRow",
-                 "ModeRow", "FittedResponse", "Verification", "StructureStep"):
+    for name in ("PointModel", "Parameter", "TrimValues", "ModeEntry", "PointModelDetail", "ParameterRow",
+                 "ModeRow", "FittedResponse", "Verification", "StructureLogRow"):
         for field, spec in comps[name]["properties"].items():
             numeric = "number" in str(spec) and "$ref" not in str(spec)
             if numeric and not spec.get("description") and not field.endswith(UNIT_SUFFIXES) \

@@ -18,31 +18,10 @@ import flightid as fid
 
 INIT = Path(fid.__file__)
 HEAVY_MODULES = ("numpy", "scipy", "numba", "h5py", "sqlalchemy", "fastapi")
-PENDING_MODULES = {"flightid.results"}
-"""Modules another branch adds (helper ``types``): their names are skipped while the module is
-missing. The integrator removes this set at merge, so the names become strict."""
-DOCSTRING_ELSEWHERE = {
-    "frequency_responses": "flightid/spectral/__init__.py belongs to helper 'composite'",
-    "run_pipeline": "flightid/pipeline/__init__.py belongs to helper 'types'",
-}
-"""Names whose numpydoc docstring is written in a file this branch may not edit (the text is in
-the branch's report). Strict xfail: once the docstring is there the mark must go."""
-
-
-def _present(name: str) -> bool:
-    module = fid._PUBLIC[name]
-    return module not in PENDING_MODULES or importlib.util.find_spec(module) is not None
-
-
 def _names() -> list[object]:
     out: list[object] = []
     for name in fid.__all__:
-        marks = []
-        if not _present(name):
-            marks.append(pytest.mark.skip(reason=f"{fid._PUBLIC[name]} is not on this branch"))
-        if name in DOCSTRING_ELSEWHERE:
-            marks.append(pytest.mark.xfail(strict=True, reason=DOCSTRING_ELSEWHERE[name]))
-        out.append(pytest.param(name, marks=marks, id=name))
+        out.append(pytest.param(name, id=name))
     return out
 
 
@@ -51,8 +30,6 @@ def test_names_resolve_to_their_modules() -> None:
     assert fid.__all__ == list(fid._PUBLIC) and len(set(fid.__all__)) == len(fid.__all__)
     assert set(fid.__all__) <= set(dir(fid))
     for name in fid.__all__:
-        if not _present(name):
-            continue
         obj = getattr(fid, name)
         assert obj is getattr(importlib.import_module(fid._PUBLIC[name]), name)
         assert obj.__name__ == name, name  # a public name is the object's own name, not an alias
@@ -69,8 +46,7 @@ def test_init_holds_only_the_table_and_its_typing_mirror() -> None:
             for imp in node.body:
                 assert isinstance(imp, ast.ImportFrom) and imp.module
                 typed.update({a.name: imp.module for a in imp.names if a.asname == a.name})
-    expected = {n: m for n, m in fid._PUBLIC.items() if m not in PENDING_MODULES}
-    assert typed == expected
+    assert typed == fid._PUBLIC
     functions = [n.name for n in tree.body if isinstance(n, ast.FunctionDef)]
     assert functions == ["__getattr__", "__dir__"]
 

@@ -95,10 +95,10 @@ def test_transient_path_fields_and_diagnostics() -> None:
 def test_every_field_has_a_description_or_says_its_unit_in_its_name() -> None:
     """OpenAPI shows what each number is: a number field either names its unit (``_ft``,
     ``_deg``, ``_radps`` ...) or describes it."""
-    from flightid.results import Mode, Parameter, PointModel, Trim
+    from flightid.results import ModeEntry, Parameter, PointModel, TrimValues
 
     unit_suffixes = ("_ft", "_deg", "_radps", "_s", "_percent", "_psf", "_ftps", "_lbf", "_db")
-    for model in (Parameter, Trim, Mode, PointModel):
+    for model in (Parameter, TrimValues, ModeEntry, PointModel):
         for name, f in model.model_fields.items():
             text = str(f.annotation)
             if "float" not in text or "list" in text or "dict" in text:

@@ -12,12 +12,12 @@ from flightid.results import (
     Diagnostics,
     FittedResponse,
     Flags,
-    Mode,
+    ModeEntry,
     Number,
     Parameter,
     PointModel,
-    StructureStep,
-    Trim,
+    StructureLogRow,
+    TrimValues,
     Verification,
 )
 
@@ -234,16 +234,16 @@ class PointModelDetail(PointModelOut):
     alt_ft: Number = Field(None, description=_PM["alt_ft"].description)
     kias: Number = Field(None, description=_PM["kias"].description)
     mach: Number = Field(None, description=_PM["mach"].description)
-    trim: Trim = Field(default_factory=Trim, description="The trim of the point (units in the names)")
+    trim: TrimValues = Field(default_factory=TrimValues, description="The trim of the point (units in the names)")
     structure: str | None = Field(None, description=_PM["structure"].description)
     method: str | None = Field(None, description=_PM["method"].description)
     parameters: dict[str, Parameter] = Field(description=_PM["parameters"].description)
     costs: dict[str, Number] = Field(description=_PM["costs"].description)
     bands: dict[str, list[Number]] = Field(default_factory=dict, description=_PM["bands"].description)
     j_total: Number = Field(None, description=_PM["j_total"].description)
-    modes: list[Mode] = Field(description="Modes (Table 3)")
+    modes: list[ModeEntry] = Field(description="Modes (Table 3)")
     flags: Flags | None = Field(None, description="Guideline checks: j_ave_ok, high_cr, ...")
-    structure_log: list[StructureStep] = Field(default_factory=list, description="Structure determination steps")
+    structure_log: list[StructureLogRow] = Field(default_factory=list, description="Structure determination steps")
     verification: Verification = Field(description="jrms {record: J} and details; time_histories with include")
     diagnostics: Diagnostics = Field(default_factory=Diagnostics, description="Adequacy diagnostics (transient path)")
     responses: list[FittedResponse] | None = Field(None, description="Frequency responses with their model fits")
@@ -266,8 +266,8 @@ class CostRow(BaseModel):
 
 class ModeRow(BaseModel):
     name: str
-    damping: Number = Field(description=Mode.model_fields["damping"].description)
-    frequency_radps: Number = Field(description=Mode.model_fields["frequency_radps"].description)
+    damping: Number = Field(description=ModeEntry.model_fields["damping"].description)
+    frequency_radps: Number = Field(description=ModeEntry.model_fields["frequency_radps"].description)
     eigenvalue: str | None = Field(description="The eigenvalue as text, 1/s")
 
 
@@ -285,6 +285,23 @@ class VerificationRow(BaseModel):
     time_s: list[Number] = Field(description="Time, s")
     outputs: list[ChannelCurve] = Field(description="Measured and model outputs, in ``unit``")
     inputs: list[ChannelCurve] = Field(description="Inputs, in ``unit``")
+
+
+class PredictionRow(BaseModel):
+    jrms: Number = Field(None, description="J_rms of the prediction of a record not used in the fit (-)")
+    worst_theil: Number = Field(None, description="Largest Theil inequality coefficient over its outputs (0-1)")
+    note: str | None = None
+
+
+class DiagnosticsSummary(BaseModel):
+    """What the review shows of the adequacy diagnostics (docs/method.md §T6)."""
+
+    method: str | None = None
+    condition_number: Number = Field(None, description="Condition number of the normalized information matrix (-)")
+    correlated_pairs: list[list[str | float]] = Field(description="[a, b, r] with |r| > 0.9")
+    input_band_radps: dict[str, list[Number] | None] = Field(description="Per input, its excited band [lo, hi], rad/s")
+    modes_outside_band: list[str]
+    prediction: dict[str, PredictionRow] = Field(description="Per record not used in the fit")
 
 
 class PointModelPlots(BaseModel):
@@ -305,6 +322,8 @@ class PointModelPlots(BaseModel):
     verification: list[VerificationRow]
     flags: Flags | dict[str, Any] = Field(description="Guideline checks of the identification")
     structure: str | None = Field(None, description=_PM["structure"].description)
+    inadequate: list[str] = Field(description="The 'data inadequate for ...' flags: accepting needs a note")
+    diagnostics: DiagnosticsSummary | None = None
 
 
 class ReviewIn(In):

@@ -50,23 +50,71 @@ def run_pipeline(campaign_path: str | Path, out_dir: str | Path, *,
                  read_options: Mapping[str, Mapping[str, str]] | None = None,
                  stitch_baseline: Mapping[str, Any] | None = None,
                  executor: str | TaskExecutor | None = None) -> PipelineResult:
-    """Run every stage (:mod:`flightid.pipeline`) and write ``out_dir/results.json`` (its
-    :meth:`~flightid.results.PipelineResult.to_json`); returns the result.
+    r"""Run every stage of the campaign pipeline (:mod:`flightid.pipeline`: validate, load,
+    checks, LSS, frequency responses, identify, verify, stitch) and write
+    ``out_dir/results.json`` (:meth:`~flightid.results.PipelineResult.to_json`) and the stitched
+    model's exports; the command line, the service's jobs and the tests all run this.
 
-    ``executor``: where the per-point tasks (stages 5-7 of each test point and axis) run:
-    ``"inline"`` (default, this process), ``"processes"``, ``"dask"`` (a LocalCluster) or an
-    executor of :mod:`flightid.pipeline.fanout` (e.g. ``Dask("tcp://host:8786")``). The results
-    are the same whichever runs them; ``timings_s`` of those stages add up the tasks' times.
+    Parameters
+    ----------
+    campaign_path : str or Path
+        The campaign manifest (docs/formats.md).
+    out_dir : str or Path
+        Where results.json and the exports go (created if missing).
+    only_approved : sequence of PointModel or dict, optional
+        Skip identification and stitch exactly these (reviewed) point models; their provenance
+        goes into the export.
+    identification : sequence of dict, optional
+        ``[[identification]]``-like tables (test_point, axis, fixed, eliminated, free,
+        constraints, method) that replace the manifest's tables of the same test point and
+        axis for this run.
+    progress : callable, optional
+        ``progress(fraction, stage)`` at each stage start and per point model.
+    cancel : callable, optional
+        Polled between stages and point models; a cancelled run returns what it has with
+        ``cancelled`` true and writes nothing.
+    log : callable, optional
+        ``log(message)`` receives warnings as they happen.
+    read_options : dict, optional
+        ``{"mapping": {column: channel}, "units": {column: unit}}`` for every record, under the
+        manifest's own.
+    stitch_baseline : dict, optional
+        ``{"jrms": {record: J_rms}, "source": str}``: the validation J_rms of the stitched model
+        built from every point model, against which a stitch from ``only_approved`` flags a rise
+        of more than 50 % (``stitched.checks``).
+    executor : str or TaskExecutor, optional
+        Where the per-point tasks (stages 5-7 of each test point and axis) run: ``"inline"``
+        (default), ``"processes"``, ``"dask"`` (a LocalCluster) or an executor of
+        :mod:`flightid.pipeline.fanout`; the results are the same whichever runs them.
 
-    ``identification``: ``[[identification]]``-like tables (dicts with the manifest's keys:
-    test_point, axis, fixed, eliminated, free, constraints) that replace the manifest's tables
-    of the same test point and axis for this run. ``progress(fraction, stage)`` is called at
-    each stage start, ``cancel()`` is polled between stages and point models (a cancelled run
-    returns what it has, ``cancelled = True``, and writes nothing), ``log(message)`` receives
-    warnings as they happen. ``read_options`` ``{"mapping": {column: channel}, "units": {column:
-    unit}}`` apply to every record under the manifest's own. ``stitch_baseline`` ({"jrms": {record: J_rms}, "source": str}):
-    the validation J_rms of the stitched model built from every point model, against which a
-    stitch from ``only_approved`` flags a rise of more than 50 % (``stitched.checks``).
+    Returns
+    -------
+    PipelineResult
+        The typed result (:mod:`flightid.results`): point models, failures, stitched model or
+        the reason there is none (``stitch_status``), timings and warnings.
+
+    Raises
+    ------
+    FlightIdError
+        The manifest or a record is invalid (every problem at once); nothing is written.
+
+    Examples
+    --------
+    A campaign with one trim record identifies nothing and says why it does not stitch:
+
+    >>> import tempfile, pathlib
+    >>> import flightid as fid
+    >>> from flightid.aircraft import HEAVY, Geometry
+    >>> from flightid.io.campaign import RecordEntry, TestPoint, write_campaign
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> rows = "".join(f"{0.1 * i:.1f},600.0\n" for i in range(20))
+    >>> _ = (d / "tp1_trim.csv").write_text("time [s],vtas [ft/s]\n" + rows)
+    >>> manifest = write_campaign(d / "campaign.toml", aircraft=Geometry(), loadings=[HEAVY],
+    ...     test_points=[TestPoint("TP1", 20000.0, 300.0, "heavy")],
+    ...     records=[RecordEntry("tp1_trim.csv", "TP1", "trim")])
+    >>> result = fid.run_pipeline(manifest, d / "out")
+    >>> len(result.point_models), result.stitch_status.status, (d / "out" / "results.json").is_file()
+    (0, 'not_stitched', True)
     """
     with one_blas_thread():
         return _run_pipeline(campaign_path, out_dir, only_approved, identification, progress, cancel, log,

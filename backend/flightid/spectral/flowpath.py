@@ -210,28 +210,77 @@ def frequency_responses(
 ) -> dict[tuple[str, str], FrequencyResponse]:
     """Composite frequency responses ``{(output, input): FrequencyResponse}`` from records.
 
-    ``records``: the records analysed together (e.g. all sweep records of one test point, or of
-    one flowpath), ``flightid.io.records.Record`` objects or dicts of channel arrays; ``dt_s``
-    their sample time (``None``: taken from the Records). ``inputs`` are the surfaces (de, df, ...),
-    ``outputs`` the aircraft responses (q, alpha, az, ...), ``references`` the signals outside the
-    loop (pilot inceptors dlon/dlat/dped, injections df_inj/dh_inj) used by JIO.
+    The sweep path's first step (docs/method.md §2-5): spectral matrices of every window,
+    conditioned or Joint Input/Output responses per window, and the composite of the windows
+    weighted by their random error.
 
-    ``method``:
+    Parameters
+    ----------
+    records : sequence of Record or dict of str to ndarray
+        The records analysed together (e.g. all sweep records of one test point, or of one
+        flowpath): :class:`flightid.io.records.Record` objects or dicts of channel arrays.
+    dt_s : float or None
+        Sample time (s); ``None``: taken from the Records.
+    inputs : sequence of str
+        The surfaces (``de``, ``df``, ...).
+    outputs : sequence of str
+        The aircraft responses (``q``, ``alpha``, ``az``, ...).
+    references : sequence of str, optional
+        Signals outside the loop (pilot inceptors ``dlon``/``dlat``/``dped``, injections
+        ``df_inj``/``dh_inj``) used by JIO.
+    method : {"auto", "direct", "conditioned", "jio"}, default "auto"
+        ``direct``: SISO H1 per input (ordinary coherence, §2.6); ``conditioned``: MISO on all
+        inputs, partial coherence (§3); ``jio``: T_yu = T_yr T_ur^-1 (pseudo-inverse with more
+        references than inputs) with the coherence of ``coherence_method`` (§5); ``auto``: jio
+        when there are at least as many references as inputs, else direct for one input and,
+        for several, the correlation rule of :func:`auto_method`.
+    channels : sequence of str, optional
+        Column names when ``records`` are 2-D arrays.
+    band_radps : (float, float)
+        The band the composite covers (rad/s); each window adds its valid band inside it.
+    n_windows, window, overlap, n_freq
+        Window count, taper, overlap fraction and frequency points (§2, §4).
+    coherence_method : str, default "error-propagation"
+        JIO coherence: error-propagation, product or multiple.
+    units : dict of str to str, optional
+        Channel units; default the Records' units.
+    keep_windows : bool, default False
+        Attach the window-wise responses.
+    pad_ends : bool, optional
+        Records start and end at trim (:func:`flowpath_spectra`; ``None``: sweeps by their
+        metadata).
 
-    * ``direct``: SISO H1 per input (ordinary coherence), docs/method.md §2.6;
-    * ``conditioned``: MISO on all inputs, partial coherence, docs/method.md §3;
-    * ``jio``: T_yu = T_yr T_ur^-1 (pseudo-inverse if more references than inputs), the coherence
-      of ``coherence_method`` (error-propagation, product, multiple), docs/method.md §5;
-    * ``auto``: jio when there are at least as many references as inputs; otherwise direct for
-      one input and, for several, the correlation rule (band-average input coherence <= 0.1
-      direct, else conditioned), see :func:`auto_method`.
+    Returns
+    -------
+    dict of (str, str) to FrequencyResponse
+        Keyed ``(output, input)``; each response's ``method`` says what was used and
+        ``windows_s`` the window lengths.
 
-    Every result is the composite of ``n_windows`` windows (docs/method.md §4) on the union of their
-    valid bands inside ``band_radps``; its ``method`` field says what was used, ``windows_s`` the
-    window lengths; ``keep_windows`` also attaches the window-wise responses; ``pad_ends``:
-    records that start and end at trim (:func:`flowpath_spectra`; ``None``: sweeps by their
-    metadata). ``units`` default to the Records' units. A channel missing from a record raises
-    FlightIdError naming it.
+    Raises
+    ------
+    FlightIdError
+        A channel missing from a record (named), an unknown method, JIO without references.
+
+    Examples
+    --------
+    A first-order plant y' = -y + u flown under feedback u = r - 2 y with process noise d;
+    JIO recovers 1/(s + 1) (-3.0 dB at 1 rad/s) from the reference r:
+
+    >>> import numpy as np
+    >>> import flightid as fid
+    >>> dt, n = 0.02, 10000
+    >>> rng = np.random.default_rng(0)
+    >>> r, d = rng.standard_normal(n), 0.3 * rng.standard_normal(n)
+    >>> y, u = np.zeros(n), np.zeros(n)
+    >>> for k in range(n - 1):
+    ...     u[k] = r[k] - 2.0 * y[k]
+    ...     y[k + 1] = y[k] + dt * (-y[k] + u[k] + d[k])
+    >>> u[-1] = r[-1] - 2.0 * y[-1]
+    >>> fr = fid.frequency_responses([{"r": r, "u": u, "y": y}], dt, ["u"], ["y"],
+    ...                              references=["r"], method="jio", band_radps=(0.3, 10.0))
+    >>> one = fr[("y", "u")].at([1.0])
+    >>> fr[("y", "u")].method, abs(float(one.mag_db[0]) + 3.0) < 1.0
+    ('jio', True)
     """
     inputs, outputs, refs = list(inputs), list(outputs), list(references or [])
     if not inputs or not outputs:

@@ -20,7 +20,7 @@ Whole campaign (what the pipeline calls)::
 from flightid.stitch.baseline import (
                                       AnchorModel,
                                       InertiaRatio,
-                                      PointModel,
+                                      StitchPointModel,
                                       baseline,
                                       from_force_form,
                                       inertia_ratio_estimate,
@@ -43,7 +43,7 @@ from flightid.stitch.model import (
 from flightid.stitch.tables import StitchTables, TrimFit, build_tables, repurpose_lss
 
 __all__ = [
-    "AnchorModel", "InertiaRatio", "PointModel", "SimulationResult", "StitchResult",
+    "AnchorModel", "InertiaRatio", "StitchPointModel", "SimulationResult", "StitchResult",
     "StitchTables", "export_all", "stitch_campaign",
     "StitchedLinear", "StitchedModel", "StitchedTrim", "TrimFit", "ValidationResult", "baseline",
     "build_tables", "export_stitched", "from_force_form", "inertia_ratio_estimate",

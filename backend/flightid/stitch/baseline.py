@@ -1,6 +1,6 @@
 """Point models and their baselining to one reference loading (``docs/method.md`` §11.1-11.2).
 
-A :class:`PointModel` is an identified (or exact) point model in the paper's form: Eq. 7
+A :class:`StitchPointModel` is an identified (or exact) point model in the paper's form: Eq. 7
 (longitudinal: per-mass derivatives, ``Xq``/``Zq`` aerodynamic parts only) and Eq. 8
 (lateral: ``Y`` per mass, ``L``/``N`` primed, i.e. already multiplied by the inverse of the
 Ixx/Izz/Ixz block). Units as in :mod:`flightid.conventions`: u, v, w ft/s; p, q, r rad/s;
@@ -67,7 +67,7 @@ def _split(name: str) -> tuple[int, str, int]:
 
 
 @dataclass(frozen=True)
-class PointModel:
+class StitchPointModel:
     """One point model (Eqs. 7 and 8) with its flight condition, loading and trim.
 
     ``trim`` holds :data:`TRIM_KEYS` (deg, lbf; missing lateral surfaces are 0). ``delays`` are
@@ -97,7 +97,7 @@ class PointModel:
     @classmethod
     def from_linear_airframe(cls, lin: Any, test_point: str, trim: Any = None,
                              alt_ft: float | None = None, kias: float | None = None,
-                             source: Mapping[str, Any] | None = None) -> PointModel:
+                             source: Mapping[str, Any] | None = None) -> StitchPointModel:
         """From :class:`flightid.flightsim.airframe.LinearAirframe` (its exact linearization).
 
         ``trim`` defaults to ``lin.trim``; ``alt_ft``/``kias`` default to the trim's fields.
@@ -114,7 +114,7 @@ class PointModel:
 
 
 def point_models_from_results(results: Mapping[str, Any],
-                              loadings: Mapping[str, Loading]) -> list[PointModel]:
+                              loadings: Mapping[str, Loading]) -> list[StitchPointModel]:
     """Point models from a pipeline results dict (``results["point_models"]``).
 
     Each entry: a :class:`flightid.results.PointModel`, or a dict ``{test_point, loading, axis: "longitudinal"|"lateral", parameters: {name:
@@ -180,7 +180,7 @@ def point_models_from_results(results: Mapping[str, Any],
         trim = {k: float(t.get(k, t.get("alpha_deg", 0.0) if k == "theta_deg" else 0.0))
                 for k in TRIM_KEYS}
         axes = tuple(a for a in AXES if a in g["source"])
-        out.append(PointModel(
+        out.append(StitchPointModel(
             test_point=tp, alt_ft=t["alt_ft"], kias=float(t.get("kias", math.nan)),
             vtas_ftps=t["vtas_ftps"], loading=loadings[ld], trim=trim,
             longitudinal=({k: g["longitudinal"].get(k, 0.0) for k in LON_DERIVATIVES}
@@ -361,7 +361,7 @@ def _density(alt_ft: float) -> float:
     return float(isa(alt_ft).density_slugft3)
 
 
-def baseline(pm: PointModel, reference: Loading, ref_alt_ft: float) -> AnchorModel:
+def baseline(pm: StitchPointModel, reference: Loading, ref_alt_ft: float) -> AnchorModel:
     """Baseline a point model to the ``reference`` loading and altitude (11.1-11.2, 11.3).
 
     Force form at the identification loading, aero scaled by ``rho_ref/rho_i`` at the same true
@@ -424,7 +424,7 @@ def inertia_ratio_estimate(Lda_light: float, Lda_heavy: float, light: Loading | 
 __all__ = [
     "AXES", "AXIS_CONTROLS", "AnchorModel", "CONTROLS", "InertiaRatio",
     "LAT_DERIVATIVES", "LON_DERIVATIVES",
-    "PointModel", "ROWS", "STATES", "SURFACES", "TRIM_KEYS", "baseline", "cg_position_ft",
+    "StitchPointModel", "ROWS", "STATES", "SURFACES", "TRIM_KEYS", "baseline", "cg_position_ft",
     "cross_matrix", "from_force_form", "inertia_ratio_estimate", "linear_level_trim",
     "move_moment_reference", "point_models_from_results", "rescale_to_loading",
     "to_force_form", "transfer_matrix",

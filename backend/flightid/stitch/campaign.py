@@ -74,7 +74,7 @@ from flightid.stitch.baseline import (
     LAT_DERIVATIVES,
     LON_DERIVATIVES,
     TRIM_KEYS,
-    PointModel,
+    StitchPointModel,
     baseline,
     inertia_ratio_estimate,
     point_models_from_results,
@@ -253,7 +253,7 @@ def anchored_axes(tables: StitchTables) -> dict[str, tuple[int, list[str]]]:
     return out
 
 
-def anchor_check(model: StitchedModel, point_models: Sequence[PointModel],
+def anchor_check(model: StitchedModel, point_models: Sequence[StitchPointModel],
                  reference: Loading, ref_alt_ft: float,
                  floor: Mapping[str, float] | None = None) -> list[dict[str, Any]]:
     """Per anchor: the stitched linearization at the anchor's breakpoint airspeed, reference
@@ -293,7 +293,7 @@ def anchor_check(model: StitchedModel, point_models: Sequence[PointModel],
     return out
 
 
-def scaling_check(model: StitchedModel, point_models: Sequence[PointModel],
+def scaling_check(model: StitchedModel, point_models: Sequence[StitchPointModel],
                   freq_radps: NDArray[np.float64] | None = None) -> list[dict[str, Any]]:
     """The paper's Fig. 21 check for every point model that is not an anchor (a condition
     identified at another loading): the stitched model retrimmed and linearized at that
@@ -330,9 +330,9 @@ def scaling_check(model: StitchedModel, point_models: Sequence[PointModel],
     return out
 
 
-def inertia_ratios(point_models: Sequence[PointModel]) -> list[dict[str, Any]]:
+def inertia_ratios(point_models: Sequence[StitchPointModel]) -> list[dict[str, Any]]:
     """Eq. 12 for every condition (altitude, KIAS) identified at two loadings."""
-    groups: dict[tuple[float, float], list[PointModel]] = {}
+    groups: dict[tuple[float, float], list[StitchPointModel]] = {}
     for pm in point_models:
         groups.setdefault((round(pm.alt_ft, -1), round(pm.kias, 1)), []).append(pm)
     out = []
@@ -528,7 +528,7 @@ class StitchResult:
     ``results.json``."""
 
     model: StitchedModel
-    point_models: tuple[PointModel, ...]
+    point_models: tuple[StitchPointModel, ...]
     trim_data: tuple[TrimDatum, ...]
     tables: dict[str, Any]
     inertia_ratio: list[dict[str, Any]]
@@ -565,7 +565,7 @@ def _file_hashes(campaign: Campaign, entries: Sequence[RecordEntry]) -> dict[str
     return out
 
 
-def _reference_altitude(pms: Sequence[PointModel]) -> float:
+def _reference_altitude(pms: Sequence[StitchPointModel]) -> float:
     alts = sorted({p.alt_ft for p in pms})
     return alts[len(alts) // 2]
 

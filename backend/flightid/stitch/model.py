@@ -150,9 +150,9 @@ class StitchedModel:
     >>> import flightid as fid
     >>> from flightid.aircraft import HEAVY
     >>> from flightid.flightsim.airframe import Airframe
-    >>> from flightid.stitch.baseline import PointModel
+    >>> from flightid.stitch.baseline import StitchPointModel
     >>> truth = Airframe(HEAVY)  # the synthetic airframe: exact point models and trims
-    >>> anchors = [PointModel.from_linear_airframe(truth.linearize(truth.trim(20000.0, kias)),
+    >>> anchors = [StitchPointModel.from_linear_airframe(truth.linearize(truth.trim(20000.0, kias)),
     ...                                            f"TP{i}")
     ...            for i, kias in enumerate((250.0, 330.0, 420.0), 1)]
     >>> shots = [{"kias": kias, "alt_ft": 20000.0, "loading": HEAVY,

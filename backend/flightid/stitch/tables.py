@@ -65,7 +65,7 @@ from flightid.stitch.baseline import (
     STATES,
     TRIM_KEYS,
     AnchorModel,
-    PointModel,
+    StitchPointModel,
     _density,
     baseline,
     cg_position_ft,
@@ -400,7 +400,7 @@ def coverage_refusal(accepted: Sequence[str], expected: Sequence[str] = ()) -> s
             "anchors of its axis: accept at least one point model of each axis")
 
 
-def _condition_key(pm: PointModel) -> tuple[float, float]:
+def _condition_key(pm: StitchPointModel) -> tuple[float, float]:
     # one condition: the same nominal indicated airspeed (1 kt) and altitude (500 ft); the
     # measured true airspeeds of two loadings at one test point differ by a few ft/s
     return ((round(pm.alt_ft / 500.0), round(pm.kias)) if math.isfinite(pm.kias)
@@ -408,7 +408,7 @@ def _condition_key(pm: PointModel) -> tuple[float, float]:
 
 
 def _cell(axis: str, i: int, v: NDArray[np.float64], have: list[int],
-          pieces: list[dict[str, PointModel]], names: Sequence[str]) -> dict[str, Any]:
+          pieces: list[dict[str, StitchPointModel]], names: Sequence[str]) -> dict[str, Any]:
     """Provenance of one breakpoint's cells of one axis (:data:`CELL_STATUSES`)."""
     if i in have:
         pm = pieces[i][axis]
@@ -421,7 +421,7 @@ def _cell(axis: str, i: int, v: NDArray[np.float64], have: list[int],
     return {"status": "extrapolated-held", "held_from": names[(lower or upper)[-1 if lower else 0]]}
 
 
-def build_tables(point_models: Sequence[PointModel], reference: Loading,
+def build_tables(point_models: Sequence[StitchPointModel], reference: Loading,
                  ref_alt_ft: float | None = None,
                  trim_shots: Sequence[Mapping[str, Any]] = (),
                  lss_offsets_kt: Sequence[float] = (-20.0, -10.0, 0.0, 10.0, 20.0),
@@ -439,7 +439,7 @@ def build_tables(point_models: Sequence[PointModel], reference: Loading,
     ``vtas_ftps``, ``alt_ft``, :data:`TRIM_KEYS`, optional ``loading``: :class:`Loading`)
     measured at constant altitude.
 
-    Missing axes (:attr:`PointModel.axes`: rejected or unreviewed models are not given): each
+    Missing axes (:attr:`StitchPointModel.axes`: rejected or unreviewed models are not given): each
     condition with any anchor is a breakpoint; the cells of an axis without an anchor there
     (:data:`AXIS_COLUMNS`) are interpolated linearly in airspeed between that axis's nearest
     anchors, or held from the end anchor outside them - the table's own rule, so the result is
@@ -452,8 +452,8 @@ def build_tables(point_models: Sequence[PointModel], reference: Loading,
 
     Parameters
     ----------
-    point_models : sequence of PointModel
-        The anchors (:class:`flightid.stitch.baseline.PointModel`), at one or more loadings.
+    point_models : sequence of StitchPointModel
+        The anchors (:class:`flightid.stitch.baseline.StitchPointModel`), at one or more loadings.
     reference : Loading
         The loading the tables are baselined to.
     ref_alt_ft : float, optional
@@ -486,9 +486,9 @@ def build_tables(point_models: Sequence[PointModel], reference: Loading,
     >>> import flightid as fid
     >>> from flightid.aircraft import HEAVY
     >>> from flightid.flightsim.airframe import Airframe
-    >>> from flightid.stitch.baseline import PointModel
+    >>> from flightid.stitch.baseline import StitchPointModel
     >>> truth = Airframe(HEAVY)  # the synthetic airframe: exact point models and trims
-    >>> anchors = [PointModel.from_linear_airframe(truth.linearize(truth.trim(20000.0, kias)),
+    >>> anchors = [StitchPointModel.from_linear_airframe(truth.linearize(truth.trim(20000.0, kias)),
     ...                                            f"TP{i}")
     ...            for i, kias in enumerate((250.0, 330.0, 420.0), 1)]
     >>> shots = [{"kias": kias, "alt_ft": 20000.0, "loading": HEAVY,
@@ -510,7 +510,7 @@ def build_tables(point_models: Sequence[PointModel], reference: Loading,
     if why:
         raise refused(why)
     h_ref = float(point_models[0].alt_ft if ref_alt_ft is None else ref_alt_ft)
-    chosen: dict[tuple[float, float], dict[str, PointModel]] = {}
+    chosen: dict[tuple[float, float], dict[str, StitchPointModel]] = {}
     for pm in point_models:
         for axis in pm.axes:
             best = chosen.setdefault(_condition_key(pm), {}).get(axis)
@@ -528,7 +528,7 @@ def build_tables(point_models: Sequence[PointModel], reference: Loading,
                           f"reference loading ({err.problem.message}); reject it or fix its "
                           "longitudinal derivatives") from None
     # the breakpoint of a condition is its longitudinal anchor (whose trim the table holds)
-    def rep_of(c: Mapping[str, PointModel]) -> PointModel:
+    def rep_of(c: Mapping[str, StitchPointModel]) -> StitchPointModel:
         return c["longitudinal"] if "longitudinal" in c else c["lateral"]
 
     pieces = sorted(chosen.values(), key=lambda c: rep_of(c).vtas_ftps)

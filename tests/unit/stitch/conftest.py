@@ -9,7 +9,7 @@ from stitchtruth import ALT_FT, ANCHOR_KIAS
 
 from flightid.aircraft import HEAVY, LIGHT
 from flightid.flightsim.airframe import Airframe
-from flightid.stitch.baseline import PointModel
+from flightid.stitch.baseline import StitchPointModel
 from flightid.stitch.model import StitchedModel
 from flightid.stitch.tables import build_tables
 
@@ -25,8 +25,8 @@ def truth_light() -> Airframe:
 
 
 @pytest.fixture(scope="session")
-def heavy_points(truth_heavy: Airframe) -> list[PointModel]:
-    return [PointModel.from_linear_airframe(truth_heavy.linearize(truth_heavy.trim(ALT_FT, k)),
+def heavy_points(truth_heavy: Airframe) -> list[StitchPointModel]:
+    return [StitchPointModel.from_linear_airframe(truth_heavy.linearize(truth_heavy.trim(ALT_FT, k)),
                                             f"TP{i + 1}",
                                             source={"model_id": f"truth-TP{i + 1}-heavy",
                                                     "reviewer": "test", "approved_at":
@@ -35,8 +35,8 @@ def heavy_points(truth_heavy: Airframe) -> list[PointModel]:
 
 
 @pytest.fixture(scope="session")
-def light_tp3(truth_light: Airframe) -> PointModel:
-    return PointModel.from_linear_airframe(truth_light.linearize(truth_light.trim(ALT_FT, 300.0)),
+def light_tp3(truth_light: Airframe) -> StitchPointModel:
+    return StitchPointModel.from_linear_airframe(truth_light.linearize(truth_light.trim(ALT_FT, 300.0)),
                                            "TP3")
 
 
@@ -52,14 +52,14 @@ def trim_shots(truth_heavy: Airframe) -> list[dict]:
 
 
 @pytest.fixture(scope="session")
-def model(heavy_points: list[PointModel], light_tp3: PointModel,
+def model(heavy_points: list[StitchPointModel], light_tp3: StitchPointModel,
           trim_shots: list[dict]) -> StitchedModel:
     """All anchors baselined to HEAVY (the light TP3 is not chosen: a heavy TP3 exists)."""
     return StitchedModel(build_tables([*heavy_points, light_tp3], HEAVY, trim_shots=trim_shots))
 
 
 @pytest.fixture(scope="session")
-def model_from_light_tp3(heavy_points: list[PointModel], light_tp3: PointModel,
+def model_from_light_tp3(heavy_points: list[StitchPointModel], light_tp3: StitchPointModel,
                          trim_shots: list[dict]) -> StitchedModel:
     """The paper's scaling test: TP3 identified light, baselined to HEAVY with the others."""
     pts = [p for p in heavy_points if p.test_point != "TP3"] + [light_tp3]

@@ -13,7 +13,7 @@ from flightid.flightsim.airframe import Airframe
 from flightid.stitch.baseline import (
     LAT_DERIVATIVES,
     LON_DERIVATIVES,
-    PointModel,
+    StitchPointModel,
     baseline,
     cg_position_ft,
     from_force_form,
@@ -39,7 +39,7 @@ def _compare(got: dict, want: dict, names: tuple[str, ...], title: str) -> dict[
     return errs
 
 
-def test_force_form_round_trip(heavy_points: list[PointModel]) -> None:
+def test_force_form_round_trip(heavy_points: list[StitchPointModel]) -> None:
     pm = heavy_points[2]
     A, B = to_force_form(pm.longitudinal, pm.lateral, LIGHT)
     lon, lat = from_force_form(A, B, LIGHT)
@@ -54,9 +54,9 @@ def test_cg_transfer_formulas_exact_at_one_state(truth_heavy: Airframe) -> None:
     moment reference (the truth takes its air data at the aero reference point, so the
     ``omega x d`` velocity term of 11.2 is in it too): baselining must be exact."""
     trim = truth_heavy.trim(ALT_FT, 300.0)
-    pm_l = PointModel.from_linear_airframe(Airframe(LIGHT).linearize(trim), "TP3")
+    pm_l = StitchPointModel.from_linear_airframe(Airframe(LIGHT).linearize(trim), "TP3")
     pm_l = dataclasses.replace(pm_l, loading=LIGHT)  # light mass/inertia/cg at the heavy state
-    pm_h = PointModel.from_linear_airframe(truth_heavy.linearize(trim), "TP3")
+    pm_h = StitchPointModel.from_linear_airframe(truth_heavy.linearize(trim), "TP3")
     A, B = to_force_form(pm_l.longitudinal, pm_l.lateral, LIGHT)
     A, B = move_moment_reference(A, B, cg_position_ft(LIGHT) - cg_position_ft(HEAVY))
     lon, lat = from_force_form(A, B, HEAVY)
@@ -67,7 +67,7 @@ def test_cg_transfer_formulas_exact_at_one_state(truth_heavy: Airframe) -> None:
         assert abs(v - truth[n]) <= 1e-6 * abs(truth[n]) + 1e-10, n
 
 
-def test_baseline_light_tp3_to_heavy(light_tp3: PointModel, heavy_points: list[PointModel]) -> None:
+def test_baseline_light_tp3_to_heavy(light_tp3: StitchPointModel, heavy_points: list[StitchPointModel]) -> None:
     """The paper's scaling test (Section V.B): LIGHT TP3 baselined to HEAVY vs the HEAVY truth.
 
     Not exact: the truth aerodynamics are loading-independent in force form about a fixed
@@ -102,7 +102,7 @@ def test_baseline_light_tp3_to_heavy(light_tp3: PointModel, heavy_points: list[P
     assert a.trim["de_deg"] == pytest.approx(heavy.trim["de_deg"], abs=0.05)
 
 
-def test_eq12_inertia_ratio(light_tp3: PointModel, heavy_points: list[PointModel]) -> None:
+def test_eq12_inertia_ratio(light_tp3: StitchPointModel, heavy_points: list[StitchPointModel]) -> None:
     est = inertia_ratio_estimate(light_tp3.lateral["Lda"], heavy_points[2].lateral["Lda"],
                                  LIGHT, HEAVY)
     print(f"\nEq. 12: Lda light/heavy = {est.derivative_ratio:.4f}, Ixx heavy/light = "
@@ -112,7 +112,7 @@ def test_eq12_inertia_ratio(light_tp3: PointModel, heavy_points: list[PointModel
         inertia_ratio_estimate(-0.5, 0.0)
 
 
-def _results_entry(pm: PointModel, axis: str) -> dict:
+def _results_entry(pm: StitchPointModel, axis: str) -> dict:
     params = pm.longitudinal if axis == "longitudinal" else pm.lateral
     return {"test_point": pm.test_point, "loading": pm.loading.name, "axis": axis,
             "parameters": {k: {"value": v, "cr_percent": 1.0} for k, v in params.items()},
@@ -121,7 +121,7 @@ def _results_entry(pm: PointModel, axis: str) -> dict:
             "approved_at": "2026-12-12T10:00:00Z"}
 
 
-def test_point_models_from_results(heavy_points: list[PointModel]) -> None:
+def test_point_models_from_results(heavy_points: list[StitchPointModel]) -> None:
     res = {"point_models": [_results_entry(p, ax) for p in heavy_points[:2]
                             for ax in ("longitudinal", "lateral")]}
     pms = point_models_from_results(res, {"heavy": HEAVY})

@@ -18,7 +18,7 @@ from stitchtruth import ALT_FT
 
 from flightid.aircraft import HEAVY
 from flightid.errors import FlightIdError
-from flightid.stitch.baseline import PointModel, baseline
+from flightid.stitch.baseline import StitchPointModel, baseline
 from flightid.stitch.campaign import regression_check
 from flightid.stitch.export import export_stitched, load_stitched
 from flightid.stitch.model import StitchedModel
@@ -32,7 +32,7 @@ from flightid.stitch.tables import (
 )
 
 
-def without(pm: PointModel, axis: str) -> PointModel:
+def without(pm: StitchPointModel, axis: str) -> StitchPointModel:
     """``pm`` with one axis rejected: what the pipeline gets when only accepted models go in."""
     return dataclasses.replace(pm, axes=tuple(a for a in pm.axes if a != axis),
                                **{axis: {}})
@@ -50,7 +50,7 @@ def test_column_axes() -> None:
 
 
 @pytest.mark.parametrize("fmt", ["stitched.json", "stitched_csv", "stitched.h5"])
-def test_rejected_lateral_is_interpolated_not_zero(heavy_points: list[PointModel],
+def test_rejected_lateral_is_interpolated_not_zero(heavy_points: list[StitchPointModel],
                                                    trim_shots: list[dict], tmp_path: Path,
                                                    fmt: str) -> None:
     pts = [without(p, "lateral") if p.test_point == "TP2" else p for p in heavy_points]
@@ -80,7 +80,7 @@ def test_rejected_lateral_is_interpolated_not_zero(heavy_points: list[PointModel
     assert back.provenance["bridged"] == ["TP2/lateral: interpolated"]
 
 
-def test_rejected_longitudinal_end_anchor_is_held(heavy_points: list[PointModel],
+def test_rejected_longitudinal_end_anchor_is_held(heavy_points: list[StitchPointModel],
                                                   trim_shots: list[dict]) -> None:
     """TP5 longitudinal rejected: its cells hold TP4's; the trim table comes from the other
     longitudinal anchors and the trim shots (no ``stitch.trim_singular``)."""
@@ -99,8 +99,8 @@ def test_rejected_longitudinal_end_anchor_is_held(heavy_points: list[PointModel]
     assert abs(got.alpha_deg - want.alpha_deg) < 0.2 and abs(got.de_deg - want.de_deg) < 0.2
 
 
-def test_lateral_from_the_other_loading(heavy_points: list[PointModel],
-                                        light_tp3: PointModel) -> None:
+def test_lateral_from_the_other_loading(heavy_points: list[StitchPointModel],
+                                        light_tp3: StitchPointModel) -> None:
     """TP3 heavy lateral rejected, TP3 light accepted: the light model anchors the lateral
     cells at 300 KIAS (baselined to heavy), the heavy one the longitudinal cells."""
     pts = [without(p, "lateral") if p.test_point == "TP3" else p for p in heavy_points]
@@ -113,7 +113,7 @@ def test_lateral_from_the_other_loading(heavy_points: list[PointModel],
     assert t.provenance["cells"][i]["lateral"]["point_model"] == "TP3L/light/lateral"
 
 
-def test_refusals_name_the_point_models(heavy_points: list[PointModel]) -> None:
+def test_refusals_name_the_point_models(heavy_points: list[StitchPointModel]) -> None:
     with pytest.raises(FlightIdError) as err:
         build_tables([without(p, "lateral") for p in heavy_points], HEAVY,
                      expected_points=["TP1/heavy", "TP6/heavy"])

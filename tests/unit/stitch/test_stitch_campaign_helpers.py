@@ -14,7 +14,7 @@ from flightid.conventions import DEG
 from flightid.errors import FlightIdError
 from flightid.io.records import Record
 from flightid.jsonutil import jsonable as json_ready
-from flightid.stitch.baseline import PointModel
+from flightid.stitch.baseline import StitchPointModel
 from flightid.stitch.campaign import inertia_ratios, steady_point
 
 
@@ -45,8 +45,8 @@ def test_steady_point_alpha_from_attitude_and_flight_path() -> None:
     assert e.value.problem.field == "lss_windows_s"
 
 
-def _pm(tp: str, loading, Lda: float) -> PointModel:
-    return PointModel(test_point=tp, alt_ft=20000.0, kias=300.0, vtas_ftps=675.0,
+def _pm(tp: str, loading, Lda: float) -> StitchPointModel:
+    return StitchPointModel(test_point=tp, alt_ft=20000.0, kias=300.0, vtas_ftps=675.0,
                       loading=loading, trim={}, longitudinal={}, lateral={"Lda": Lda})
 
 

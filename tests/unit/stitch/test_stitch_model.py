@@ -12,7 +12,7 @@ from flightid.conventions import DEG
 from flightid.errors import FlightIdError
 from flightid.flightsim.airframe import Airframe
 from flightid.physics.rigidbody import rk4_step
-from flightid.stitch.baseline import PointModel
+from flightid.stitch.baseline import StitchPointModel
 from flightid.stitch.model import StitchedModel, validate_record
 from flightid.stitch.trends import DEFAULT_PAIRS, bode
 
@@ -24,7 +24,7 @@ FLOOR = {"X": 1e-5, "Y": 1e-5, "Z": 1e-5, "L": 1e-6, "M": 1e-7, "N": 1e-6}
 
 
 def test_linearization_reproduces_anchors(model: StitchedModel,
-                                          heavy_points: list[PointModel]) -> None:
+                                          heavy_points: list[StitchPointModel]) -> None:
     print(f"\n{'TP':>4} {'name':>5} {'stitched':>13} {'point model':>13} {'rel err %':>9}")
     worst = 0.0
     for pm in heavy_points:

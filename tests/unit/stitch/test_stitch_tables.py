@@ -10,12 +10,12 @@ from flightid.aircraft import HEAVY
 from flightid.conventions import KT_TO_FTPS
 from flightid.errors import FlightIdError
 from flightid.flightsim.airframe import Airframe
-from flightid.stitch.baseline import TRIM_KEYS, PointModel, baseline
+from flightid.stitch.baseline import TRIM_KEYS, StitchPointModel, baseline
 from flightid.stitch.model import StitchedModel
 from flightid.stitch.tables import DERIVATIVE_NAMES, StitchTables, build_tables, repurpose_lss, unit_of
 
 
-def test_repurposed_lss_matches_truth_trims(heavy_points: list[PointModel],
+def test_repurposed_lss_matches_truth_trims(heavy_points: list[StitchPointModel],
                                             truth_heavy: Airframe) -> None:
     """Fig. 19: the point model's linear equilibrium at constant altitude, +-10/20 kt."""
     print(f"\n{'TP':>4} {'dV kt':>6} {'d alpha':>9} {'d de':>9} {'d thrust':>9}")
@@ -65,7 +65,7 @@ def test_trim_fits_and_table_rules(model: StitchedModel, truth_heavy: Airframe) 
 
 
 def test_speed_derivatives_quasi_static(model: StitchedModel,
-                                        heavy_points: list[PointModel]) -> None:
+                                        heavy_points: list[StitchPointModel]) -> None:
     """With the schedule following the airspeed (tau_f -> 0) the speed derivatives come from the
     trim-table gradients (docs/method.md §10, 11.5). The trim fit is constrained to each anchor's
     LSS gradients, so they agree with the point models' Xu, Zu, Mu; what is left (< 1.5 % on the
@@ -83,7 +83,7 @@ def test_speed_derivatives_quasi_static(model: StitchedModel,
             assert qs[k] == pytest.approx(fz[k], rel=0.03), (pm.test_point, k)
 
 
-def test_smoothing_and_bad_data(heavy_points: list[PointModel]) -> None:
+def test_smoothing_and_bad_data(heavy_points: list[StitchPointModel]) -> None:
     sm = build_tables(heavy_points, HEAVY, smooth_order=2)
     raw = build_tables(heavy_points, HEAVY)
     j = DERIVATIVE_NAMES.index("M_q")

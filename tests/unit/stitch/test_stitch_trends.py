@@ -9,7 +9,7 @@ from stitchtruth import ALT_FT
 
 from flightid.aircraft import HEAVY, loading_for_weight
 from flightid.flightsim.airframe import Airframe
-from flightid.stitch.baseline import PointModel
+from flightid.stitch.baseline import StitchPointModel
 from flightid.stitch.model import StitchedModel
 from flightid.stitch.trends import (
     bode,
@@ -28,7 +28,7 @@ def _phase_err(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.abs((a - b + 180.0) % 360.0 - 180.0)
 
 
-def _interpolated_point_model(points: list[PointModel], vtas_ftps: float) -> tuple[dict, dict]:
+def _interpolated_point_model(points: list[StitchPointModel], vtas_ftps: float) -> tuple[dict, dict]:
     """Eq. 7/8 derivatives linearly interpolated in true airspeed between the two neighbouring
     anchors (all at one loading, so per-mass and force-form interpolation agree)."""
     v = np.array([p.vtas_ftps for p in points])
@@ -40,7 +40,7 @@ def _interpolated_point_model(points: list[PointModel], vtas_ftps: float) -> tup
 
 
 def test_responses_over_airspeed(model: StitchedModel, truth_heavy: Airframe,
-                                 heavy_points: list[PointModel]) -> None:
+                                 heavy_points: list[StitchPointModel]) -> None:
     """Figs. 26-28 at anchors (200, 300, 420 KIAS: the truth) and between them (330, 390 KIAS:
     the anchors' point models interpolated linearly in airspeed, which is what the tables
     define, with the stitched trim's U0, W0, Theta0).
