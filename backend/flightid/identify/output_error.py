@@ -34,7 +34,13 @@ T4, time-domain output error (maximum likelihood, Maine & Iliff RP-1168; Jategao
     ``output_error (filter error)``).
 
 Both use Levenberg-Marquardt (``scipy.optimize.least_squares``) on the whitened residuals in
-parameters scaled by their start values; sensitivities for the bounds by central differences.
+parameters scaled by their start values; the optimizer's Jacobian by forward differences,
+the sensitivities for the bounds by central differences. Every Jacobian is one batched
+evaluation of all perturbed models (``whitened_many``): in T3 the resolvent on the grid from
+one eigendecomposition per model, in T4 one compiled simulation of the batch with the initial
+state and biases fitted inside it (:mod:`flightid.identify.oe_kernel`); the matrices of the
+batch come straight from the structure's affine layout. This is what makes one axis of one
+test point take a fraction of a second (``bench/bench_transient.py``).
 A delay that converges to 0 is fixed there and reported ``at_bound``.
 
 Bounds reported (ParameterEstimate fields): ``cr_percent`` and ``cr`` are the **corrected**
@@ -50,7 +56,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import scipy.linalg
@@ -59,7 +65,7 @@ import scipy.signal
 from numpy.typing import NDArray
 
 from flightid.errors import FlightIdError
-from flightid.identify import bounds, diagnostics
+from flightid.identify import bounds, diagnostics, oe_kernel
 from flightid.identify.derivid import (
     CORRELATION_MAX,
     CR_MAX_PERCENT,
@@ -81,6 +87,13 @@ RELAX_TOL: float = 1e-3
 """Relaxation ends when J changes by less than this (relative)."""
 MAX_RELAX: int = 6
 MAX_NFEV: int = 400
+LM_TOL: float = 1e-8
+"""Relative cost and step tolerance of each Levenberg-Marquardt pass (T8 asks for 1e-4 in the
+cost; the parameters then agree with a 1e-10 run to about 1e-6 of their bounds)."""
+JAC_STEP: float = 1.5e-8
+"""Forward-difference step of the optimizer's Jacobian (the square root of the machine
+epsilon, as MINPACK's), relative to a scaled parameter (the parameters are scaled by their
+start values, so about 1)."""
 UNSTABLE_GROWTH: float = 2.0
 """``stabilize="auto"`` uses the filter form when a root has ``Re(lam) T`` above this (the
 unstable mode grows e^2 = 7.4 times over the record)."""
@@ -105,6 +118,101 @@ def _lstsq(A: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64
     return np.linalg.solve(G, An.T @ b) / d
 
 
+def _lstsq_many(A: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+    """:func:`_lstsq` of a batch: ``A`` (nb, r, c), ``b`` (nb, r) -> (nb, c)."""
+    d = np.sqrt(np.einsum("bij,bij->bj", A, A))
+    d = np.where(d > 0, d, 1.0)
+    An = A / d[:, None, :]
+    G = np.matmul(np.swapaxes(An, 1, 2), An)
+    G[:, np.arange(G.shape[1]), np.arange(G.shape[1])] += 1e-10
+    rhs = np.einsum("bij,bi->bj", An, b)
+    return np.linalg.solve(G, rhs[..., None])[..., 0] / d
+
+
+Stack = dict[str, NDArray[np.float64]]
+"""The matrices of a batch of models (``M F G H0 H1 input_delay_s output_pade_s``), each with a
+first batch axis."""
+
+
+def _resolvent_products(S: Stack, w: NDArray[np.float64], rhs: NDArray[np.float64]
+                        ) -> NDArray[np.complex128]:
+    """``(H0 + jw H1) (jw M - F)^-1 rhs`` for a stack (nb, K, p, c), by the eigenvectors of
+    ``A = M^-1 F``: ``(sM - F)^-1 = V diag(1/(s - lam)) V^-1 M^-1``, so the K frequencies
+    cost one eigendecomposition per model and products instead of K complex solves (6x
+    faster). A nearly defective ``A`` (eigenvector condition > 1e8) takes the solves."""
+    s = 1j * w[None, :, None, None]
+    Hs = S["H0"][:, None] + s * S["H1"][:, None]                         # (nb, K, p, n)
+    A = np.linalg.solve(S["M"], S["F"])
+    lam, V = np.linalg.eig(A)
+    if np.all(np.isfinite(lam)) and np.max(np.linalg.cond(V)) < 1e8:
+        Q = np.linalg.solve(V, np.linalg.solve(S["M"], rhs + 0j))        # (nb, n, c)
+        HV = Hs @ V[:, None]                                             # (nb, K, p, n)
+        R = 1.0 / (1j * w[None, :, None] - lam[:, None, :])              # (nb, K, n)
+        return HV @ (R[..., None] * Q[:, None])
+    Msk = s * S["M"][:, None] - S["F"][:, None]
+    X = np.linalg.solve(Msk, np.broadcast_to(rhs[:, None] + 0j, (*Msk.shape[:2], *rhs.shape[1:])))
+    return Hs @ X
+
+
+def _solve_normal(G: NDArray[np.float64], rhs: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Normal equations ``G beta = rhs`` of a batch ((nb, c, c), (nb, c, 1)), column-normalized
+    with the tiny ridge of :func:`_lstsq`."""
+    d = np.sqrt(np.clip(np.einsum("bii->bi", G), 0.0, None))
+    d = np.where(d > 0, d, 1.0)
+    Gn = G / (d[:, :, None] * d[:, None, :])
+    Gn[:, np.arange(G.shape[1]), np.arange(G.shape[1])] += 1e-10
+    return np.linalg.solve(Gn, rhs / d[:, :, None]) / d[:, :, None]
+
+
+def _stack(models: Sequence[StateSpaceModel]) -> Stack:
+    """The matrices of ``models`` stacked along a first batch axis."""
+    return {k: np.stack([getattr(m, k) for m in models]) for k in
+            ("M", "F", "G", "H0", "H1", "input_delay_s", "output_pade_s")}
+
+
+def _expm_many(A: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``expm`` of a stack (nb, n, n) by scaling and squaring with a degree-12 Taylor
+    polynomial (relative error below 1e-13 after scaling to norm <= 1/2); vectorized over the
+    batch, where scipy's stacked expm loops in Python (5 ms per matrix)."""
+    norm = float(np.max(np.sum(np.abs(A), axis=-1))) if A.size else 0.0
+    sq = max(0, int(math.ceil(math.log2(norm / 0.5)))) if norm > 0.5 else 0
+    X = A / 2.0**sq
+    E = np.broadcast_to(np.eye(A.shape[-1]), A.shape).copy()
+    term = E.copy()
+    for k in range(1, 13):
+        term = term @ X / k
+        E = E + term
+    for _ in range(sq):
+        E = E @ E
+    return E
+
+
+def _augmented_many(S: Stack) -> tuple[NDArray[np.float64], ...]:
+    """:meth:`StateSpaceModel.augmented_abcd` of a stack (the Pade-delayed outputs must be the
+    same in the whole batch)."""
+    A = cast(NDArray[np.float64], np.linalg.solve(S["M"], S["F"]))
+    B = cast(NDArray[np.float64], np.linalg.solve(S["M"], S["G"]))
+    C: NDArray[np.float64] = S["H0"] + S["H1"] @ A
+    D: NDArray[np.float64] = S["H1"] @ B
+    tau = S["output_pade_s"]
+    k = np.flatnonzero(tau[0] > 0)
+    if k.size == 0:
+        return A, B, C, D
+    a = 2.0 / tau[:, k]                                                # (nb, nk)
+    nb, n, nk = A.shape[0], A.shape[1], k.size
+    Aa = np.zeros((nb, n + nk, n + nk))
+    Aa[:, :n, :n] = A
+    Aa[:, n:, :n] = a[:, :, None] * C[:, k]
+    Aa[:, n:, n:] = -a[:, :, None] * np.eye(nk)
+    Ba = np.concatenate([B, a[:, :, None] * D[:, k]], axis=1)
+    Ca = np.concatenate([C, np.zeros((nb, C.shape[1], nk))], axis=2)
+    Da = D.copy()
+    Ca[:, k] = np.concatenate([-C[:, k], np.broadcast_to(2.0 * np.eye(nk), (nb, nk, nk))],
+                              axis=2)
+    Da[:, k] = -D[:, k]
+    return Aa, Ba, Ca, Da
+
+
 class _Problem:
     """Residuals of one method for all records: ``whitened(model, W)`` -> list of (N, q) real
     arrays, ``raw(model)`` -> list of (N, p) residuals for the weight update, ``s0`` the
@@ -116,6 +224,14 @@ class _Problem:
 
     def whitened(self, model: StateSpaceModel, W: Weight) -> list[NDArray[np.float64]]:
         raise NotImplementedError
+
+    def whitened_many(self, S: Stack, models: Sequence[StateSpaceModel], W: Weight
+                      ) -> list[list[NDArray[np.float64]]]:
+        """:meth:`whitened` of each model of a batch (the models of one finite-difference
+        Jacobian), given as a :data:`Stack` ``S`` and a sequence ``models`` (which may build the
+        :class:`StateSpaceModel` lazily); the problems override it with one vectorized
+        evaluation of the stack."""
+        return [self.whitened(m, W) for m in models]
 
     def weight(self, model: StateSpaceModel) -> Weight:
         """``L^-1`` with ``L L^H`` the residual covariance (time) or spectral density."""
@@ -186,7 +302,9 @@ class _FrequencyProblem(_Problem):
         return out
 
     def raw(self, model: StateSpaceModel) -> list[Weight]:
-        return [self._solve(e, phi, np.eye(len(self.outputs)))[1] for e, phi in self._parts(model)]
+        # the whitened residual with W = I is the raw one, as real and imaginary halves
+        p = len(self.outputs)
+        return [b[:, :p] + 1j * b[:, p:] for b in self.whitened(model, np.eye(p))]
 
     @staticmethod
     def _solve(e: NDArray[np.complex128], phi: NDArray[np.complex128] | None, W: Weight
@@ -207,7 +325,66 @@ class _FrequencyProblem(_Problem):
         return np.concatenate([rw.real, rw.imag], axis=1), e
 
     def whitened(self, model: StateSpaceModel, W: Weight) -> list[NDArray[np.float64]]:
-        return [self._solve(e, phi, W)[0] for e, phi in self._parts(model)]
+        return self.whitened_many(_stack([model]), [model], W)[0]
+
+    def whitened_many(self, S: Stack, models: Sequence[StateSpaceModel], W: Weight
+                      ) -> list[list[NDArray[np.float64]]]:
+        """The batch in one evaluation: the resolvent ``(jwM - F)^-1`` of every model at every
+        frequency (:func:`_resolvent_products`) and the nuisance least squares of every model
+        at once, as :meth:`_parts` and :meth:`_solve` do one by one."""
+        w = self.w
+        s = 1j * w[None, :, None, None]                                  # (1, K, 1, 1)
+        x0, x_end, bias = self.flags
+        nb, K = S["M"].shape[0], w.size
+        n, m = S["G"].shape[1:]
+        rhs = np.concatenate([S["G"], S["M"]], axis=2) if (x0 or x_end) else S["G"]
+        HX = _resolvent_products(S, w, rhs)                           # (nb, K, p, m [+ n])
+        tau_o = S["output_pade_s"][:, None, :, None]                     # (nb, 1, p, 1)
+        pade = (2.0 - s * tau_o) / (2.0 + s * tau_o)                     # (nb, K, p, 1)
+        T = HX[..., :m] * pade
+        if np.any(S["input_delay_s"]):
+            T = T * np.exp(-s * S["input_delay_s"][:, None, None, :])
+        p = len(self.outputs)
+        if x0 or x_end:
+            Nx = pade * (HX[..., m:] - S["H1"][:, None])                 # (nb, K, p, n)
+        Wc = np.asarray(W)
+        if x0 or x_end:
+            WNx = Wc @ Nx                                                # whitened once
+        WT = Wc @ T
+        per_record = []
+        for Z, U, eT, const in self.data:
+            ew = (Z @ Wc.T)[None] - np.einsum("bkpm,km->bkp", WT, U)
+            cols = []
+            if x0:
+                cols.append(WNx)
+            if x_end:
+                cols.append(-WNx * eT[None, :, None, None])
+            if bias:
+                cols.append(np.broadcast_to((const[:, None, None] * Wc[None])[None],
+                                            (nb, K, p, p)))
+            if cols:
+                pw = np.concatenate(cols, axis=3).reshape(nb, K * p, -1)  # (nb, K p, c)
+                # real parameters from complex data: the normal equations of the stacked
+                # real and imaginary parts are Re(pw^H pw) beta = Re(pw^H ew)
+                pwH = np.conj(np.swapaxes(pw, 1, 2))
+                beta = _solve_normal(np.real(pwH @ pw), np.real(pwH @ ew.reshape(nb, -1, 1)))
+                ew = ew - (pw @ beta).reshape(nb, K, p)
+            per_record.append(np.concatenate([ew.real, ew.imag], axis=2))
+        return [[r[b] for r in per_record] for b in range(nb)]
+
+
+def _foh_many(S: Stack, dt: float) -> tuple[NDArray[np.float64], ...]:
+    """:func:`_foh` of a stack of models of one augmented size, by the matrix exponential of
+    the block matrix (:func:`_expm_many`: no eigenvectors, so defective matrices are no special
+    case). Returns (Ad, Bd, C, Dd, G2) with a first batch axis."""
+    A, B, C, D = _augmented_many(S)
+    nb, n, m = B.shape
+    blk = np.zeros((nb, n + 2 * m, n + 2 * m))
+    blk[:, :n, :n], blk[:, :n, n:n + m] = A, B
+    blk[:, n:n + m, n + m:] = np.eye(m) / dt
+    E = _expm_many(blk * dt)
+    Ad, G1, G2 = E[:, :n, :n], E[:, :n, n:n + m], E[:, :n, n + m:]
+    return Ad, Ad @ G2 + G1 - G2, C, C @ G2 + D, G2
 
 
 def _foh(model: StateSpaceModel, dt: float) -> tuple[NDArray[np.float64], ...]:
@@ -342,10 +519,37 @@ class _TimeProblem(_Problem):
         return ew - pw @ beta, e - phi @ beta
 
     def raw(self, model: StateSpaceModel) -> list[Weight]:
-        return [self._solve(e, phi, np.eye(len(self.outputs)))[1] for e, phi in self._parts(model)]
+        if self.stabilize or np.any(model.input_delay_s > 0):
+            return [self._solve(e, phi, np.eye(len(self.outputs)))[1]
+                    for e, phi in self._parts(model)]
+        return list(self.whitened(model, np.eye(len(self.outputs))))
 
     def whitened(self, model: StateSpaceModel, W: Weight) -> list[NDArray[np.float64]]:
-        return [self._solve(e, phi, W)[0] for e, phi in self._parts(model)]
+        if self.stabilize or np.any(model.input_delay_s > 0):
+            return [self._solve(e, phi, W)[0] for e, phi in self._parts(model)]
+        return self.whitened_many(_stack([model]), [model], W)[0]
+
+    def whitened_many(self, S: Stack, models: Sequence[StateSpaceModel], W: Weight
+                      ) -> list[list[NDArray[np.float64]]]:
+        """The batch in one compiled simulation (:func:`flightid.identify.oe_kernel.
+        simulate_batch`) and one batched least squares of the initial states and biases. The
+        filter-error form, input delays and batches of mixed augmented size (a Pade delay at
+        zero) go one by one."""
+        pade_on = S["output_pade_s"] > 0
+        if (self.stabilize or np.any(S["input_delay_s"] > 0)
+                or np.any(pade_on != pade_on[:1])):
+            return [[self._solve(e, phi, W)[0] for e, phi in self._parts(m)] for m in models]
+        x0, bias = self.flags
+        nb, ns = S["M"].shape[0], self.n_states
+        Wr = np.real(np.asarray(W))
+        per_record = []
+        for _, U, Z, dt in self.data:
+            Ad, Bd, C, Dd, G2 = _foh_many(S, dt)
+            z0 = -(G2 @ U[0]) if U.shape[1] else np.zeros(Ad.shape[:2])
+            per_record.append(oe_kernel.projected_residuals(
+                Ad, Bd, C, Dd, np.ascontiguousarray(U), np.ascontiguousarray(z0),
+                np.ascontiguousarray(Z @ Wr.T), np.ascontiguousarray(Wr), ns if x0 else 0, bias))
+        return [[r[b] for r in per_record] for b in range(nb)]
 
     def weight(self, model: StateSpaceModel) -> Weight:
         W = super().weight(model)
@@ -375,9 +579,67 @@ class _Space:
     def model(self, theta: NDArray[np.float64]) -> StateSpaceModel:
         return self.structure.build_vector(_physical(self.structure, self.c + self.P @ theta))
 
+    def stack(self, thetas: NDArray[np.float64]) -> Stack:
+        """The matrices of the models of ``thetas`` (nb, nf) as :meth:`model` builds them, from
+        the structure's affine layout in one product (no per-model objects or checks)."""
+        shapes, offsets, base, E = self.structure._layout
+        full = self.c[None] + thetas @ self.P.T
+        k = [i for i, n in enumerate(self.structure.parameter_names) if n.startswith("tau_")]
+        full[:, k] = np.abs(full[:, k])
+        v = base[None] + full @ E.T
+        nb = thetas.shape[0]
+        mats = [v[:, offsets[i]:offsets[i + 1]].reshape(nb, *shapes[i]) for i in range(len(shapes))]
+        return dict(zip(("M", "F", "G", "H0", "H1", "input_delay_s", "output_pade_s"),
+                        (*mats[:5], mats[5][:, 0, :], mats[6][:, :, 0])))
+
+
     @property
     def theta0(self) -> NDArray[np.float64]:
         return np.array([self.ps.values[k] for k in self.ps.free], dtype=float)
+
+
+class _Lazy(Sequence[StateSpaceModel]):
+    """The models of ``thetas``, built when the per-model fallback asks for them."""
+
+    def __init__(self, space: _Space, thetas: Sequence[NDArray[np.float64]]) -> None:
+        self.space, self.thetas = space, thetas
+
+    def __len__(self) -> int:
+        return len(self.thetas)
+
+    def __getitem__(self, i):  # type: ignore[no-untyped-def]
+        if isinstance(i, slice):
+            return [self.space.model(t) for t in self.thetas[i]]
+        return self.space.model(self.thetas[i])
+
+
+def _central(problem: _Problem, space: _Space, plus: NDArray[np.float64],
+             minus: NDArray[np.float64], W: Weight, n_res: int) -> NDArray[np.float64]:
+    """(n_res, nf) differences ``r(plus_j) - r(minus_j)`` of the flat whitened residuals, the
+    rows of ``plus`` and ``minus`` being the perturbed parameter vectors (physical units)."""
+    R = _residual_columns(problem, space, [*plus, *minus], W, n_res)
+    return R[:, :len(plus)] - R[:, len(plus):]
+
+
+def _residual_columns(problem: _Problem, space: _Space, thetas: Sequence[NDArray[np.float64]],
+                      W: Weight, n_res: int) -> NDArray[np.float64]:
+    """(n_res, len(thetas)) flat whitened residuals of the parameter vectors ``thetas``
+    (physical units) in one batched evaluation; a model that cannot be evaluated gives the
+    1e6 residual of the cost function."""
+
+    def flat(blocks: Sequence[NDArray[np.float64]]) -> NDArray[np.float64]:
+        return np.concatenate([b.ravel() for b in blocks])
+    try:
+        rows = [flat(b) for b in problem.whitened_many(space.stack(np.array(thetas)),
+                                                       _Lazy(space, thetas), W)]
+    except (np.linalg.LinAlgError, FlightIdError, ValueError):
+        rows = []
+        for t in thetas:
+            try:
+                rows.append(flat(problem.whitened(space.model(t), W)))
+            except (np.linalg.LinAlgError, FlightIdError, ValueError):
+                rows.append(np.full(n_res, 1e6))
+    return np.stack(rows, axis=1)
 
 
 def _minimise(problem: _Problem, space: _Space, theta: NDArray[np.float64]
@@ -395,9 +657,20 @@ def _minimise(problem: _Problem, space: _Space, theta: NDArray[np.float64]
                         space.model(x * space.scale), W)])
                 except (np.linalg.LinAlgError, FlightIdError, ValueError):
                     return np.full(n_res, 1e6)
-            sol = scipy.optimize.least_squares(res, theta / space.scale, method="lm",
-                                               max_nfev=MAX_NFEV * theta.size, xtol=1e-10,
-                                               ftol=1e-10)
+
+            def jac(x: NDArray[np.float64], W: Weight = W, n_res: int = n_res
+                    ) -> NDArray[np.float64]:
+                # forward differences, the base and all perturbed models in one batched
+                # evaluation (the cost of output error is its sensitivities: one batch instead
+                # of n runs); the bounds use central differences (_result)
+                h = JAC_STEP * np.maximum(np.abs(x), 1.0)
+                R = _residual_columns(problem, space, [x * space.scale,
+                                                       *((x + np.diag(h)) * space.scale)],
+                                      W, n_res)
+                return (R[:, 1:] - R[:, :1]) / h
+            sol = scipy.optimize.least_squares(res, theta / space.scale, jac=jac, method="lm",
+                                               max_nfev=MAX_NFEV * theta.size, xtol=LM_TOL,
+                                               ftol=LM_TOL)
             theta, message = sol.x * space.scale, str(sol.message)
         W = problem.weight(space.model(theta))
         J = problem.cost(problem.whitened(space.model(theta), W))
@@ -440,16 +713,14 @@ def _result(problem: _Problem, space: _Space, theta: NDArray[np.float64], W: Wei
     model = space.model(theta)
     blocks_r = problem.whitened(model, W)
     nf = theta.size
-    sens = [np.zeros((*b.shape, nf)) for b in blocks_r]
-    for j in range(nf):
-        h = 1e-5 * max(abs(theta[j]), space.scale[j])
-        tp, tm = theta.copy(), theta.copy()
-        tp[j] += h
-        tm[j] -= h
-        rp = problem.whitened(space.model(tp), W)
-        rm = problem.whitened(space.model(tm), W)
-        for s, a, b in zip(sens, rp, rm):
-            s[..., j] = (a - b) / (2 * h)
+    h = 1e-5 * np.maximum(np.abs(theta), space.scale)
+    n_flat = sum(b.size for b in blocks_r)
+    D = _central(problem, space, theta + np.diag(h), theta - np.diag(h), W, n_flat) / (2 * h) \
+        if nf else np.zeros((n_flat, 0))
+    sens, at = [], 0
+    for b in blocks_r:
+        sens.append(D[at:at + b.size].reshape(*b.shape, nf))
+        at += b.size
     blocks = list(zip(blocks_r, sens))
     n_res = sum(b.size for b in blocks_r)
     if nf:
