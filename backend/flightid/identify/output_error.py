@@ -55,7 +55,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, cast
 
 import numpy as np
@@ -895,19 +895,59 @@ def start_from(result: PointModelResult) -> ParameterSet:
     return ParameterSet(ps.names, {**ps.values, **result.values}, ps.status, ps.constraints)
 
 
+def equation_error_start(structure: ModelStructure, records: Sequence[TransientRecord],
+                         state_records: Sequence[TransientRecord], ps: ParameterSet
+                         ) -> tuple[ParameterSet, dict[str, Any]]:
+    """The start of T3: T2 (:func:`flightid.identify.equation_error.equation_error`) on
+    ``state_records`` (the same maneuvers with the states' channels) when its estimates give a
+    lower T3 cost on ``records`` than ``ps``'s start values (equation error is biased by noisy
+    regressors, so it is checked, not trusted); else ``ps``. Returns (start, a note for the
+    diagnostics)."""
+    from flightid.identify.equation_error import equation_error
+
+    try:
+        ee = equation_error(structure, state_records, ps)
+        problem = _FrequencyProblem(structure, records, frequency_grid(records, structure.inputs),
+                                    False, True, True)
+        a, b = _Space.of(structure, ps), _Space.of(structure, ee.parameter_set)
+        W = problem.weight(a.model(a.theta0))
+        j_prior = problem.cost(problem.whitened(a.model(a.theta0), W))
+        j_ee = problem.cost(problem.whitened(b.model(b.theta0), W))
+    except (FlightIdError, np.linalg.LinAlgError, ValueError) as err:
+        return ps, {"used": False, "reason": str(err)}
+    note = {"used": bool(j_ee < j_prior), "j_start": j_prior, "j_equation_error": j_ee,
+            "values": {k: ee.values[k] for k in ee.estimated},
+            "cr": dict(ee.cr)}
+    return (ee.parameter_set if j_ee < j_prior else ps), note
+
+
 def transient_fit(structure: ModelStructure, records: Sequence[TransientRecord],
                   parameters: ParameterSet | None = None, *,
                   start: Mapping[str, float] | None = None,
                   config: Mapping[str, Any] | None = None,
                   validation: Sequence[TransientRecord] = (),
-                  time_domain: bool = True) -> tuple[PointModelResult, PointModelResult | None]:
-    """The transient path of T8: T3, then (``time_domain``) T4 started from T3's estimates.
-    Returns (T3 result, T4 result or None)."""
+                  time_domain: bool = True,
+                  state_records: Sequence[TransientRecord] = ()
+                  ) -> tuple[PointModelResult, PointModelResult | None]:
+    """The transient path of T8: (with ``state_records``, the fit records with the states'
+    channels) T2 for start values (:func:`equation_error_start`), T3, then (``time_domain``)
+    T4 started from T3's estimates. Returns (T3 result, T4 result or None); the T2 note is in
+    both results' ``diagnostics["equation_error_start"]``."""
+    note: dict[str, Any] | None = None
+    if state_records:
+        ps0 = _parameters(structure, parameters, start, config)
+        parameters, note = equation_error_start(structure, records, state_records, ps0)
+        start = config = None
     r3 = fourier_output_error(structure, records, parameters, start=start, config=config,
                               validation=validation)
+    if note is not None:
+        r3 = replace(r3, diagnostics={**r3.diagnostics, "equation_error_start": note})
     if not time_domain:
         return r3, None
-    return r3, output_error(structure, records, start_from(r3), validation=validation)
+    r4 = output_error(structure, records, start_from(r3), validation=validation)
+    if note is not None:
+        r4 = replace(r4, diagnostics={**r4.diagnostics, "equation_error_start": note})
+    return r3, r4
 
 
 def cost_at(result: PointModelResult, records: Sequence[TransientRecord],
@@ -932,4 +972,5 @@ def cost_at(result: PointModelResult, records: Sequence[TransientRecord],
             problem.cost(problem.whitened(other, W)))
 
 
-__all__ = ["cost_at", "fourier_output_error", "output_error", "start_from", "transient_fit"]
+__all__ = ["cost_at", "equation_error_start", "fourier_output_error", "output_error", "start_from",
+           "transient_fit"]

@@ -22,6 +22,7 @@ from flightid.checks.corrections import SensorCorrections
 from flightid.errors import FlightIdError
 from flightid.identify.defaults import default_parameters
 from flightid.identify.derivid import PointModelResult
+from flightid.identify.equation_error import STATE_CHANNELS
 from flightid.identify.fourier import transient_record
 from flightid.identify.method import MethodChoice, choose_method
 from flightid.identify.output_error import output_error, transient_fit
@@ -92,10 +93,15 @@ def fit_transient_axis(run: Run, test_point: str, axis: str, loading_name: str,
                             maneuver=run.entries[n].maneuver) for n, r in zip(names, recs)]
     held = trs[-1:] if len(trs) >= HOLD_OUT_MIN_RECORDS else []
     fit = trs[:len(trs) - len(held)]
+    # the same fit records with the states' channels, for T2 start values (docs/method.md §T2)
+    state_ch = [STATE_CHANNELS[x][0] for x in structure.states]
+    states = [transient_record(n, r.time_s, r.channels, inputs, state_ch)
+              for n, r in zip(names[:len(fit)], recs) if all(c in r.channels for c in state_ch)]
     if choice.method == "output_error":
         result = output_error(structure, fit, d.parameters, validation=held)
     else:
-        r3, r4 = transient_fit(structure, fit, d.parameters, validation=held)
+        r3, r4 = transient_fit(structure, fit, d.parameters, validation=held,
+                               state_records=states if len(states) == len(fit) else ())
         result = r4 if r4 is not None else r3
     pm = model_dict(run, test_point, axis, loading_name, trim, result, d.config,
                     SensorCorrections(), records=[r.name for r in fit])
