@@ -6,8 +6,9 @@ errors a data-compatibility check would find (channel skews, the vane scale fact
 corrected at their true values here, as the sweep path's ``SensorCorrections`` does with
 estimated ones; the speed derivatives Xu, Zu, Mu and the thrust derivatives are fixed at truth
 (the LSS / engine-data values a manifest gives), all other Eq. 7/8 derivatives and the vane's
-Pade delay are free except Xq, Zq, Xde, Xdf and Yp, Yr, Yda, Ydh (eliminated, as the sweep
-path's structure determination does at TP3).
+Pade delay are free except Xq, Zq, Xde, Xdf (eliminated, as the sweep path's structure
+determination does at TP3) and Yp, Yda (0 in the truth; ``AXIS_SETUP`` says why Yr and Ydh stay
+free).
 
 Graded derivatives: those of ``tests/integration/test_identification_campaign.py``, with the
 sweep test's grading (10 % and 3 bounds; here corrected bounds). The issue's goal of 5 % and 2
@@ -100,14 +101,16 @@ def test_result_has_the_sweep_path_shape_and_diagnostics(fits, axis: str) -> Non
         assert r.modes and not any(m.name[-1].isdigit() for m in r.modes)
 
 
-def test_cost_at_optimum_not_above_truth_from_five_starts(flight, fits) -> None:
-    """T3 from five perturbed starts (+-30 % of every free parameter) and T4 from T3: J at the
-    estimate never above J at the truth parameters on the same data and weighting."""
-    axis = "longitudinal"
+@pytest.mark.parametrize("axis", list(AXIS_SETUP))
+def test_cost_at_optimum_not_above_truth_from_five_starts(flight, fits, axis: str) -> None:
+    """T3 and T4 each from five perturbed starts (+-30 % of every free parameter): J at the
+    estimate never above J at the truth parameters on the same data and weighting, and one
+    minimum from every start (J within 1e-3)."""
     structure, ps = identification_setup(flight, axis)
-    recs, _, r4 = fits[axis]
-    truth = {**flight.truth[axis], "tau_alpha": flight.truth["trim"].get("tau_alpha", 0.045)}
-    costs = []
+    recs = fits[axis][0]
+    tau = AXIS_SETUP[axis]["tau"]
+    truth = {**flight.truth[axis], tau: flight.truth["trim"].get(tau, 0.045)}
+    costs: dict[str, list[float]] = {"T3": [], "T4": []}
     for k in range(5):
         rng = np.random.default_rng(100 + k)
         start = {n: ps.values[n] * (1 + 0.3 * rng.uniform(-1, 1)) for n in ps.free}
@@ -115,10 +118,15 @@ def test_cost_at_optimum_not_above_truth_from_five_starts(flight, fits) -> None:
                              {"fixed": {n: ps.values[n] for n in ps.names
                                         if ps.status[n] == "fixed"},
                               "eliminated": list(AXIS_SETUP[axis]["eliminated"])})
-        r = fourier_output_error(structure, recs, ps_k.with_status("tau_alpha", "free"))
+        ps_k = ps_k.with_status(tau, "free")
+        for tag, fit in (("T3", fourier_output_error), ("T4", output_error)):
+            r = fit(structure, recs, ps_k)
+            j_hat, j_truth = cost_at(r, recs, truth)
+            costs[tag].append(j_hat)
+            assert j_hat <= j_truth * (1 + 1e-6), (axis, tag, k, j_hat, j_truth)
+    for tag, c in costs.items():
+        assert max(c) - min(c) <= 1e-3 * min(c), (tag, c)  # one minimum from every start
+    _, r3, r4 = fits[axis]
+    for r in (r3, r4):
         j_hat, j_truth = cost_at(r, recs, truth)
-        costs.append(j_hat)
-        assert j_hat <= j_truth * (1 + 1e-6), (k, j_hat, j_truth)
-    assert max(costs) - min(costs) <= 1e-3 * min(costs), costs  # one minimum from every start
-    j_hat, j_truth = cost_at(r4, recs, truth)
-    assert j_hat <= j_truth * (1 + 1e-6), (j_hat, j_truth)
+        assert j_hat <= j_truth * (1 + 1e-6), (r.method, j_hat, j_truth)
