@@ -26,6 +26,11 @@ def _register_simulate_campaign(sub: argparse._SubParsersAction) -> None:
                    "both loadings, one sweep per input each (instead of TP1-TP5 and TP3L), up to 400")
     p.add_argument("--format", choices=("csv", "hdf5"), default="csv", dest="fmt",
                    help="records as one CSV file each (default) or one HDF5 file")
+    p.add_argument("--maneuvers", choices=("sweeps", "transient"), default="sweeps",
+                   help="sweeps: the campaign above (default); transient: at every test point "
+                   "20 s 3-2-1-1s and 12 s doublets in pitch, roll and yaw and the flaperon and "
+                   "differential-tail injection 3-2-1-1s, in closed loop, for the transient path "
+                   "(docs/method.md §T1-T8)")
     p.set_defaults(handler=cmd_simulate_campaign)
 
 
@@ -38,9 +43,21 @@ def cmd_simulate_campaign(args: argparse.Namespace) -> int:
     if args.seed < 0:
         raise FlightIdError("bad_argument", f"seed must be >= 0, got {args.seed}", field="seed")
     t0 = time.perf_counter()
-    s = generate_campaign(args.out_dir, seed=args.seed, quick=args.quick, fmt=args.fmt, points=args.points)
+    if args.maneuvers == "transient":
+        from flightid.flightsim.transient import generate_transient_campaign
+
+        if args.points is not None:
+            raise FlightIdError("bad_argument", "--points is for the sweep campaign",
+                                field="points")
+        s = generate_transient_campaign(args.out_dir, seed=args.seed, quick=args.quick,
+                                        fmt=args.fmt)
+    else:
+        s = generate_campaign(args.out_dir, seed=args.seed, quick=args.quick, fmt=args.fmt,
+                              points=args.points)
     total = time.perf_counter() - t0
     kind = f"{args.points}-point grid" if args.points is not None else "quick" if args.quick else "full"
+    if args.maneuvers == "transient":
+        kind += " transient"
     print(f"{kind} campaign, seed {args.seed}: {s.n_records} records, test points "
           f"{', '.join(s.test_points)}")
     print(f"  manifest {s.manifest_path}")

@@ -12,7 +12,7 @@ injections by ``SWEEP_LIMITS``); every record starts and ends at trim and is its
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
@@ -127,12 +127,16 @@ AXIS_SETUP: dict[str, dict[str, Any]] = {
                     fit=(("3211", "dlat"), ("3211", "dped"), ("3211", "dh_inj"),
                          ("doublet", "dlat")),
                     validation=(("doublet", "dped"),),
-                    eliminated=("Yp", "Yr", "Yda", "Ydh"), tau="tau_beta", fixed_at_truth=()),
+                    eliminated=("Yp", "Yda"), tau="tau_beta", fixed_at_truth=()),
 }
 """The identification set-up of the transient studies (tests and ``bench/bench_transient.py``):
 records fitted and held out, Eq. 7/8 inputs and outputs, parameters eliminated (as the sweep
 path's structure determination ends at TP3), the vane delay free, and the parameters fixed at
-their truth (speed derivatives from LSS, thrust derivatives from engine data in a manifest)."""
+their truth (speed derivatives from LSS, thrust derivatives from engine data in a manifest).
+Lateral: only Yp and Yda are eliminated (both 0 in the truth); Yr (1.07 ft/s per rad/s at TP3)
+and Ydh (-0.043, 14 % of Ydr) are not, since with them eliminated the truth parameters fit the
+records better than the estimate (J 1527.2 against 1530.0 at TP3, seed 0, calm): the
+elimination, not the optimizer, kept the fit from the truth's cost."""
 
 
 def corrected_records(flight: TransientFlight, axis: str, which: Any,
@@ -177,3 +181,109 @@ def identification_setup(flight: TransientFlight, axis: str) -> tuple[Any, Any]:
         "fixed": {k: truth[k] for k in spec["fixed_at_truth"]},
         "eliminated": list(spec["eliminated"])})
     return structure, ps.with_status(spec["tau"], "free")
+
+
+# --------------------------------------------------------------------------- campaign
+CAMPAIGN_DURATION_S: dict[str, float] = {"3211": 20.0, "doublet": 12.0}
+"""Record lengths of the transient campaign: 20 s 3-2-1-1s and 12 s doublets (the 8-20 s of
+real transient tests; a doublet has settled well within 12 s at every test point)."""
+
+
+def _plan_point(test_point: str, seed: int, index0: int, sensors: SensorSpec,
+                turbulence: str | None, fcs: FcsConfig, specs: tuple[TransientSpec, ...],
+                durations_s: dict[str, float], schedule: Any
+                ) -> tuple[list[SimCase], list[Any], dict[str, Any]]:
+    """Cases, planned records and the truth condition of one test point of the transient
+    campaign; record ``index0 + k`` draws from the streams of ``(seed, index0 + k)``."""
+    points = {tp: (kias, loading) for tp, kias, loading in cp.TEST_POINTS}
+    kias, loading = points[test_point]
+    af = Airframe(cp.LOADINGS[loading])
+    trim = af.trim(cp.ALT_FT, kias)
+    lin = af.linearize(trim)
+    gains = schedule.at(trim.qbar_psf)
+    cl = closed_loop(lin.longitudinal, lin.lateral, gains, fcs, sensors.alpha_scale)
+    turb = None if turbulence is None else mil8785c_spec(cp.ALT_FT, turbulence,
+                                                         F16_GEOMETRY.span_ft)
+    cond = cp.Condition(test_point, cp.ALT_FT, kias, loading, "identification")
+    cases, plan = [], []
+    for k, spec in enumerate(specs):
+        index = index0 + k
+        _, rng_off = cp._seed_streams(seed, index)
+        duration = durations_s[spec.maneuver]
+        t = mv.frame_time(duration)
+        pattern = (1, 1) if spec.maneuver == "doublet" else (3, 2, 1, 1)
+        w = np.geomspace(0.3, 2.0 * np.pi / spec.unit_s, 30)
+        amp = cp._amplitude(cl, spec.excited_input, TRANSIENT_LIMITS[spec.excited_input], w,
+                            np.ones_like(w))
+        ins = mv.zero_inputs(t.size)
+        for name, sigma in cp.OFF_AXIS_SIGMA.items():
+            if name != spec.excited_input:
+                ins[name] = mv.off_axis(t.size, sigma, rng_off)
+        ins[spec.excited_input] = mv.multistep(duration, amp, spec.unit_s, pattern)
+        name = f"{test_point.lower()}_{spec.maneuver}_{spec.excited_input}"
+        m = mv.Maneuver(name, spec.maneuver, spec.axis, spec.excited_input, t, ins,
+                        extra={"amplitude": amp, "unit_s": spec.unit_s})
+        cases.append(SimCase(name, af, trim, gains, m, turb, (seed, index)))
+        plan.append(cp.PlannedRecord(name, cond, spec.maneuver, spec.axis, spec.excited_input))
+    truth = {"id": test_point, "role": "identification", "alt_ft": cp.ALT_FT, "kias": kias,
+             "loading": loading, **lin.to_dict(), "gains": gains.as_dict(),
+             "closed_loop_eigenvalues": [[float(z.real), float(z.imag)]
+                                         for z in np.sort_complex(np.asarray(cl.eigenvalues(), dtype=complex))]}
+    return cases, plan, truth
+
+
+def generate_transient_campaign(out_dir: Any, *, seed: int = 0, quick: bool = False,
+                                fmt: str = "csv", turbulence: str | None = "light",
+                                sensors: SensorSpec = SensorSpec(), fcs: FcsConfig = FcsConfig()
+                                ) -> cp.CampaignSummary:
+    """The transient campaign: at every test point of ``campaign.TEST_POINTS`` (TP1, TP3,
+    TP3L when ``quick``) the records of :data:`TRANSIENT_SET` (3-2-1-1s of 20 s and doublets of
+    12 s in pitch, roll and yaw, the flaperon and differential-tail injection 3-2-1-1s), flown
+    in closed loop with the campaign's sensors and turbulence, written as
+    :func:`flightid.flightsim.campaign.generate_campaign` writes the sweep campaign
+    (campaign.toml, records, truth.json with the Eq. 7/8 derivatives of every test point);
+    deterministic for ``seed``."""
+    import time
+
+    from flightid.jsonutil import jsonable
+
+    if fmt not in ("csv", "hdf5"):
+        raise FlightIdError("bad_format", f"format {fmt!r} is not csv or hdf5", field="format")
+    out = cp._output_dir(out_dir)
+    timings: dict[str, float] = {}
+    t0 = time.perf_counter()
+    points = [tp for tp, _, _ in cp.TEST_POINTS if not quick or tp in ("TP1", "TP3", "TP3L")]
+    cases: list[SimCase] = []
+    plan: list[Any] = []
+    conditions: dict[str, Any] = {}
+    schedule = cp._schedule(Airframe(cp.LOADINGS["heavy"]), fcs)  # one schedule for all points
+    for tp in points:
+        c, p, truth_tp = _plan_point(tp, seed, len(cases), sensors, turbulence, fcs,
+                                     TRANSIENT_SET, CAMPAIGN_DURATION_S, schedule)
+        cases += c
+        plan += p
+        conditions[tp] = truth_tp
+    timings["design"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    results = simulate_batch(cases, fcs, sensors)
+    timings["simulate"] = time.perf_counter() - t0
+    turb = None if turbulence is None else mil8785c_spec(cp.ALT_FT, turbulence,
+                                                         F16_GEOMETRY.span_ft)
+    truth = {
+        "seed": seed, "quick": quick, "maneuvers": "transient", "alt_ft": cp.ALT_FT,
+        "sensors": {**sensors.to_dict(), "tau_alpha_s": fcs.tau_alpha_s,
+                    "tau_beta_s": fcs.tau_beta_s},
+        "turbulence": None if turb is None else asdict(turb),
+        "conditions": conditions,
+        "records": {r.name: {"condition": r.condition.id, "maneuver": r.maneuver,
+                             "axis": r.axis, "excited_input": r.excited_input,
+                             "duration_s": float(case.maneuver.time_s[-1]),
+                             **jsonable(case.maneuver.extra)}
+                    for r, case in zip(plan, cases)},
+    }
+    t0 = time.perf_counter()
+    manifest, truth_path, files = cp.write_outputs(out, results, plan, cases, truth, seed, fmt)
+    timings["write"] = time.perf_counter() - t0
+    return cp.CampaignSummary(out, manifest, truth_path, tuple(files),
+                              tuple(r.name for r in results), tuple(points), len(results),
+                              timings)
