@@ -130,3 +130,77 @@ def test_cost_at_optimum_not_above_truth_from_five_starts(flight, fits, axis: st
     for r in (r3, r4):
         j_hat, j_truth = cost_at(r, recs, truth)
         assert j_hat <= j_truth * (1 + 1e-6), (r.method, j_hat, j_truth)
+
+
+# --- every test point the sweep tests grade, at the issue's goal (slow) -------------------------
+POINTS = ("TP1", "TP2", "TP3", "TP4", "TP5", "TP3L")
+GOAL_MISSES: dict[tuple[str, str, str], tuple[str, ...]] = {
+    ("TP1", "longitudinal", "fourier_output_error"): ("Mq",),
+    ("TP1", "longitudinal", "output_error"): ("Mq", "Mde"),
+    ("TP2", "longitudinal", "fourier_output_error"): ("Zde", "Mdf"),
+    ("TP2", "longitudinal", "output_error"): ("Mq", "Zde"),
+    ("TP3", "longitudinal", "fourier_output_error"): ("Zde", "Mdf"),
+    ("TP3", "longitudinal", "output_error"): ("Zde",),
+    ("TP3", "lateral", "fourier_output_error"): ("Nr",),
+    ("TP3", "lateral", "output_error"): ("Nr", "Nda", "Ldr"),
+    ("TP4", "longitudinal", "fourier_output_error"): ("Zde",),
+    ("TP4", "longitudinal", "output_error"): ("Zw", "Zde"),
+    ("TP4", "lateral", "fourier_output_error"): ("Nv", "Nr", "Ndr"),
+    ("TP4", "lateral", "output_error"): ("Nv", "Nr", "Nda", "Ldr", "Ndr"),
+    ("TP5", "longitudinal", "fourier_output_error"): ("Zde", "Mde"),
+    ("TP5", "longitudinal", "output_error"): ("Zw", "Zde", "Mdf"),
+    ("TP5", "lateral", "fourier_output_error"): ("Nv", "Nr"),
+    ("TP5", "lateral", "output_error"): ("Nv", "Nr", "Ndr"),
+    ("TP3L", "longitudinal", "fourier_output_error"): ("Zde", "Mde"),
+    ("TP3L", "longitudinal", "output_error"): ("Zde",),
+    ("TP3L", "lateral", "fourier_output_error"): ("Nr", "Ldr"),
+    ("TP3L", "lateral", "output_error"): ("Nr", "Nda", "Ldr"),
+}
+"""The derivatives outside 5 % and 2 corrected bounds at seed 0 in calm air (measured; the test
+fails when this list is no longer exact, in either direction). Why, as far as measured:
+
+* Zde, growing with airspeed (T3 +1.4 % at TP1 to +9.9 % at TP5; T4 to +25 %): the same
+  records without any sensor noise still give +2.2 % at TP4, +1.3 % with the maneuver
+  amplitudes halved: a model error that shrinks with amplitude (the aerodynamic nonlinearity
+  over the maneuver), which T4 weighs more through the low frequencies; freeing the eliminated
+  Xq, Zq, Xde, Xdf does not change it.
+* Nr (+3 to +6 %, 3-6 bounds at TP3-TP5, TP3L) and the other lateral misses: not a bias of the
+  structure or the optimizer. Noise-free records give Nr within 0.4 %; seeds 1-3 at TP4 give
+  Nr within 2 % and 1.6 bounds, with misses on other derivatives instead; seed 0 misses at
+  every test point because ``fly_transients`` draws the same noise and off-axis streams at each
+  of them. The corrected bounds understate the scatter of some derivatives (Lp, Lda, Ndr:
+  scatter/bound 2-4 over the Monte Carlo of ``bench/bench_transient.py``): the bound does not
+  carry the surfaces' measurement noise (errors in the inputs), which output error ignores.
+"""
+
+
+@pytest.fixture(scope="module")
+def point_fits():
+    cache: dict[tuple[str, str], tuple] = {}
+
+    def get(tp: str, axis: str):
+        if (tp, axis) not in cache:
+            fl = fly_transients(tp, seed=0, turbulence=None)
+            for ax in AXIS_SETUP:
+                structure, ps = identification_setup(fl, ax)
+                recs = corrected_records(fl, ax, AXIS_SETUP[ax]["fit"])
+                r3 = fourier_output_error(structure, recs, ps)
+                cache[(tp, ax)] = (fl.truth[ax], r3, output_error(structure, recs, start_from(r3)))
+        return cache[(tp, axis)]
+    return get
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("method", ["fourier_output_error", "output_error"])
+@pytest.mark.parametrize("axis", list(AXIS_SETUP))
+@pytest.mark.parametrize("tp", POINTS)
+def test_goal_at_every_graded_point(point_fits, tp: str, axis: str, method: str) -> None:
+    truth, r3, r4 = point_fits(tp, axis)
+    result = r3 if method == "fourier_output_error" else r4
+    _, goal = _grade(result, truth, axis)
+    expected = GOAL_MISSES.get((tp, axis, method), ())
+    assert tuple(goal) == expected, (f"misses changed: {goal} (expected {expected}); update "
+                                     "GOAL_MISSES with the reason")
+    if expected:
+        pytest.xfail(f"{tp} {axis} {method}: {', '.join(expected)} outside 5 % / 2 corrected "
+                     "bounds (GOAL_MISSES says why)")
