@@ -71,8 +71,9 @@ def _grade(result, truth: dict, axis: str) -> tuple[list[str], list[str]]:
 
 
 @pytest.mark.parametrize("axis", ["longitudinal", pytest.param("lateral", marks=pytest.mark.xfail(
-    strict=True, reason="Nr +4.4 % but 4.4 corrected bounds off by T3 (4.5 %, 3.7 bounds by "
-    "T4) at seed 0 in calm air: a bias the structure does not explain (measured, open)"))])
+    strict=True, reason="Nr +4.3 % but 4.3 corrected bounds off by T3 (4.2 %, 3.5 bounds by "
+    "T4) at seed 0 in calm air: not the structure (noise-free records: 0.4 %; seeds 1-3 at TP4 "
+    "within 2 %), this realization's scatter beyond the corrected bound (GOAL_MISSES)"))])
 @pytest.mark.parametrize("method", ["fourier_output_error", "output_error"])
 def test_graded_derivatives_against_truth(flight, fits, axis: str, method: str) -> None:
     _, r3, r4 = fits[axis]
