@@ -4,8 +4,9 @@ Per test point and axis the method is chosen by :func:`flightid.identify.method.
 from the records of that axis and the ``method`` of its ``[[identification]]`` table (default
 ``auto``: sweeps or multisines of at least 20 s go to the frequency-response path, anything else
 here). The records are the axis' doublets, 3-2-1-1s, multisteps, pulses and short sweeps of the
-test point (validation records excluded); with three or more, the last is held out for the
-prediction diagnostic (docs/method.md §T6) and the others are fitted together. The structure,
+test point (validation records excluded); with three or more, the last one whose excited input
+another record also excites is held out for the prediction diagnostic (docs/method.md §T6) and
+the others are fitted together. The structure,
 start values and default parameter status are those of the sweep path (Eqs. 7/8 on the
 surfaces the records move, :func:`flightid.identify.defaults.default_parameters`); the fit is
 Fourier-transform output error, then time-domain output error started from it
@@ -91,12 +92,19 @@ def fit_transient_axis(run: Run, test_point: str, axis: str, loading_name: str,
     d = default_parameters(structure, start, trim=trim, lss=lss, vane_lag_s=None, spec=spec)
     trs = [transient_record(n, r.time_s, r.channels, inputs, outputs,
                             maneuver=run.entries[n].maneuver) for n, r in zip(names, recs)]
-    held = trs[-1:] if len(trs) >= HOLD_OUT_MIN_RECORDS else []
-    fit = trs[:len(trs) - len(held)]
+    # held out: the last record whose excited input another record also excites (holding out
+    # the only record that moves a surface, e.g. a flaperon injection, would leave its
+    # derivatives undetermined in the fit)
+    excited = [run.entries[n].excited_input for n in names]
+    shared = [i for i, e in enumerate(excited) if e is not None and excited.count(e) > 1]
+    k_held = shared[-1] if len(trs) >= HOLD_OUT_MIN_RECORDS and shared else None
+    held = [trs[k_held]] if k_held is not None else []
+    keep = [i for i in range(len(trs)) if i != k_held]
+    fit = [trs[i] for i in keep]
     # the same fit records with the states' channels, for T2 start values (docs/method.md §T2)
     state_ch = [STATE_CHANNELS[x][0] for x in structure.states]
-    states = [transient_record(n, r.time_s, r.channels, inputs, state_ch)
-              for n, r in zip(names[:len(fit)], recs) if all(c in r.channels for c in state_ch)]
+    states = [transient_record(names[i], recs[i].time_s, recs[i].channels, inputs, state_ch)
+              for i in keep if all(c in recs[i].channels for c in state_ch)]
     if choice.method == "output_error":
         result = output_error(structure, fit, d.parameters, validation=held)
     else:
