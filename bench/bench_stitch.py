@@ -17,7 +17,7 @@ import numpy as np
 from _report import machine, table, write_fragment
 from flightid.aircraft import HEAVY, LIGHT
 from flightid.flightsim import Airframe
-from flightid.stitch.baseline import PointModel
+from flightid.stitch.baseline import StitchPointModel
 from flightid.stitch.model import StitchedModel
 from flightid.stitch.tables import build_tables
 
@@ -38,7 +38,7 @@ def best_of(fn, repeat: int = 3, number: int = 1) -> float:  # type: ignore[no-u
 
 def truth_model() -> tuple[StitchedModel, float]:
     af = Airframe(HEAVY)
-    pms = [PointModel.from_linear_airframe(af.linearize(af.trim(ALT_FT, k)), f"TP{i + 1}")
+    pms = [StitchPointModel.from_linear_airframe(af.linearize(af.trim(ALT_FT, k)), f"TP{i + 1}")
            for i, k in enumerate((200.0, 250.0, 300.0, 360.0, 420.0))]
     shots = []
     for k in range(200, 441, 20):

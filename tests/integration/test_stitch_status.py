@@ -44,7 +44,7 @@ def test_the_quick_campaign_stitches(quick_results):
 
 def test_one_test_point_gives_its_point_models_and_says_why_it_does_not_stitch(quick_campaign, tmp_path):
     manifest = trimmed(quick_campaign, tmp_path / "tp3", test_points={"TP3"})
-    r = run_pipeline(manifest, tmp_path / "out")
+    r = run_pipeline(manifest, tmp_path / "out").to_json()
     assert r["failures"] == []
     assert sorted(p["id"] for p in r["point_models"]) == ["TP3/heavy/lateral", "TP3/heavy/longitudinal"]
     assert r["stitched"] is None and "stitch_error" not in r
@@ -58,7 +58,7 @@ def test_one_test_point_gives_its_point_models_and_says_why_it_does_not_stitch(q
 
 def test_a_lateral_only_campaign_is_not_a_singular_trim(quick_campaign, tmp_path):
     manifest = trimmed(quick_campaign, tmp_path / "lat", axes={"roll", "yaw"})
-    r = run_pipeline(manifest, tmp_path / "out")
+    r = run_pipeline(manifest, tmp_path / "out").to_json()
     assert r["failures"] == []
     assert sorted(p["id"] for p in r["point_models"]) == [
         "TP1/heavy/lateral", "TP3/heavy/lateral", "TP3L/light/lateral"]
@@ -72,7 +72,7 @@ def test_one_loading_stitches(quick_campaign, tmp_path):
     """One loading (TP1 and TP3, heavy): two anchors per axis, so it stitches; only the heavy vs
     light checks have nothing to compare."""
     manifest = trimmed(quick_campaign, tmp_path / "heavy", test_points={"TP1", "TP3"})
-    r = run_pipeline(manifest, tmp_path / "out")
+    r = run_pipeline(manifest, tmp_path / "out").to_json()
     assert r["failures"] == [] and len(r["point_models"]) == 4
     assert r["stitch_status"] == {"status": "built", "reason": None}
     assert r["stitched"]["anchors"] == ["TP1", "TP3"]

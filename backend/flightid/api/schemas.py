@@ -8,6 +8,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, field_validator
 
+from flightid.io.records import AXES, MANEUVERS
 from flightid.results import (
     Diagnostics,
     FittedResponse,
@@ -99,8 +100,9 @@ class RecordAttach(In):
 
     record_id: int = Field(ge=1, le=MAX_ID, description="a record uploaded with POST /api/records")
     test_point: str = Field(min_length=1, max_length=100, description="a test point of the manifest")
-    maneuver: str = Field(max_length=20, description="the maneuver vocabulary of docs/formats.md")
-    axis: str = Field(max_length=20, description="pitch, roll, yaw, throttle, flaperon or none")
+    maneuver: str = Field(description="the maneuver vocabulary of docs/formats.md",
+                          json_schema_extra={"enum": list(MANEUVERS)})
+    axis: str = Field(description="the axis vocabulary of docs/formats.md", json_schema_extra={"enum": list(AXES)})
     excited_input: str | None = Field(None, max_length=20, description="the surface or reference excited "
                                       "(sweeps need it): de, da, dr, ...")
     validation: bool = Field(False, description="a validation record of the stitched model (docs/formats.md)")
@@ -108,7 +110,6 @@ class RecordAttach(In):
     @field_validator("maneuver", "axis")
     @classmethod
     def _known(cls, value: str, info: Any) -> str:
-        from flightid.io.records import AXES, MANEUVERS
         known = MANEUVERS if info.field_name == "maneuver" else AXES
         if value not in known:
             raise ValueError(f"{value!r} is not one of {', '.join(known)}")
