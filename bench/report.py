@@ -26,7 +26,8 @@ FRAGMENTS = ROOT / "bench" / "out"
 REPORT = ROOT / "docs" / "validation.md"
 
 ORDER = ("bench_campaign", "bench_airframe", "bench_io", "bench_spectral", "bench_race",
-         "bench_identify", "bench_transient", "bench_pipeline", "bench_stitch", "bench_faults",
+         "bench_identify", "bench_transient", "bench_pipeline", "bench_before_after", "bench_scale",
+         "bench_stitch", "bench_faults",
          "bench_api", "bench_frontend")
 """Sections in the order the data flows: campaign -> records -> spectra -> models -> service."""
 

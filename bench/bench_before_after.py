@@ -1,4 +1,4 @@
-"""Before/after figures of issue 22 in one run on one machine: an older commit's engine (exported
+"""Before/after figures of the speed work in one run on one machine: an older commit's engine (exported
 with ``git archive``) and this checkout's, each through the same benches on the same records.
 
 Per engine: bench_race.py (compute warm and first call, process time, import times of
@@ -8,8 +8,8 @@ quick campaign's results.json of both engines compared number by number (largest
 difference). Wall times on a shared machine are unreliable: the benches print CPU time beside
 them, and the load average is printed at the start and end.
 
-Run: /work/main/.venv/bin/python bench/bench_issue22.py [BEFORE_REV] [race runs]
-(default BEFORE_REV: c7f30af, the commit issue 22's work started from).
+Run: python bench/bench_before_after.py [BEFORE_REV] [race runs]
+(default BEFORE_REV: c7f30af, the commit the speed work started from).
 """
 
 from __future__ import annotations
@@ -117,7 +117,7 @@ def main(rev: str, race_runs: int) -> None:
     print(text)
     out = ROOT / "bench" / "out"
     out.mkdir(parents=True, exist_ok=True)
-    (out / "bench_issue22.md").write_text(f"## Issue 22 before/after\n\n```\n{text}```\n",
+    (out / "bench_before_after.md").write_text(f"## Speed before and after (one run, one machine)\n\n```\n{text}```\n",
                                           encoding="utf-8")
 
 
