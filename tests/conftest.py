@@ -49,21 +49,31 @@ def _py_files(names: Iterable[str]) -> list[Path]:
 
 
 def _cached(name: str, build) -> Path:
-    """``CACHE/name``, built by ``build(tmp_dir)`` into a temporary folder and renamed into place."""
+    """``CACHE/name``, built by ``build(tmp_dir)`` into a temporary folder and renamed into place.
+
+    One process builds it: the others (pytest-xdist workers, a concurrent run, the prebuild
+    process of ``pytest_sessionstart``) wait on ``CACHE/.name.lock`` and then read the copy it
+    made, instead of computing the same thing again on the other core."""
+    import fcntl
+
     target = CACHE / name
     if target.is_dir():
         return target
     CACHE.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{name}-", dir=CACHE))
-    try:
-        build(tmp)
+    with open(CACHE / f".{name}.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if target.is_dir():  # built while this process waited
+            return target
+        tmp = Path(tempfile.mkdtemp(prefix=f".{name}-", dir=CACHE))
         try:
-            os.rename(tmp, target)
-        except OSError:  # another run finished first: use its copy
-            if not target.is_dir():
-                raise
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
+            build(tmp)
+            try:
+                os.rename(tmp, target)
+            except OSError:  # another run (without the lock) finished first: use its copy
+                if not target.is_dir():
+                    raise
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
     _prune(name.rsplit("-", 1)[0])
     return target
 
@@ -78,6 +88,7 @@ def _prune(prefix: str, keep: int = 3, min_age_s: float = 1800.0) -> None:
     for old in builds[keep:]:
         if time.time() - old.stat().st_mtime > min_age_s:
             shutil.rmtree(old, ignore_errors=True)
+            (CACHE / f".{old.name}.lock").unlink(missing_ok=True)
 
 
 def campaign_dir(quick: bool = True) -> Path:
@@ -149,3 +160,142 @@ def quick_results(quick_pipeline: Path) -> dict:
     import json
 
     return json.loads((quick_pipeline / "results.json").read_text())
+
+
+# --- pytest-xdist (make test runs ``-n 2 --dist loadgroup``) ---------------------------------------
+# A worker builds its own copy of each session or module fixture. The campaign and pipeline
+# fixtures above are read from the disk cache (one worker builds, the other waits on its lock), so
+# both workers may use them; every other fixture wider than a test (one live service, a module's
+# shared computation, the browser) puts the tests that use it into one xdist group, so that it is
+# built once and its tests run on one worker in file order (the browser modules build on each
+# other's state). Tests that share such a fixture are grouped transitively.
+DISK_CACHED = {"quick_campaign", "quick_truth", "quick_pipeline", "quick_results", "full_campaign",
+               "full_pipeline", "full_campaign_results"}
+# Session fixtures that cost next to nothing: every worker makes its own.
+CHEAP_SESSION = {"pg_server", "chromium_path", "tmp_path_factory", "worker_id", "testrun_uid"}
+# Module fixtures that cost a second or two: each worker makes its own rather than run the
+# module's many tests on one worker (the hostile corpus' one service, its short-timeout server).
+CHEAP_MODULE = {"hostile", "live_short", "_dispose_engine"}
+
+
+def _group_keys(item: pytest.Item) -> list[str]:
+    info = getattr(item, "_fixtureinfo", None)
+    if info is None:
+        return []
+    keys = []
+    for name, defs in info.name2fixturedefs.items():
+        if not defs or name in DISK_CACHED or name in CHEAP_SESSION or name in CHEAP_MODULE:
+            continue
+        fdef = defs[-1]
+        if fdef.scope == "session":
+            keys.append(f"{fdef.baseid or '.'}::{name}")
+        elif fdef.scope in ("package", "module", "class"):
+            keys.append(item.nodeid.split("::", 1)[0])
+    if item.nodeid.startswith("tests/browser/"):
+        keys.append("tests/browser")
+    return keys
+
+
+def xdist_groups(items: list[pytest.Item]) -> dict[str, str]:
+    """nodeid -> group name: the tests connected through shared fixtures (union-find)."""
+    parent: dict[str, str] = {}
+
+    def find(k: str) -> str:
+        while parent.setdefault(k, k) != k:
+            parent[k] = parent[parent[k]]
+            k = parent[k]
+        return k
+
+    item_keys = {item.nodeid: _group_keys(item) for item in items}
+    for keys in item_keys.values():
+        for k in keys[1:]:
+            parent[find(k)] = find(keys[0])
+    return {nodeid: find(keys[0]) for nodeid, keys in item_keys.items() if keys}
+
+
+def _xdist_workers(config: pytest.Config) -> int:
+    if not config.pluginmanager.hasplugin("xdist"):
+        return 0
+    return int(getattr(config.option, "numprocesses", 0) or 0) or (1 if hasattr(config, "workerinput") else 0)
+
+
+QUICK = {"quick_campaign", "quick_truth", "quick_pipeline", "quick_results"}
+FULL = {"full_campaign", "full_pipeline", "full_campaign_results"}
+
+
+def _order(item: pytest.Item, groups: dict[str, str]) -> int:
+    """Where an xdist run starts a test (longest chains first, so that no worker is left with one
+    at the end; the campaign caches are built meanwhile by ``pytest_configure``'s process): the
+    browser's chain (the longest one worker runs; it waits for the quick pipeline), the other
+    shared-fixture groups and slow tests that need no campaign (while the other worker's wait
+    lasts), those that need the quick one, every other test, and last the full campaign's."""
+    names = set(getattr(item, "fixturenames", ()))
+    if item.nodeid.startswith("tests/browser/"):
+        return 0
+    if names & FULL:
+        return 4
+    heavy = item.nodeid in groups or item.get_closest_marker("slow") is not None
+    if heavy:
+        return 2 if names & QUICK else 1
+    return 3
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    if not _xdist_workers(config):
+        return
+    groups = xdist_groups(items)
+    for item in items:
+        group = groups.get(item.nodeid)
+        if group is not None:
+            item.add_marker(pytest.mark.xdist_group(group))
+    # a group starts where its latest test would; a stable sort keeps each group's file order
+    rank: dict[str, int] = {}
+    for item in items:
+        if (group := groups.get(item.nodeid)) is not None:
+            rank[group] = max(rank.get(group, 0), _order(item, groups))
+    items.sort(key=lambda item: rank.get(groups.get(item.nodeid, ""), _order(item, groups)))
+
+
+@pytest.hookimpl(optionalhook=True)
+def pytest_xdist_make_scheduler(config: pytest.Config, log):
+    """``loadgroup`` whatever ``--dist`` says (the groups above are needed: the browser modules
+    share one service in file order), in the order ``pytest_collection_modifyitems`` gave."""
+    from xdist.scheduler import LoadGroupScheduling
+
+    config.option.loadscopereorder = False
+    return LoadGroupScheduling(config, log)
+
+
+def prebuild() -> None:
+    """Build the cached campaigns and pipeline runs (quick first, then full), each under its
+    lock: run by ``pytest_configure`` in the background of an xdist run of the whole suite."""
+    import signal
+
+    signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(SystemExit(1)))  # run the finallys
+    for quick in (True, False):
+        pipeline_dir(campaign_dir(quick) / "campaign.toml", "quick" if quick else "full")
+
+
+_PREBUILD: list = []
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    """On the controller of an xdist run of the whole suite (``make test``), build the campaign
+    caches in a background process while the workers collect and run the tests that need none:
+    in a fresh clone they are about 100 CPU-seconds, which a worker would otherwise wait for."""
+    import subprocess
+    import sys
+
+    if hasattr(config, "workerinput") or _xdist_workers(config) < 2:
+        return
+    if config.args_source != pytest.Config.ArgsSource.TESTPATHS or os.environ.get("FLIGHTID_TEST_NO_PREBUILD"):
+        return
+    code = f"import sys; sys.path.insert(0, {str(ROOT / 'tests')!r}); import conftest; conftest.prebuild()"
+    _PREBUILD.append(subprocess.Popen([sys.executable, "-c", code], cwd=ROOT))
+
+
+def pytest_unconfigure(config: pytest.Config) -> None:
+    for proc in _PREBUILD:
+        if proc.poll() is None:  # the run ended (or stopped) before it needed the rest
+            proc.terminate()
+        proc.wait(60)
