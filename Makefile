@@ -23,12 +23,13 @@ install: $(STAMP)
 # Lint and types first: they fail in seconds, the suite takes minutes. The suite runs on
 # TEST_WORKERS pytest-xdist workers (tests/conftest.py: tests that share a live service, the
 # browser or a module's fixture run on one worker in file order; the campaign caches are built
-# in the background). TEST_WORKERS=0 runs it in one process.
+# in the background). One BLAS thread per process (tests/conftest.py says why).
+# TEST_WORKERS=0 runs it in one process.
 TEST_WORKERS ?= 2
 test: $(STAMP)
 	$(VENV)/bin/ruff check backend/flightid bench tests examples
 	$(VENV)/bin/mypy
-	$(PY) -m pytest -q -n $(TEST_WORKERS)
+	OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 $(PY) -m pytest -q -n $(TEST_WORKERS)
 
 demo: $(STAMP)
 	@echo "make: starting the demo (generation, storage and the pipeline job print their progress)"

@@ -13,11 +13,26 @@ from __future__ import annotations
 import hashlib
 import os
 import shutil
+import sys
 import tempfile
 from collections.abc import Iterable
 from pathlib import Path
 
-import pytest
+# One BLAS thread in every test process and in the servers, workers and CLIs the tests start
+# (they inherit the environment), as the pipeline does for itself (flightid.pipeline.fanout.
+# one_blas_thread): OpenBLAS' own threads spin while they wait, and with two xdist workers on
+# two cores they only take the CPU from each other. Measured on the transient and campaign unit
+# tests: 31 CPU-seconds with the default two threads, 13 with one. Set before numpy loads OpenBLAS
+# (which reads it once); `make test` sets it too.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import pytest  # noqa: E402
+
+if "numpy" in sys.modules:  # loaded by a plugin before this file: limit the running pools
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(int(os.environ["OPENBLAS_NUM_THREADS"]))
 
 ROOT = Path(__file__).resolve().parents[1]
 SHARED = ROOT.parent / "shared"
@@ -240,30 +255,62 @@ def _order(item: pytest.Item, groups: dict[str, str]) -> int:
     return 3
 
 
+def _groups_file(testrunuid: str) -> Path:
+    return Path(tempfile.gettempdir()) / f"flightid-xdist-groups-{testrunuid}.json"
+
+
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Under xdist: order the tests (``_order``) and hand the groups to the controller's
+    scheduler. xdist's own ``--dist loadgroup`` renames each test ``nodeid@group``, which
+    pytest 9.2 no longer allows (its nodes keep the id elsewhere), so the worker writes the
+    groups to a file named by the run's id and ``GroupScheduling`` reads them."""
     if not _xdist_workers(config):
         return
+    import json
+
     groups = xdist_groups(items)
-    for item in items:
-        group = groups.get(item.nodeid)
-        if group is not None:
-            item.add_marker(pytest.mark.xdist_group(group))
     # a group starts where its latest test would; a stable sort keeps each group's file order
     rank: dict[str, int] = {}
     for item in items:
         if (group := groups.get(item.nodeid)) is not None:
             rank[group] = max(rank.get(group, 0), _order(item, groups))
     items.sort(key=lambda item: rank.get(groups.get(item.nodeid, ""), _order(item, groups)))
+    workerinput = getattr(config, "workerinput", None)
+    if workerinput is not None:
+        path = _groups_file(workerinput["testrunuid"])
+        tmp = path.with_name(f"{path.name}.{workerinput['workerid']}")
+        tmp.write_text(json.dumps(groups))
+        os.replace(tmp, path)  # every worker writes the same map: the last one stays
+
+
+def _scheduler_class():
+    from xdist.scheduler import LoadScopeScheduling
+
+    class GroupScheduling(LoadScopeScheduling):
+        """One work unit per group of ``xdist_groups`` (all its tests on one worker, in order),
+        one per test otherwise, handed out in collection order (``_order``)."""
+
+        def __init__(self, config: pytest.Config, log=None) -> None:
+            super().__init__(config, log)
+            self._groups: dict[str, str] | None = None
+
+        def _split_scope(self, nodeid: str) -> str:
+            if self._groups is None:  # called once every worker has collected
+                import json
+
+                path = _groups_file(self.config.option.testrunuid)
+                self._groups = json.loads(path.read_text()) if path.exists() else {}
+            return self._groups.get(nodeid, nodeid)
+
+    return GroupScheduling
 
 
 @pytest.hookimpl(optionalhook=True)
 def pytest_xdist_make_scheduler(config: pytest.Config, log):
-    """``loadgroup`` whatever ``--dist`` says (the groups above are needed: the browser modules
-    share one service in file order), in the order ``pytest_collection_modifyitems`` gave."""
-    from xdist.scheduler import LoadGroupScheduling
-
+    """The groups above are needed whatever ``--dist`` says: the browser modules share one
+    service in file order."""
     config.option.loadscopereorder = False
-    return LoadGroupScheduling(config, log)
+    return _scheduler_class()(config, log)
 
 
 def prebuild() -> None:
@@ -284,9 +331,14 @@ def pytest_configure(config: pytest.Config) -> None:
     caches in a background process while the workers collect and run the tests that need none:
     in a fresh clone they are about 100 CPU-seconds, which a worker would otherwise wait for."""
     import subprocess
-    import sys
 
-    if hasattr(config, "workerinput") or _xdist_workers(config) < 2:
+    if hasattr(config, "workerinput") or not _xdist_workers(config):
+        return
+    import uuid
+
+    if config.option.testrunuid is None:  # the workers' name for the groups file
+        config.option.testrunuid = uuid.uuid4().hex
+    if _xdist_workers(config) < 2:
         return
     if config.args_source != pytest.Config.ArgsSource.TESTPATHS or os.environ.get("FLIGHTID_TEST_NO_PREBUILD"):
         return
@@ -295,6 +347,8 @@ def pytest_configure(config: pytest.Config) -> None:
 
 
 def pytest_unconfigure(config: pytest.Config) -> None:
+    if not hasattr(config, "workerinput") and getattr(config.option, "testrunuid", None):
+        _groups_file(config.option.testrunuid).unlink(missing_ok=True)
     for proc in _PREBUILD:
         if proc.poll() is None:  # the run ended (or stopped) before it needed the rest
             proc.terminate()
