@@ -26,10 +26,14 @@ install: $(STAMP)
 # in the background). One BLAS thread per process (tests/conftest.py says why).
 # TEST_WORKERS=0 runs it in one process.
 TEST_WORKERS ?= 2
+# schemathesis makes one test per API operation only without xdist (under a worker its
+# parametrized test collapses into one item that checks none): these run in one process after.
+SERIAL_TESTS := tests/api/test_schemathesis.py
 test: $(STAMP)
 	$(VENV)/bin/ruff check backend/flightid bench tests examples
 	$(VENV)/bin/mypy
-	OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 $(PY) -m pytest -q -n $(TEST_WORKERS)
+	OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 $(PY) -m pytest -q -n $(TEST_WORKERS) --ignore=$(SERIAL_TESTS)
+	OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 $(PY) -m pytest -q -p no:xdist $(SERIAL_TESTS)
 
 demo: $(STAMP)
 	@echo "make: starting the demo (generation, storage and the pipeline job print their progress)"

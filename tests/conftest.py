@@ -177,7 +177,7 @@ def quick_results(quick_pipeline: Path) -> dict:
     return json.loads((quick_pipeline / "results.json").read_text())
 
 
-# --- pytest-xdist (make test runs ``-n 2 --dist loadgroup``) ---------------------------------------
+# --- pytest-xdist (make test runs ``-n 2``; the scheduler below groups the tests) ---------------
 # A worker builds its own copy of each session or module fixture. The campaign and pipeline
 # fixtures above are read from the disk cache (one worker builds, the other waits on its lock), so
 # both workers may use them; every other fixture wider than a test (one live service, a module's
@@ -268,6 +268,11 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
         return
     import json
 
+    for item in items:  # see SERIAL_TESTS in the Makefile
+        if item.nodeid == "tests/api/test_schemathesis.py::test_every_operation_answers_as_documented":
+            item.runtest = lambda: pytest.fail(  # type: ignore[method-assign]
+                "under xdist schemathesis collapses its per-operation tests into this one item, which "
+                "checks no operation: run tests/api/test_schemathesis.py without -n (make test does)")
     groups = xdist_groups(items)
     # a group starts where its latest test would; a stable sort keeps each group's file order
     rank: dict[str, int] = {}
