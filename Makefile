@@ -20,11 +20,20 @@ $(STAMP): pyproject.toml constraints.txt
 
 install: $(STAMP)
 
-# Lint and types first: they fail in seconds, the suite takes minutes.
+# Lint and types first: they fail in seconds, the suite takes minutes. The suite runs on
+# TEST_WORKERS pytest-xdist workers (tests/conftest.py: tests that share a live service, the
+# browser or a module's fixture run on one worker in file order; the campaign caches are built
+# in the background). One BLAS thread per process (tests/conftest.py says why).
+# TEST_WORKERS=0 runs it in one process.
+TEST_WORKERS ?= 2
+# schemathesis makes one test per API operation only without xdist (under a worker its
+# parametrized test collapses into one item that checks none): these run in one process after.
+SERIAL_TESTS := tests/api/test_schemathesis.py
 test: $(STAMP)
 	$(VENV)/bin/ruff check backend/flightid bench tests examples
 	$(VENV)/bin/mypy
-	$(PY) -m pytest -q
+	OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 $(PY) -m pytest -q -n $(TEST_WORKERS) --ignore=$(SERIAL_TESTS)
+	OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 $(PY) -m pytest -q -p no:xdist $(SERIAL_TESTS)
 
 demo: $(STAMP)
 	@echo "make: starting the demo (generation, storage and the pipeline job print their progress)"
