@@ -1,4 +1,4 @@
-"""Pipeline time on the synthetic campaigns (issue 22 item 4: full under 20 s, quick under 6 s,
+"""Pipeline time on the synthetic campaigns (targets: full under 20 s, quick under 6 s,
 the one-point stitch under 2 s, on 2 idle cores).
 
 Generates the campaign once (cached under tests/artifacts/cache/ like the test fixtures), then

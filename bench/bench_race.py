@@ -1,4 +1,4 @@
-"""The race of issue 22: flightid's spectra against a straightforward scipy.signal.csd baseline.
+"""A race: flightid's spectra against a straightforward scipy.signal.csd baseline.
 
 Records: three 90 s closed-loop pitch sweeps at 64 Hz of a known plant with exact truth q/de
 (``tests/unit/spectral/race.py``: short period with a 47 ms delay, pitch-rate feedback, gusts and
@@ -232,7 +232,7 @@ START_COMMANDS = {
     "flightid --help": ["-m", "flightid", "--help"],
     "flightid inspect (one race record)": ["-m", "flightid", "inspect", "{record}"],
 }
-"""Whole processes whose start the command line pays (issue 22 item 3: --help and inspect
+"""Whole processes whose start the command line pays (targets: --help and inspect
 under 0.3 s)."""
 
 

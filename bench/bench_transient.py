@@ -1,4 +1,4 @@
-"""Transient path (issue 19): time per axis, scatter of T3 and T4 estimates over seeds against
+"""Transient path (docs/method.md §T1-T8): time per axis, scatter of T3 and T4 estimates over seeds against
 the corrected (colored-residual) Cramér-Rao bounds, and the transient campaign through the
 pipeline (its time, its estimates against truth, and the sweep path's windowed estimate on the
 same records).

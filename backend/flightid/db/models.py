@@ -190,7 +190,7 @@ class StitchedModel(Base):
 class DashboardView(Base):
     """A dashboard view (JSON bytes, as :mod:`flightid.api.services.viewcache` encodes it) computed
     by the worker when a job of the campaign finished, for the data version it saw: the first
-    request after a job is served from here instead of building the view (issue 20). ``key`` is
+    request after a job is served from here instead of building the view. ``key`` is
     the digest of (view, campaign, arguments, data version); rows of older versions are dropped
     when newer ones are stored."""
 

@@ -59,7 +59,7 @@ def preflight(campaign_path: str | Path, point_models: Sequence[PointModel | Map
 
 
 def campaign_shape(run: Run) -> str | None:
-    """Why this campaign cannot give a stitched model whatever is accepted (issue 19 §3), or None:
+    """Why this campaign cannot give a stitched model whatever is accepted (docs/method.md §11.1), or None:
     one axis flown (the stitched model needs anchors of both axes, the longitudinal ones for its
     trim), or one flight condition per axis (it needs at least two anchors per axis, at
     different airspeeds or altitudes, to interpolate between). Read from the manifest's

@@ -319,7 +319,7 @@ def point_model_plots(session: Session, pm_id: int) -> dict[str, Any]:
 
 
 def _diagnostics_summary(d: dict[str, Any]) -> dict[str, Any] | None:
-    """What the review shows of a point model's adequacy diagnostics (issue 19 §2): the method,
+    """What the review shows of a point model's adequacy diagnostics (docs/method.md §T6): the method,
     the condition number, the correlated pairs, the input bands against the modes outside them,
     and the prediction of each record not used in the fit (J_rms, worst Theil coefficient)."""
     diag = d.get("diagnostics")
@@ -534,7 +534,7 @@ def stitched_source(session: Session, campaign_id: int) -> tuple[dict[str, Any],
 
 
 def pipeline_stitch_status(res: dict[str, Any]) -> dict[str, Any]:
-    """The pipeline's ``stitch_status`` (issue 19 §3: ``built``, ``not_stitched`` with the reason
+    """The pipeline's ``stitch_status`` (docs/method.md §11.1: ``built``, ``not_stitched`` with the reason
     for a campaign of one test point or one axis, ``refused``, ``failed``); for results written
     before it, derived from ``stitched`` / ``stitch_refused`` / ``stitch_error``."""
     st = res.get("stitch_status")

@@ -103,7 +103,7 @@ def check_accepted(session: Session, campaign_id: int | None, ids: Any, field: s
 
 def inadequate_flags(data: Any) -> list[str]:
     """The "data inadequate for ..." flags of a stored point model's ``diagnostics`` (either
-    identification path; issue 19 §2), empty when it has none or no diagnostics."""
+    identification path; docs/method.md §T6), empty when it has none or no diagnostics."""
     diag = (data or {}).get("diagnostics") if isinstance(data, dict) else None
     flags = diag.get("inadequate") if isinstance(diag, dict) else None
     return [str(f) for f in flags] if isinstance(flags, list) else []

@@ -143,7 +143,7 @@ WARM_VIEWS: tuple[tuple[str, tuple[Any, ...]], ...] = (
     ("overview", ()), ("review-queue", ()), ("trends", ((),)), ("stitched", ()),
     ("checks", (None,)), ("frequency-responses", (None, None)))
 """The views (name, arguments as the routes key them) a campaign's pages open with: the three
-slow ones of issue 20 (overview, trends, stitched) and the others a job changes."""
+slow ones (overview, trends, stitched) and the others a job changes."""
 
 
 def stored_key(name: str, campaign_id: int | None, args: tuple[Any, ...], version: tuple[int, ...]) -> str:

@@ -1,5 +1,5 @@
 """dashboard_view: the dashboard views a worker computes when a job of the campaign finishes
-(issue 20: the first request after a job is served from them, not built on demand). A cache:
+(the first request after a job is served from them, not built on demand). A cache:
 downgrading drops it, and a database without it builds views on request as before.
 
 Revision ID: 0005
