@@ -92,7 +92,7 @@ def main(argv: list[str]) -> None:
     print(f"{'import flightid.pipeline':22s} {import_s:9.2f}   (CPU {import_cpu:.2f})")
     print(f"point models {len(results['point_models'])}, failures {len(results['failures'])}, "
           f"stitched {'yes' if results.get('stitched') else 'no'}, results.json {size:.2f} MB, "
-          f"numba cache {os.environ.get('NUMBA_CACHE_DIR', 'default (beside the sources)')}")
+          f"numba cache {'a fresh temporary folder' if 'NUMBA_CACHE_DIR' in os.environ else 'default (beside the sources)'}")
     from _report import machine, table, write_fragment
 
     rows = [(stage, f"{t:.2f}") for stage, t in results["timings_s"].items()]

@@ -309,7 +309,7 @@ def main(n_runs: int) -> None:
     out.mkdir(parents=True, exist_ok=True)
     (out / "bench_race.md").write_text(
         f"## Race: flightid against scipy.signal.csd\n\n{note}\n\n{text}\n\n{roof}\n\n"
-        f"Start of the command line and of the imports (whole processes, engine {BACKEND}):\n\n"
+        f"Start of the command line and of the imports (whole processes, engine {BACKEND.parent.name}/{BACKEND.name}):\n\n"
         f"{start_text}\n",
         encoding="utf-8")
     print(f"written {out / 'bench_race.md'}")
