@@ -175,7 +175,7 @@ def upload_campaign(state: AppState, session: Session, parts: Sequence[tuple[str
         rel_files |= {entry.file: campaign.record_path(entry) for entry in campaign.records}
         digests = {p: sha256_file(p) for p in rel_files.values()}
         wanted = {rel: digests[p][0] for rel, p in rel_files.items()}
-        with read_session(state.factory) as reader:  # stored before? then no need to read the records
+        with read_session(state.factory) as reader:  # stored before? then nothing is written
             same = _stored(reader, wanted)
         if same is not None:
             return 200, same
