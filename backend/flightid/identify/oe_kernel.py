@@ -17,80 +17,14 @@ from numpy.typing import NDArray
 
 
 @njit(cache=True, fastmath=False)
-def simulate_batch(A: NDArray[np.float64], B: NDArray[np.float64], C: NDArray[np.float64],
-                   D: NDArray[np.float64], u: NDArray[np.float64], z0: NDArray[np.float64]
-                   ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """``x+ = A_b x + B_b u_k``, ``y_k = C_b x_k + D_b u_k`` from ``x_0 = z0_b`` for each model b.
-
-    Parameters
-    ----------
-    A, B, C, D : arrays (nb, n, n), (nb, n, m), (nb, p, n), (nb, p, m)
-    u : array (N, m)
-        The inputs, common to the batch.
-    z0 : array (nb, n)
-
-    Returns
-    -------
-    y : array (nb, N, p)
-    free : array (nb, N, p, n)
-        ``C_b A_b^k``: the output at sample k for a unit initial state j.
-    """
-    nb, n, m = B.shape
-    p = C.shape[1]
-    N = u.shape[0]
-    y = np.zeros((nb, N, p))
-    free = np.zeros((nb, N, p, n))
-    x = np.empty(n)
-    xn = np.empty(n)
-    Phi = np.empty((n, n))
-    Phin = np.empty((n, n))
-    for b in range(nb):
-        for i in range(n):
-            x[i] = z0[b, i]
-            for j in range(n):
-                Phi[i, j] = 1.0 if i == j else 0.0
-        for k in range(N):
-            for r in range(p):
-                acc = 0.0
-                for i in range(n):
-                    acc += C[b, r, i] * x[i]
-                for i in range(m):
-                    acc += D[b, r, i] * u[k, i]
-                y[b, k, r] = acc
-                for j in range(n):
-                    f = 0.0
-                    for i in range(n):
-                        f += C[b, r, i] * Phi[i, j]
-                    free[b, k, r, j] = f
-            if k == N - 1:
-                break
-            for i in range(n):
-                acc = 0.0
-                for j in range(n):
-                    acc += A[b, i, j] * x[j]
-                for j in range(m):
-                    acc += B[b, i, j] * u[k, j]
-                xn[i] = acc
-                for j in range(n):
-                    f = 0.0
-                    for q in range(n):
-                        f += A[b, i, q] * Phi[q, j]
-                    Phin[i, j] = f
-            for i in range(n):
-                x[i] = xn[i]
-                for j in range(n):
-                    Phi[i, j] = Phin[i, j]
-    return y, free
-
-
-@njit(cache=True, fastmath=False)
 def projected_residuals(A: NDArray[np.float64], B: NDArray[np.float64], C: NDArray[np.float64],
                         D: NDArray[np.float64], u: NDArray[np.float64], z0: NDArray[np.float64],
                         zw: NDArray[np.float64], W: NDArray[np.float64], n_x0: int, bias: bool
                         ) -> NDArray[np.float64]:
     """Whitened output-error residuals of a batch after the nuisance terms are fitted.
 
-    For each model b: simulate as :func:`simulate_batch` from ``z0_b``, whiten
+    For each model b: simulate ``x+ = A_b x + B_b u_k``, ``y_k = C_b x_k + D_b u_k`` from
+    ``x_0 = z0_b``, whiten
     ``v_k = zw_k - W y_k`` (``zw = z W^T``, the whitened measurements), fit the initial state
     of the first ``n_x0`` states (regressors ``W C A^k``) and, with ``bias``, one bias per
     output (regressors ``W``) by linear least squares (normal equations of the

@@ -531,8 +531,8 @@ class _TimeProblem(_Problem):
 
     def whitened_many(self, S: Stack, models: Sequence[StateSpaceModel], W: Weight
                       ) -> list[list[NDArray[np.float64]]]:
-        """The batch in one compiled simulation (:func:`flightid.identify.oe_kernel.
-        simulate_batch`) and one batched least squares of the initial states and biases. The
+        """The batch in one compiled simulation with one batched least squares of the initial
+        states and biases (:func:`flightid.identify.oe_kernel.projected_residuals`). The
         filter-error form, input delays and batches of mixed augmented size (a Pade delay at
         zero) go one by one."""
         pade_on = S["output_pade_s"] > 0
