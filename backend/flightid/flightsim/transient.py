@@ -99,20 +99,8 @@ def fly_transients(test_point: str = "TP3", *, seed: int = 0, duration_s: float 
     cases = []
     for k, spec in enumerate(specs):
         _, rng_off = cp._seed_streams(seed, k)
-        t = mv.frame_time(duration_s)
-        pattern = (1, 1) if spec.maneuver == "doublet" else (3, 2, 1, 1)
-        w = np.geomspace(0.3, 2.0 * np.pi / spec.unit_s, 30)
-        amp = cp._amplitude(cl, spec.excited_input, TRANSIENT_LIMITS[spec.excited_input], w,
-                            np.ones_like(w))
-        ins = mv.zero_inputs(t.size)
-        for name, sigma in cp.OFF_AXIS_SIGMA.items():
-            if name != spec.excited_input:
-                ins[name] = mv.off_axis(t.size, sigma, rng_off)
-        ins[spec.excited_input] = mv.multistep(duration_s, amp, spec.unit_s, pattern)
-        name = f"{test_point.lower()}_{spec.maneuver}_{spec.excited_input}"
-        m = mv.Maneuver(name, spec.maneuver, spec.axis, spec.excited_input, t, ins,
-                        extra={"amplitude": amp})
-        cases.append(SimCase(name, af, trim, gains, m, turb, (seed, k)))
+        m = _maneuver(test_point, spec, cl, duration_s, rng_off)
+        cases.append(SimCase(m.name, af, trim, gains, m, turb, (seed, k)))
     results = simulate_batch(cases, fcs, sensors)
     return TransientFlight(test_point, tuple(results), tuple(specs), lin.to_dict())
 
@@ -138,6 +126,26 @@ Lateral: only Yp and Yda are eliminated (both 0 in the truth); Yr (1.07 ft/s per
 and Ydh (-0.043, 14 % of Ydr) are not, since with them eliminated the truth parameters fit the
 records better than the estimate (J 1527.2 against 1530.0 at TP3, seed 0, calm): the
 elimination, not the optimizer, kept the fit from the truth's cost."""
+
+
+def _maneuver(test_point: str, spec: TransientSpec, cl: Any, duration_s: float, rng_off: Any,
+              **extra: Any) -> mv.Maneuver:
+    """One doublet or 3-2-1-1 of ``spec`` at the amplitude the closed loop ``cl`` allows
+    (:data:`TRANSIENT_LIMITS`), with the campaign's off-axis inputs; ``extra`` joins its
+    metadata after ``amplitude``."""
+    t = mv.frame_time(duration_s)
+    pattern = (1, 1) if spec.maneuver == "doublet" else (3, 2, 1, 1)
+    w = np.geomspace(0.3, 2.0 * np.pi / spec.unit_s, 30)
+    amp = cp._amplitude(cl, spec.excited_input, TRANSIENT_LIMITS[spec.excited_input], w,
+                        np.ones_like(w))
+    ins = mv.zero_inputs(t.size)
+    for name, sigma in cp.OFF_AXIS_SIGMA.items():
+        if name != spec.excited_input:
+            ins[name] = mv.off_axis(t.size, sigma, rng_off)
+    ins[spec.excited_input] = mv.multistep(duration_s, amp, spec.unit_s, pattern)
+    name = f"{test_point.lower()}_{spec.maneuver}_{spec.excited_input}"
+    return mv.Maneuver(name, spec.maneuver, spec.axis, spec.excited_input, t, ins,
+                       extra={"amplitude": amp, **extra})
 
 
 def corrected_records(flight: TransientFlight, axis: str, which: Any,
@@ -210,22 +218,9 @@ def _plan_point(test_point: str, seed: int, index0: int, sensors: SensorSpec,
     for k, spec in enumerate(specs):
         index = index0 + k
         _, rng_off = cp._seed_streams(seed, index)
-        duration = durations_s[spec.maneuver]
-        t = mv.frame_time(duration)
-        pattern = (1, 1) if spec.maneuver == "doublet" else (3, 2, 1, 1)
-        w = np.geomspace(0.3, 2.0 * np.pi / spec.unit_s, 30)
-        amp = cp._amplitude(cl, spec.excited_input, TRANSIENT_LIMITS[spec.excited_input], w,
-                            np.ones_like(w))
-        ins = mv.zero_inputs(t.size)
-        for name, sigma in cp.OFF_AXIS_SIGMA.items():
-            if name != spec.excited_input:
-                ins[name] = mv.off_axis(t.size, sigma, rng_off)
-        ins[spec.excited_input] = mv.multistep(duration, amp, spec.unit_s, pattern)
-        name = f"{test_point.lower()}_{spec.maneuver}_{spec.excited_input}"
-        m = mv.Maneuver(name, spec.maneuver, spec.axis, spec.excited_input, t, ins,
-                        extra={"amplitude": amp, "unit_s": spec.unit_s})
-        cases.append(SimCase(name, af, trim, gains, m, turb, (seed, index)))
-        plan.append(cp.PlannedRecord(name, cond, spec.maneuver, spec.axis, spec.excited_input))
+        m = _maneuver(test_point, spec, cl, durations_s[spec.maneuver], rng_off, unit_s=spec.unit_s)
+        cases.append(SimCase(m.name, af, trim, gains, m, turb, (seed, index)))
+        plan.append(cp.PlannedRecord(m.name, cond, spec.maneuver, spec.axis, spec.excited_input))
     truth = {"id": test_point, "role": "identification", "alt_ft": cp.ALT_FT, "kias": kias,
              "loading": loading, **lin.to_dict(), "gains": gains.as_dict(),
              "closed_loop_eigenvalues": [[float(z.real), float(z.imag)]
