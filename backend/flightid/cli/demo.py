@@ -47,30 +47,41 @@ def say(text: str) -> None:
     print(f"flightid demo: {text}", flush=True)
 
 
-class Heartbeat:
-    """While a long step without progress of its own runs (generating the campaign, storing the
-    upload), says every ``every_s`` seconds that it still runs and for how long: the terminal is
-    never silent for minutes."""
+class _Background:
+    """A daemon thread that runs :meth:`_run` while the ``with`` block runs; ``_stop`` ends it."""
 
-    def __init__(self, what: str, every_s: float = 10.0) -> None:
+    def __init__(self, name: str, every_s: float) -> None:
         import threading
 
-        self.what, self.every_s = what, every_s
+        self.every_s = every_s
         self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, name="demo-heartbeat", daemon=True)
-        self.t0 = time.perf_counter()
+        self._thread = threading.Thread(target=self._run, name=name, daemon=True)
 
     def _run(self) -> None:
-        while not self._stop.wait(self.every_s):
-            print(f"  ... still {self.what} ({time.perf_counter() - self.t0:.0f} s)", flush=True)
+        raise NotImplementedError
 
-    def __enter__(self) -> Heartbeat:
+    def __enter__(self) -> _Background:
         self._thread.start()
         return self
 
     def __exit__(self, *exc: object) -> None:
         self._stop.set()
         self._thread.join()
+
+
+class Heartbeat(_Background):
+    """While a long step without progress of its own runs (generating the campaign, storing the
+    upload), says every ``every_s`` seconds that it still runs and for how long: the terminal is
+    never silent for minutes."""
+
+    def __init__(self, what: str, every_s: float = 10.0) -> None:
+        super().__init__("demo-heartbeat", every_s)
+        self.what = what
+        self.t0 = time.perf_counter()
+
+    def _run(self) -> None:
+        while not self._stop.wait(self.every_s):
+            print(f"  ... still {self.what} ({time.perf_counter() - self.t0:.0f} s)", flush=True)
 
 
 def ensure_campaign(folder: Path, *, quick: bool, seed: int) -> Path:
@@ -126,16 +137,13 @@ def ensure_uploaded(state: Any, manifest: Path) -> int:
     return out.id
 
 
-class ProgressPrinter:
+class ProgressPrinter(_Background):
     """Prints the job's stage and progress (read from the database, as the dashboard does)
     whenever the stage changes, from a thread, while the job runs in this process."""
 
     def __init__(self, factory: Any, job_id: int, every_s: float = 1.0) -> None:
-        import threading
-
-        self.factory, self.job_id, self.every_s = factory, job_id, every_s
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, name="demo-progress", daemon=True)
+        super().__init__("demo-progress", every_s)
+        self.factory, self.job_id = factory, job_id
 
     def _run(self) -> None:
         from flightid.db import models
@@ -149,14 +157,6 @@ class ProgressPrinter:
             if now and now != last and job is not None and job.status == "running":
                 print(f"  [{now[1]:3d} %] {now[0]}", flush=True)
                 last = now
-
-    def __enter__(self) -> ProgressPrinter:
-        self._thread.start()
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self._stop.set()
-        self._thread.join()
 
 
 def run_pipeline_job(app: Any, campaign_id: int) -> Any:
