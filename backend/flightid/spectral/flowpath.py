@@ -1,10 +1,6 @@
 """One flowpath through the engine: records -> window spectra -> composite responses by method
 (docs/method.md §1-5). The functions here are re-exported by :mod:`flightid.spectral`, the
-import path callers use.
-
-Entry point for one flowpath or one test point: :func:`frequency_responses`. For several methods
-on the same data (e.g. direct and JIO overlays) compute the spectra once with
-:func:`flowpath_spectra` and call :func:`responses_from_spectra` per method.
+import path callers use; the package docstring says which to call when.
 """
 
 from __future__ import annotations
