@@ -94,9 +94,11 @@ class Run:
             self.timings_s[name] = self.timings_s.get(name, 0.0) + time.perf_counter() - t0
 
     # --- records ------------------------------------------------------------------------------
-    def load_all(self) -> None:
-        for entry in self.campaign.records:
-            rec = self.campaign.load_record(entry)
+    def load_all(self, loaded: Mapping[int, Record] | None = None) -> None:
+        """Every record of the manifest into the run; ``loaded``: records already read, by
+        their position in the manifest from 1 (:func:`flightid.io.campaign.check_records`)."""
+        for i, entry in enumerate(self.campaign.records, 1):
+            rec = loaded[i] if loaded is not None and i in loaded else self.campaign.load_record(entry)
             if rec.name in self.records:  # two manifest rows naming one record: keep both apart
                 rec = rec.with_metadata()
                 rec.name = f"{rec.name}@{entry.file}"

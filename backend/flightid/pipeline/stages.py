@@ -18,7 +18,7 @@ from flightid import __version__
 from flightid.checks.corrections import SensorCorrections
 from flightid.errors import FlightIdError
 from flightid.identify.method import MethodChoice
-from flightid.io.campaign import identification_specs, load_campaign, validate_campaign
+from flightid.io.campaign import check_records, identification_specs, read_manifest
 from flightid.jsonutil import jsonable
 from flightid.physics.atmosphere import isa, kias_to_vtas
 from flightid.pipeline.checks import checks_stage
@@ -49,7 +49,7 @@ def start_run(campaign_path: Path, out_dir: Path, progress: Progress | None, can
     the keys of the manifest's ``[[identification]]`` that replace its tables of the same test
     point and axis for this run (checked as the manifest's are; recorded in
     ``results["identification_overrides"]``). ``read_options``: ``{"mapping": ..., "units": ...}``
-    for every record, under the manifest's own (:func:`flightid.io.campaign.load_campaign`)."""
+    for every record, under the manifest's own (:func:`flightid.io.campaign.read_manifest`)."""
     opts: dict[str, Any] = {k: dict(v) for k, v in (read_options or {}).items()
                             if k in ("mapping", "units")}
     results: dict[str, Any] = {
@@ -60,18 +60,20 @@ def start_run(campaign_path: Path, out_dir: Path, progress: Progress | None, can
     }
     if progress is not None:
         progress(0.0, "validate")
-    problems = validate_campaign(campaign_path, **opts)
+    # one read of every record: the validation's records are the run's
+    campaign, problems = read_manifest(campaign_path, **opts)
+    loaded, record_problems = check_records(campaign) if campaign is not None else ({}, [])
+    problems += record_problems
     results["validation"] = {"problems": [p.as_dict() for p in problems]}
-    if problems:
+    if problems or campaign is None:
         raise FlightIdError.from_problems(problems)
-    campaign = load_campaign(campaign_path, **opts)
     if identification is not None:
         specs = identification_specs(identification, campaign.test_points)
         campaign = campaign.with_identification(specs)
         results["identification_overrides"] = [sp.to_dict() for sp in specs]
     run = Run(campaign, out_dir, progress, cancel, log=log)
     with run.stage("load", FRACTION["load"]):
-        run.load_all()
+        run.load_all(loaded)
     results["campaign"] = campaign_dict(run)
     return run, results
 
